@@ -1,0 +1,90 @@
+// The tick executive: runs one iteration tick by tick against a HAL.
+//  - kFreeRunning: as fast as the backend answers (simulation, lockstep).
+//  - kPaced: tick k is due at t0 + k * period on absolute deadlines
+//    (Clock::sleep_until_ns); a tick whose work ends after the next deadline
+//    is counted as an overrun. Late ticks are not skipped (the law is indexed
+//    by tick) and never shift the grid, so the loop does not drift.
+// Per tick: sample reference, read state, controller step, metrics, write
+// torque, optional observer. Any fault: request_safe_stop(), abort (no swap).
+// Memory: the object (a few KiB); no allocation in run_iteration().
+#pragma once
+
+#include <cstdint>
+
+#include "aslpd/controller.hpp"
+#include "aslpd/hal/clock.hpp"
+#include "aslpd/metrics.hpp"
+
+namespace aslpd {
+
+enum class Pacing : std::uint8_t { kFreeRunning, kPaced };
+
+struct ExecutiveConfig {
+  double rate_hz = 0.0;
+  Pacing pacing = Pacing::kFreeRunning;
+};
+
+struct IterationReport {
+  int iteration = -1;
+  Code result = Code::kConfigNotConfigured;
+  FaultDetail fault{};
+  Tick ticks_run = 0;
+  double beta = 1.0;
+  IterationMetrics metrics{};
+  std::int64_t overruns = 0;     // paced only
+  std::int64_t max_wake_late_ns = 0;  // paced only
+};
+
+// Everything the loop knew at one tick; the observer must not allocate or
+// block on the real-time path (the tools preallocate their trace buffers).
+struct TickRecord {
+  int iteration;
+  Tick k;
+  double t_s;
+  const ReferenceSample* ref;
+  const hal::JointState* state;
+  const StepOutput* out;
+};
+
+class TickObserver {
+ public:
+  TickObserver() = default;
+  TickObserver(const TickObserver&) = delete;
+  TickObserver& operator=(const TickObserver&) = delete;
+  virtual ~TickObserver() = default;
+  virtual void on_tick(const TickRecord& record) = 0;
+};
+
+class TickExecutive {
+ public:
+  // Ticks per iteration = round(tf * rate). Errors: kConfigRate (rate not
+  // positive/finite, or pacing without a clock), kConfigReference (joint
+  // count differs from controller or HAL), kConfigCapacity (the iteration
+  // does not fit the store). The HAL is configured with the period here.
+  Code configure(AslPdController& controller, const Reference& reference, hal::Hal& hal,
+                 hal::Clock* clock, const ExecutiveConfig& cfg);
+
+  // Runs iteration j from prepare_iteration() to commit (or abort).
+  IterationReport run_iteration(int iteration, TickObserver* observer = nullptr);
+
+  Tick ticks_per_iteration() const { return ticks_; }
+  double period_s() const { return period_s_; }
+
+ private:
+  IterationReport fail(IterationReport& rep, const FaultDetail& fault);
+
+  AslPdController* controller_ = nullptr;
+  const Reference* reference_ = nullptr;
+  hal::Hal* hal_ = nullptr;
+  hal::Clock* clock_ = nullptr;
+  ExecutiveConfig cfg_{};
+  double period_s_ = 0.0;
+  std::int64_t period_ns_ = 0;
+  Tick ticks_ = 0;
+  // Working buffers, sized once at configure.
+  ReferenceSample ref_{};
+  hal::JointState state_{};
+  StepOutput out_{};
+};
+
+}  // namespace aslpd

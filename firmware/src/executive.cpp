@@ -1,0 +1,101 @@
+#include "aslpd/executive.hpp"
+
+#include <cmath>
+
+namespace aslpd {
+
+Code TickExecutive::configure(AslPdController& controller, const Reference& reference,
+                              hal::Hal& hal, hal::Clock* clock, const ExecutiveConfig& cfg) {
+  controller_ = nullptr;
+  if (!(cfg.rate_hz > 0.0) || !std::isfinite(cfg.rate_hz)) return Code::kConfigRate;
+  if (cfg.pacing == Pacing::kPaced && clock == nullptr) return Code::kConfigRate;
+  const int n = controller.joints();
+  if (n == 0) return Code::kConfigNotConfigured;
+  if (reference.joints() != n || hal.joints() != n) return Code::kConfigReference;
+  const double ticks = std::round(reference.duration_s() * cfg.rate_hz);
+  if (!(ticks >= 1.0) || ticks > static_cast<double>(controller.store().capacity_ticks())) {
+    return Code::kConfigCapacity;
+  }
+  period_s_ = 1.0 / cfg.rate_hz;
+  if (const Code c = hal.configure(period_s_); !ok(c)) return c;
+  ticks_ = static_cast<Tick>(ticks);
+  period_ns_ = static_cast<std::int64_t>(std::llround(1e9 / cfg.rate_hz));
+  cfg_ = cfg;
+  controller_ = &controller;
+  reference_ = &reference;
+  hal_ = &hal;
+  clock_ = clock;
+  ref_.q_rad.setZero(n);
+  ref_.qdot_rad_s.setZero(n);
+  ref_.qddot_rad_s2.setZero(n);
+  state_.q_rad.setZero(n);
+  state_.qdot_rad_s.setZero(n);
+  out_.torque_Nm.setZero(n);
+  out_.e_rad.setZero(n);
+  out_.edot_rad_s.setZero(n);
+  out_.feedforward_Nm.setZero(n);
+  return Code::kOk;
+}
+
+IterationReport TickExecutive::fail(IterationReport& rep, const FaultDetail& fault) {
+  rep.result = fault.code;
+  rep.fault = fault;
+  // Safe stop first: the plant must not keep the last torque while we tidy up.
+  hal_->request_safe_stop(fault);
+  controller_->abort_iteration();
+  return rep;
+}
+
+IterationReport TickExecutive::run_iteration(int iteration, TickObserver* observer) {
+  IterationReport rep{};
+  rep.iteration = iteration;
+  if (controller_ == nullptr) return rep;
+  rep.metrics.reset(controller_->joints());
+
+  reference_->sample(0.0, ref_);
+  if (const Code c = hal_->prepare_iteration(ref_.q_rad, ref_.qdot_rad_s); !ok(c)) {
+    return fail(rep, FaultDetail{c, 0, -1, 0.0});
+  }
+  if (const Code c = controller_->begin_iteration(iteration, static_cast<std::size_t>(ticks_));
+      !ok(c)) {
+    return fail(rep, FaultDetail{c, 0, -1, 0.0});
+  }
+  rep.beta = controller_->beta();
+
+  const bool paced = cfg_.pacing == Pacing::kPaced;
+  // First deadline one period out: the set-up above must not eat tick 0.
+  const std::int64_t t0_ns = paced ? clock_->now_ns() + period_ns_ : 0;
+
+  for (Tick k = 0; k < ticks_; ++k) {
+    std::int64_t deadline_ns = 0;
+    if (paced) {
+      deadline_ns = t0_ns + k * period_ns_;
+      clock_->sleep_until_ns(deadline_ns);
+      const std::int64_t late_ns = clock_->now_ns() - deadline_ns;
+      if (late_ns > rep.max_wake_late_ns) rep.max_wake_late_ns = late_ns;
+    }
+    const double t_s = static_cast<double>(k) * period_s_;
+    reference_->sample(t_s, ref_);
+    if (const Code c = hal_->read_state(k, state_); !ok(c)) {
+      return fail(rep, FaultDetail{c, k, -1, 0.0});
+    }
+    if (const Code c = controller_->step(k, ref_, state_, out_); !ok(c)) {
+      return fail(rep, controller_->last_fault());
+    }
+    rep.metrics.accumulate(out_.e_rad, out_.edot_rad_s);
+    if (const Code c = hal_->write_torque(k, out_.torque_Nm); !ok(c)) {
+      return fail(rep, FaultDetail{c, k, -1, 0.0});
+    }
+    rep.ticks_run = k + 1;
+    if (observer != nullptr) observer->on_tick(TickRecord{iteration, k, t_s, &ref_, &state_, &out_});
+    if (paced && clock_->now_ns() > deadline_ns + period_ns_) ++rep.overruns;
+  }
+
+  if (const Code c = controller_->end_iteration(); !ok(c)) {
+    return fail(rep, FaultDetail{c, ticks_, -1, 0.0});
+  }
+  rep.result = Code::kOk;
+  return rep;
+}
+
+}  // namespace aslpd

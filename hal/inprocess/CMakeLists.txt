@@ -1,0 +1,4 @@
+add_library(aslpd_hal_inprocess STATIC inprocess_hal.cpp)
+target_include_directories(aslpd_hal_inprocess PUBLIC include)
+target_link_libraries(aslpd_hal_inprocess PUBLIC aslpd_hal_iface aslpd_sim
+  PRIVATE aslpd_warnings aslpd_realtime)

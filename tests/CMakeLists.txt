@@ -1,0 +1,12 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Unit tests of each room and closed-loop tests (label: unit / closedloop).
+add_subdirectory(unit)
+add_subdirectory(closedloop)
+# Rooms added by later work (five-bar, SocketCAN, HIL over vcan).
+foreach(room fivebar socketcan hil)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${room}/CMakeLists.txt)
+    add_subdirectory(${room})
+  endif()
+endforeach()

@@ -1,0 +1,22 @@
+set(unit_tests
+  test_gain_schedule
+  test_feedforward_store
+  test_controller
+  test_reference
+  test_executive
+  test_inprocess_hal
+  test_serial_arm
+  test_posix_clock)
+foreach(t ${unit_tests})
+  add_executable(${t} ${t}.cpp)
+  target_link_libraries(${t} PRIVATE aslpd_firmware aslpd_hal_inprocess aslpd_hal_posix aslpd_sim
+    GTest::gtest_main aslpd_warnings)
+  gtest_discover_tests(${t} PROPERTIES LABELS unit)
+endforeach()
+
+# Interposes malloc: not for sanitizer builds (they own the allocator).
+if(NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
+  add_executable(test_no_allocation test_no_allocation.cpp)
+  target_link_libraries(test_no_allocation PRIVATE aslpd_studies GTest::gtest_main aslpd_warnings)
+  gtest_discover_tests(test_no_allocation PROPERTIES LABELS unit)
+endif()

@@ -1,0 +1,95 @@
+// Counts every heap allocation (global operator new and malloc/calloc/realloc
+// interposition) across whole iterations of the serial study after configure:
+// ticks, the bank swap and the iteration boundary. Also counts the page faults
+// of this thread over the same span.
+#include <gtest/gtest.h>
+#include <sys/resource.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "serial_study.hpp"
+
+extern "C" void* __libc_malloc(std::size_t);
+extern "C" void* __libc_calloc(std::size_t, std::size_t);
+extern "C" void* __libc_realloc(void*, std::size_t);
+
+namespace {
+std::atomic<bool> g_counting{false};
+std::atomic<long> g_allocations{0};
+void note() {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
+}
+}  // namespace
+
+extern "C" void* malloc(std::size_t n) {
+  note();
+  return __libc_malloc(n);
+}
+extern "C" void* calloc(std::size_t a, std::size_t b) {
+  note();
+  return __libc_calloc(a, b);
+}
+extern "C" void* realloc(void* p, std::size_t n) {
+  note();
+  return __libc_realloc(p, n);
+}
+void* operator new(std::size_t n) {
+  note();
+  void* p = __libc_malloc(n == 0 ? 1 : n);
+  if (p == nullptr) throw std::bad_alloc();
+  return p;
+}
+void* operator new[](std::size_t n) { return operator new(n); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+namespace {
+
+long thread_page_faults() {
+  rusage ru{};
+  getrusage(RUSAGE_THREAD, &ru);
+  return ru.ru_minflt + ru.ru_majflt;
+}
+
+TEST(NoAllocation, CounterSeesAllocations) {
+  // The counter must be live, or the zero below proves nothing.
+  g_allocations = 0;
+  g_counting = true;
+  int* p = new int(3);
+  void* q = std::malloc(16);
+  g_counting = false;
+  delete p;
+  std::free(q);
+  EXPECT_EQ(g_allocations.load(), 2);
+}
+
+TEST(NoAllocation, WholeIterationsAfterConfigureAllocateNothing) {
+  aslpd::tools::SerialStudy study;
+  aslpd::tools::SerialStudyConfig cfg{};  // 9 iterations at 4 kHz: 180 000 ticks
+  ASSERT_EQ(study.configure(cfg), "");
+  // Warm-up iteration 0 first, so the page-fault count below sees a touched
+  // working set; allocations are counted from the very first tick.
+  long ticks = 0;
+  g_allocations = 0;
+  g_counting = true;
+  const aslpd::IterationReport first = study.run_iteration(0);
+  const long faults_before = thread_page_faults();
+  for (int j = 1; j < cfg.iterations; ++j) {
+    const aslpd::IterationReport r = study.run_iteration(j);
+    if (!aslpd::ok(r.result)) break;
+    ticks += r.ticks_run;
+  }
+  const long faults_after = thread_page_faults();
+  g_counting = false;
+  ticks += first.ticks_run;
+  EXPECT_GE(ticks, 100000);
+  EXPECT_EQ(g_allocations.load(), 0) << "heap allocations over " << ticks << " ticks";
+  EXPECT_EQ(faults_after - faults_before, 0) << "page faults over iterations 1..8";
+  EXPECT_EQ(study.controller().store().committed_iterations(), cfg.iterations);
+}
+
+}  // namespace

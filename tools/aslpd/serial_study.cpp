@@ -1,0 +1,97 @@
+#include "serial_study.hpp"
+
+#include <cmath>
+
+namespace aslpd::tools {
+
+ControllerConfig paper_serial_controller(double period_s, bool feedforward) {
+  ControllerConfig c{};
+  c.joints = 2;
+  c.kp0.resize(2);
+  c.kd0.resize(2);
+  c.kp0 << 20.0, 10.0;
+  c.kd0 << 20.0, 10.0;
+  c.schedule.kind = ScheduleKind::kPaper;
+  c.period_s = period_s;
+  c.feedforward_enabled = feedforward;
+  for (int i = 0; i < 2; ++i) {
+    // Guards for a simulated arm: far outside the paper's run (peak torques
+    // ~ 100 / 25 N m, |e| < 1.7 rad, |q'| < 5 rad/s) so they never shape it,
+    // tight enough to stop a diverging run before it is numerically absurd.
+    c.limits[i].max_torque_Nm = 2000.0;
+    c.limits[i].max_abs_error_rad = 3.0;
+    c.limits[i].max_abs_velocity_rad_s = 50.0;
+  }
+  return c;
+}
+
+std::string SerialStudy::configure(const SerialStudyConfig& cfg) {
+  if (cfg.iterations < 1) return "iterations must be >= 1";
+  if (!(cfg.rate_hz > 0.0) || !std::isfinite(cfg.rate_hz)) return "rate must be > 0";
+  if (!std::isfinite(cfg.disturbance)) return "disturbance must be finite";
+  cfg_ = cfg;
+  SinusoidReference::make_paper_serial(reference_);
+  sim::SerialArmParams p{};
+  p.disturbance_scale = cfg.disturbance;
+  plant_ = std::make_unique<sim::SerialArmPlant>(p, cfg.substeps);
+  hal_ = std::make_unique<hal::InProcessHal>(*plant_, cfg.actuation_delay_ticks);
+
+  const double period_s = 1.0 / cfg.rate_hz;
+  const auto ticks = static_cast<std::size_t>(std::llround(reference_.duration_s() * cfg.rate_hz));
+  constexpr int kBanks = 2;
+  store_storage_.assign(FeedforwardStore::required_doubles(ticks, 2, kBanks), 0.0);
+  if (const Code c = controller_.configure(paper_serial_controller(period_s, cfg.feedforward),
+                                           store_storage_, ticks, kBanks);
+      !ok(c)) {
+    return std::string("controller: ") + to_string(c);
+  }
+  ExecutiveConfig ec{};
+  ec.rate_hz = cfg.rate_hz;
+  if (const Code c = executive_.configure(controller_, reference_, *hal_, nullptr, ec); !ok(c)) {
+    return std::string("executive: ") + to_string(c);
+  }
+  if (const Code c = hal_->activate(); !ok(c)) return std::string("hal: ") + to_string(c);
+
+  traces_.clear();
+  for (int it : cfg.trace_iterations) {
+    if (it < 0 || it >= cfg.iterations) continue;
+    Trace t;
+    t.iteration = it;
+    // Touch the buffer now (resize writes it) so the loop takes no page faults.
+    t.rows.resize(ticks);
+    t.rows.clear();
+    traces_.push_back(std::move(t));
+  }
+  return {};
+}
+
+IterationReport SerialStudy::run_iteration(int iteration) {
+  active_trace_ = nullptr;
+  for (Trace& t : traces_) {
+    if (t.iteration == iteration) {
+      t.rows.clear();  // keeps capacity: no allocation
+      active_trace_ = &t;
+    }
+  }
+  return executive_.run_iteration(iteration, this);
+}
+
+void SerialStudy::on_tick(const TickRecord& r) {
+  if (active_trace_ == nullptr || active_trace_->rows.size() == active_trace_->rows.capacity()) {
+    return;
+  }
+  TraceRow row{};
+  row.t_s = r.t_s;
+  for (int i = 0; i < 2; ++i) {
+    row.q_d_rad[i] = r.ref->q_rad(i);
+    row.q_rad[i] = r.state->q_rad(i);
+    row.qdot_d_rad_s[i] = r.ref->qdot_rad_s(i);
+    row.qdot_rad_s[i] = r.state->qdot_rad_s(i);
+    row.e_rad[i] = r.out->e_rad(i);
+    row.edot_rad_s[i] = r.out->edot_rad_s(i);
+    row.torque_Nm[i] = r.out->torque_Nm(i);
+  }
+  active_trace_->rows.push_back(row);
+}
+
+}  // namespace aslpd::tools

@@ -1,0 +1,73 @@
+// The paper's serial-arm study (Section 4.1, Table 1) wired from the rooms:
+// SinusoidReference -> AslPdController -> TickExecutive -> InProcessHal ->
+// SerialArmPlant. configure() allocates everything (store, trace buffers);
+// run_iteration() allocates nothing (the zero-allocation test holds it to it).
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "aslpd/executive.hpp"
+#include "aslpd/hal/inprocess_hal.hpp"
+#include "aslpd/sim/serial_arm.hpp"
+
+namespace aslpd::tools {
+
+struct SerialStudyConfig {
+  int iterations = 9;          // numbered 0 .. iterations-1
+  double rate_hz = 4000.0;     // see README: 4 -> 8 kHz moves no cell > 2 %
+  double disturbance = 1.0;    // a in d1 = a 0.3 sin t, d2 = a 0.1 (1 - e^-t)
+  int substeps = 1;            // RK4 sub-steps per tick
+  int actuation_delay_ticks = 0;
+  bool feedforward = true;     // false: plain PD with the same guards
+  std::vector<int> trace_iterations{0, 6, 8};
+};
+
+// One per-tick row of a trace, for Figs. 2 and 3.
+struct TraceRow {
+  double t_s;
+  double q_d_rad[2];
+  double q_rad[2];
+  double qdot_d_rad_s[2];
+  double qdot_rad_s[2];
+  double e_rad[2];
+  double edot_rad_s[2];
+  double torque_Nm[2];
+};
+
+struct Trace {
+  int iteration = -1;
+  std::vector<TraceRow> rows;  // reserved at configure, filled without allocation
+};
+
+class SerialStudy final : private TickObserver {
+ public:
+  SerialStudy() = default;
+  // Returns a message on error (empty on success); allocation happens here.
+  std::string configure(const SerialStudyConfig& cfg);
+  IterationReport run_iteration(int iteration);
+  const std::vector<Trace>& traces() const { return traces_; }
+  const SerialStudyConfig& config() const { return cfg_; }
+  hal::InProcessHal& hal() { return *hal_; }
+  AslPdController& controller() { return controller_; }
+
+ private:
+  void on_tick(const TickRecord& r) override;
+
+  SerialStudyConfig cfg_{};
+  SinusoidReference reference_{};
+  std::unique_ptr<sim::SerialArmPlant> plant_;
+  std::unique_ptr<hal::InProcessHal> hal_;
+  std::vector<double> store_storage_;
+  AslPdController controller_{};
+  TickExecutive executive_{};
+  std::vector<Trace> traces_;
+  Trace* active_trace_ = nullptr;
+};
+
+// Default controller configuration for the paper's arm: Kp0 = Kd0 = diag(20, 10),
+// beta(j) = 2j, guards wide enough never to bind on the paper's run.
+ControllerConfig paper_serial_controller(double period_s, bool feedforward);
+
+}  // namespace aslpd::tools
