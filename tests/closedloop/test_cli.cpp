@@ -19,7 +19,11 @@ struct Result {
 };
 
 Result run_cli(const std::string& args) {
-  const std::string err_file = ::testing::TempDir() + "aslpd_cli_stderr.txt";
+  // One file per test and process: ctest runs these in parallel.
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  std::string name = std::string(info->test_suite_name()) + "_" + info->name();
+  for (char& c : name) c = (c == '/') ? '_' : c;
+  const std::string err_file = ::testing::TempDir() + "aslpd_cli_" + name + ".stderr";
   const std::string cmd = std::string(ASLPD_CLI) + " " + args + " >/dev/null 2>" + err_file;
   const int status = std::system(cmd.c_str());
   std::ifstream in(err_file);
