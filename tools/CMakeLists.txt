@@ -6,7 +6,7 @@ target_include_directories(aslpd_studies PUBLIC aslpd)
 target_link_libraries(aslpd_studies PUBLIC aslpd_firmware aslpd_hal_inprocess aslpd_sim
   PRIVATE aslpd_warnings)
 
-add_executable(aslpd aslpd/main.cpp)
+add_executable(aslpd aslpd/main.cpp aslpd/cmd_reproduce.cpp)
 target_link_libraries(aslpd PRIVATE aslpd_studies CLI11::CLI11 aslpd_warnings)
 
 if(ASLPD_BUILD_BENCHMARKS)

@@ -45,6 +45,8 @@ Code AslPdController::begin_iteration(int iteration, std::size_t length_ticks,
   kd_ = beta_ * cfg_.kd0;
   have_prev_cmd_ = initial_torque_Nm != nullptr && initial_torque_Nm->size() == n_;
   if (have_prev_cmd_) prev_cmd_Nm_ = *initial_torque_Nm;
+  ramp_ticks_ = ramp_ticks_next_;
+  ramp_ticks_next_ = 0;
   in_iteration_ = true;
   fault_ = {};
   return Code::kOk;
@@ -86,6 +88,9 @@ Code AslPdController::step(Tick k, const ReferenceSample& ref, const hal::JointS
 
   if (cfg_.feedforward_enabled) {
     store_.read(k, out.feedforward_Nm);
+    if (static_cast<std::size_t>(k) < ramp_ticks_) {
+      out.feedforward_Nm *= static_cast<double>(k) / static_cast<double>(ramp_ticks_);
+    }
   } else {
     out.feedforward_Nm.setZero(n_);
   }

@@ -67,6 +67,26 @@ Code FeedforwardStore::commit() {
   return Code::kOk;
 }
 
+std::span<const double> FeedforwardStore::previous_profile() const {
+  if (read_bank_ < 0) return {};
+  return {bank_ptr(read_bank_, 0), read_length_ * static_cast<std::size_t>(joints_)};
+}
+
+Code FeedforwardStore::load_previous(std::span<const double> samples, std::size_t length_ticks) {
+  if (banks_ == 0) return Code::kConfigNotConfigured;
+  if (writing_) return Code::kConfigState;
+  if (length_ticks == 0 || length_ticks > capacity_ticks_ ||
+      samples.size() != length_ticks * static_cast<std::size_t>(joints_)) {
+    return Code::kConfigCapacity;
+  }
+  double* dst = bank_ptr(write_bank_, 0);
+  for (std::size_t i = 0; i < samples.size(); ++i) dst[i] = samples[i];
+  write_length_ = length_ticks;
+  written_ = length_ticks;
+  writing_ = true;
+  return commit();
+}
+
 void FeedforwardStore::abort() {
   writing_ = false;
   written_ = 0;

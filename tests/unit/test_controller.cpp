@@ -204,3 +204,31 @@ TEST(Controller, ConfigureRejectsBadGainsLimitsAndPeriod) {
 
 }  // namespace
 }  // namespace aslpd
+
+namespace aslpd {
+namespace {
+
+TEST(Controller, RampInScalesFeedforwardOverOneIterationOnly) {
+  Fixture f;
+  const std::vector<double> profile = {8, 8, 8, 8, 8, 8, 8, 8};  // 4 ticks x 2 joints
+  ASSERT_EQ(f.ctl.mutable_store().load_previous(profile, 4), Code::kOk);
+  f.ctl.ramp_in_feedforward(4);
+  f.state.q_rad << 0.3, 0.1;  // zero error: output is pure feedforward
+  f.state.qdot_rad_s << 1.0, -1.0;
+  ASSERT_EQ(f.ctl.begin_iteration(1, 4), Code::kOk);
+  const double expected[4] = {0.0, 2.0, 4.0, 6.0};
+  for (Tick k = 0; k < 4; ++k) {
+    ASSERT_EQ(f.step(k), Code::kOk);
+    EXPECT_NEAR(f.out.torque_Nm(0), expected[k], 1e-12) << k;
+  }
+  ASSERT_EQ(f.ctl.end_iteration(), Code::kOk);
+  ASSERT_EQ(f.ctl.begin_iteration(2, 4), Code::kOk);
+  // Next iteration: no ramp; the stored profile is what was sent (0, 2, 4, 6).
+  for (Tick k = 0; k < 4; ++k) {
+    ASSERT_EQ(f.step(k), Code::kOk);
+    EXPECT_NEAR(f.out.torque_Nm(0), expected[k], 1e-12) << k;
+  }
+}
+
+}  // namespace
+}  // namespace aslpd

@@ -141,3 +141,28 @@ TEST(FeedforwardStore, ShorterIterationReadsZeroPastItsEnd) {
 
 }  // namespace
 }  // namespace aslpd
+
+namespace aslpd {
+namespace {
+
+TEST(FeedforwardStore, ExportAndLoadPreviousProfile) {
+  std::vector<double> mem(FeedforwardStore::required_doubles(4, 2, 2));
+  FeedforwardStore s;
+  ASSERT_EQ(s.configure(mem, 4, 2), Code::kOk);
+  EXPECT_TRUE(s.previous_profile().empty());
+  const std::vector<double> saved = {1, -1, 2, -2, 3, -3};  // 3 ticks x 2 joints
+  EXPECT_EQ(s.load_previous(saved, 4), Code::kConfigCapacity);  // size mismatch
+  ASSERT_EQ(s.load_previous(saved, 3), Code::kOk);
+  JointVector out;
+  s.read(2, out);
+  EXPECT_EQ(out(0), 3.0);
+  EXPECT_EQ(out(1), -3.0);
+  const auto p = s.previous_profile();
+  ASSERT_EQ(p.size(), 6u);
+  EXPECT_EQ(p[3], -2.0);
+  ASSERT_EQ(s.begin_iteration(3), Code::kOk);
+  EXPECT_EQ(s.load_previous(saved, 3), Code::kConfigState);  // not while writing
+}
+
+}  // namespace
+}  // namespace aslpd

@@ -56,6 +56,11 @@ class AslPdController {
   // the caller requests a safe stop and calls abort_iteration().
   Code step(Tick k, const ReferenceSample& ref, const hal::JointState& state, StepOutput& out);
 
+  // Scales the feedforward of the next iteration by min(1, k / ramp_ticks)
+  // (a profile loaded from disk is ramped in, not applied at full scale at
+  // t = 0). Applies to one iteration; 0 turns it off.
+  void ramp_in_feedforward(std::size_t ramp_ticks) { ramp_ticks_next_ = ramp_ticks; }
+
   // Iteration completed: commit (the written profile becomes T^{j}).
   Code end_iteration();
   // Iteration aborted: the store keeps the last complete profile.
@@ -65,6 +70,8 @@ class AslPdController {
   int joints() const { return n_; }
   const FaultDetail& last_fault() const { return fault_; }
   const FeedforwardStore& store() const { return store_; }
+  // For loading a saved profile between iterations (never during one).
+  FeedforwardStore& mutable_store() { return store_; }
   const ControllerConfig& config() const { return cfg_; }
 
  private:
@@ -80,6 +87,8 @@ class AslPdController {
   JointVector max_step_Nm_;  // slew limit per tick
   JointVector prev_cmd_Nm_;
   bool have_prev_cmd_ = false;
+  std::size_t ramp_ticks_next_ = 0;
+  std::size_t ramp_ticks_ = 0;
   bool in_iteration_ = false;
   FaultDetail fault_{};
 };

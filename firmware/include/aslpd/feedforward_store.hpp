@@ -49,6 +49,16 @@ class FeedforwardStore {
   // Ends an aborted iteration: the written data is dropped, no swap.
   void abort();
 
+  // The last committed profile, tick-major: sample k of joint i at
+  // [k * joints + i]; previous_length() ticks. Empty before the first commit.
+  // For persistence (a non-real-time thread copies it between iterations).
+  std::span<const double> previous_profile() const;
+  // Installs a profile (e.g. loaded from disk) as the last committed one:
+  // copied into the write bank and committed. length_ticks * joints samples,
+  // tick-major. Errors: kConfigState while an iteration is being written,
+  // kConfigCapacity when it does not fit or the sizes disagree.
+  Code load_previous(std::span<const double> samples, std::size_t length_ticks);
+
   bool has_previous() const { return read_bank_ >= 0; }
   std::size_t previous_length() const { return read_length_; }
   std::size_t capacity_ticks() const { return capacity_ticks_; }

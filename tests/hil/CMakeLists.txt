@@ -1,0 +1,12 @@
+# HIL tests over a real vcan0 (label: hil). ctest runs them through tools/vm/with-vcan.sh:
+# natively where the kernel has vcan, else in a throwaway qemu VM. They never skip: with
+# neither vcan nor the VM's tools the runner (or the test) fails and says what is missing.
+add_executable(aslpd_hil_vcan_roundtrip vcan_roundtrip_test.cpp)
+target_link_libraries(aslpd_hil_vcan_roundtrip PRIVATE aslpd_socketcan aslpd_warnings GTest::gtest_main Threads::Threads)
+find_package(Threads REQUIRED)
+
+set(ASLPD_WITH_VCAN ${PROJECT_SOURCE_DIR}/tools/vm/with-vcan.sh)
+add_test(NAME hil.vcan_roundtrip
+         COMMAND ${ASLPD_WITH_VCAN} -- $<TARGET_FILE:aslpd_hil_vcan_roundtrip>)
+# A first VM run downloads and unpacks the kernel (~70 MB); later runs reuse the cache.
+set_tests_properties(hil.vcan_roundtrip PROPERTIES LABELS hil TIMEOUT 900)

@@ -1,0 +1,14 @@
+// Replaces the global operator new to count allocations (see NoAllocation tests).
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+std::atomic<long> g_allocs{0};
+
+void* operator new(std::size_t n) {
+  ++g_allocs;
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }

@@ -1,0 +1,192 @@
+// `aslpd reproduce serial`: the paper's Table 1 (Section 4.1) over the
+// in-process plant, printed next to the paper's values.
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include "commands.hpp"
+#include "paper_values.hpp"
+#include "serial_study.hpp"
+
+namespace aslpd::cli {
+
+namespace {
+
+using aslpd::IterationReport;
+using aslpd::tools::SerialStudy;
+using aslpd::tools::SerialStudyConfig;
+
+const CLI::Validator kFinitePositive(
+    [](std::string& s) -> std::string {
+      try {
+        std::size_t used = 0;
+        const double v = std::stod(s, &used);
+        if (used != s.size() || !std::isfinite(v) || !(v > 0.0)) {
+          return "must be a finite number > 0, got '" + s + "'";
+        }
+      } catch (...) {
+        return "must be a finite number > 0, got '" + s + "'";
+      }
+      return {};
+    },
+    "POSITIVE", "finite positive");
+
+const CLI::Validator kFinite(
+    [](std::string& s) -> std::string {
+      try {
+        std::size_t used = 0;
+        const double v = std::stod(s, &used);
+        if (used != s.size() || !std::isfinite(v)) return "must be a finite number, got '" + s + "'";
+      } catch (...) {
+        return "must be a finite number, got '" + s + "'";
+      }
+      return {};
+    },
+    "FINITE", "finite");
+
+bool write_iterations_csv(const std::filesystem::path& path,
+                          const std::vector<IterationReport>& reports) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (f == nullptr) return false;
+  std::fprintf(f, "iteration,joint,max_abs_e_rad,max_abs_edot_rad_s,rms_e_rad\n");
+  for (const IterationReport& r : reports) {
+    for (int i = 0; i < r.metrics.joints; ++i) {
+      std::fprintf(f, "%d,%d,%.9g,%.9g,%.9g\n", r.iteration, i + 1, r.metrics.max_abs_e_rad[i],
+                   r.metrics.max_abs_edot_rad_s[i], r.metrics.rms_e_rad(i));
+    }
+  }
+  return std::fclose(f) == 0;
+}
+
+bool write_trace_csv(const std::filesystem::path& path, const aslpd::tools::Trace& t) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (f == nullptr) return false;
+  std::fprintf(f,
+               "t_s,q_d1_rad,q_d2_rad,q1_rad,q2_rad,qdot_d1_rad_s,qdot_d2_rad_s,qdot1_rad_s,"
+               "qdot2_rad_s,e1_rad,e2_rad,edot1_rad_s,edot2_rad_s,torque1_Nm,torque2_Nm\n");
+  for (const auto& r : t.rows) {
+    std::fprintf(f, "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n",
+                 r.t_s, r.q_d_rad[0], r.q_d_rad[1], r.q_rad[0], r.q_rad[1], r.qdot_d_rad_s[0],
+                 r.qdot_d_rad_s[1], r.qdot_rad_s[0], r.qdot_rad_s[1], r.e_rad[0], r.e_rad[1],
+                 r.edot_rad_s[0], r.edot_rad_s[1], r.torque_Nm[0], r.torque_Nm[1]);
+  }
+  return std::fclose(f) == 0;
+}
+
+double cell(const IterationReport& r, int row) {
+  switch (row) {
+    case 0: return r.metrics.max_abs_e_rad[0];
+    case 1: return r.metrics.max_abs_e_rad[1];
+    case 2: return r.metrics.max_abs_edot_rad_s[0];
+    default: return r.metrics.max_abs_edot_rad_s[1];
+  }
+}
+
+void print_table1(const std::vector<IterationReport>& reports) {
+  std::printf("\nTable 1 (paper) vs ours; deviation = ours / paper - 1\n");
+  std::printf("%-16s", "");
+  for (int it : aslpd::paper::kTable1Iterations) std::printf("| iter %-26d", it);
+  std::printf("\n%-16s", "");
+  for (int c = 0; c < 5; ++c) std::printf("| %-9s %-9s %-10s", "paper", "ours", "dev");
+  std::printf("\n");
+  double worst = 0.0;
+  for (int row = 0; row < 4; ++row) {
+    std::printf("%-16s", aslpd::paper::kTable1Rows[row]);
+    for (int c = 0; c < 5; ++c) {
+      const int it = aslpd::paper::kTable1Iterations[c];
+      const double paper = aslpd::paper::kTable1[row][c];
+      if (it >= static_cast<int>(reports.size())) {
+        std::printf("| %-9.4g %-9s %-10s", paper, "-", "-");
+        continue;
+      }
+      const double ours = cell(reports[static_cast<std::size_t>(it)], row);
+      const double dev = ours / paper - 1.0;
+      worst = std::fmax(worst, std::fabs(dev));
+      std::printf("| %-9.4g %-9.4g %+-9.1f%%", paper, ours, 100.0 * dev);
+    }
+    std::printf("\n");
+  }
+  std::printf("worst |deviation| over the cells run: %.1f %%\n", 100.0 * worst);
+}
+
+int run_serial(const SerialStudyConfig& cfg, const std::string& out_dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(out_dir, ec);
+  if (ec) {
+    std::fprintf(stderr, "aslpd: error: cannot create --out %s: %s\n", out_dir.c_str(),
+                 ec.message().c_str());
+    return 1;
+  }
+  SerialStudy study;
+  if (const std::string err = study.configure(cfg); !err.empty()) {
+    std::fprintf(stderr, "aslpd: error: %s\n", err.c_str());
+    return 2;
+  }
+  std::printf("serial arm, in-process plant: %.0f Hz, a = %g, %d iterations (0..%d)\n",
+              cfg.rate_hz, cfg.disturbance, cfg.iterations, cfg.iterations - 1);
+  std::printf("%4s %6s %12s %12s %14s %14s %12s %12s\n", "iter", "beta", "max|e1| rad",
+              "max|e2| rad", "max|e1'| rad/s", "max|e2'| rad/s", "rms e1 rad", "rms e2 rad");
+  std::vector<IterationReport> reports;
+  reports.reserve(static_cast<std::size_t>(cfg.iterations));
+  int rc = 0;
+  for (int j = 0; j < cfg.iterations; ++j) {
+    const IterationReport r = study.run_iteration(j);
+    if (!aslpd::ok(r.result)) {
+      std::fprintf(stderr,
+                   "aslpd: iteration %d aborted at tick %lld (joint %d, value %g): %s; safe stop "
+                   "requested\n",
+                   j, static_cast<long long>(r.fault.tick), r.fault.joint + 1, r.fault.value,
+                   aslpd::to_string(r.result));
+      rc = 1;
+      break;
+    }
+    reports.push_back(r);
+    const auto& m = r.metrics;
+    std::printf("%4d %6.1f %12.5g %12.5g %14.5g %14.5g %12.5g %12.5g\n", j, r.beta,
+                m.max_abs_e_rad[0], m.max_abs_e_rad[1], m.max_abs_edot_rad_s[0],
+                m.max_abs_edot_rad_s[1], m.rms_e_rad(0), m.rms_e_rad(1));
+  }
+  print_table1(reports);
+  const std::filesystem::path dir(out_dir);
+  bool io_ok = write_iterations_csv(dir / "iterations.csv", reports);
+  for (const auto& t : study.traces()) {
+    if (t.rows.empty()) continue;
+    io_ok = write_trace_csv(dir / ("trace_iter" + std::to_string(t.iteration) + ".csv"), t) && io_ok;
+  }
+  if (!io_ok) {
+    std::fprintf(stderr, "aslpd: error: writing results into %s failed\n", out_dir.c_str());
+    return 1;
+  }
+  std::printf("wrote %s/iterations.csv and per-tick traces\n", out_dir.c_str());
+  return rc;
+}
+
+
+
+}  // namespace
+
+void register_reproduce(CLI::App& app, Action& action) {
+  CLI::App* reproduce = app.add_subcommand("reproduce", "reproduce the paper's studies");
+  reproduce->require_subcommand(1);
+  CLI::App* serial = reproduce->add_subcommand("serial", "serial arm, Table 1 (Section 4.1)");
+  auto cfg = std::make_shared<SerialStudyConfig>();
+  auto out_dir = std::make_shared<std::string>("out/serial");
+  serial->add_option("--iterations", cfg->iterations, "iterations to run, numbered 0..N-1")
+      ->check(CLI::Range(1, 100000));
+  serial->add_option("--rate-hz", cfg->rate_hz, "tick rate, Hz")
+      ->check(kFinitePositive)
+      ->check(CLI::Range(1.0, 100000.0));
+  serial->add_option("--disturbance", cfg->disturbance, "disturbance scale a (Fig. 4)")
+      ->check(kFinite);
+  serial->add_option("--substeps", cfg->substeps, "RK4 sub-steps per tick")
+      ->check(CLI::Range(1, 64));
+  serial->add_option("--out", *out_dir, "output directory");
+  serial->callback([&action, cfg, out_dir] {
+    action = [cfg, out_dir] { return run_serial(*cfg, *out_dir); };
+  });
+}
+
+}  // namespace aslpd::cli
