@@ -6,8 +6,23 @@ target_include_directories(aslpd_studies PUBLIC aslpd)
 target_link_libraries(aslpd_studies PUBLIC aslpd_firmware aslpd_hal_inprocess aslpd_sim
   PRIVATE aslpd_warnings)
 
-add_executable(aslpd aslpd/main.cpp aslpd/cmd_reproduce.cpp)
+# Rooms of later work (configuration, learned profiles, ...) register here.
+foreach(room config profile)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${room}/CMakeLists.txt)
+    add_subdirectory(${room})
+  endif()
+endforeach()
+
+# One program; every subcommand lives in its own aslpd/cmd_*.cpp.
+file(GLOB aslpd_cmd_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/aslpd/cmd_*.cpp)
+add_executable(aslpd aslpd/main.cpp ${aslpd_cmd_sources})
 target_link_libraries(aslpd PRIVATE aslpd_studies CLI11::CLI11 aslpd_warnings)
+# Libraries of the optional rooms, when present.
+foreach(lib aslpd_config aslpd_profile aslpd_fivebar)
+  if(TARGET ${lib})
+    target_link_libraries(aslpd PRIVATE ${lib})
+  endif()
+endforeach()
 
 if(ASLPD_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)

@@ -140,7 +140,7 @@ int run_serial(const SerialStudyConfig& cfg, const std::string& out_dir) {
                    "requested\n",
                    j, static_cast<long long>(r.fault.tick), r.fault.joint + 1, r.fault.value,
                    aslpd::to_string(r.result));
-      rc = 1;
+      rc = 3;  // fault during a run
       break;
     }
     reports.push_back(r);

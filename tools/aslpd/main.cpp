@@ -1,6 +1,6 @@
 // aslpd: the command-line front end. One program, subcommands (see commands.hpp):
 //   reproduce serial   the paper's Table 1 (Section 4.1) over the in-process plant
-// Exit codes: 0 ok, 1 run failed (fault or I/O), 2 usage or bad arguments.
+// Exit codes (commands.hpp): 0 ok, 1 I/O, 2 usage/config, 3 fault in a run, 4 no hardware.
 #include <CLI/CLI.hpp>
 #include <cstdio>
 
