@@ -1,10 +1,14 @@
 find_package(CLI11 REQUIRED)
 
-# The paper's studies, shared by the CLI, the tests and the benchmarks.
-add_library(aslpd_studies STATIC aslpd/serial_study.cpp)
+# The paper's studies (aslpd/*_study.cpp), shared by the CLI, tests and benchmarks.
+file(GLOB aslpd_study_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/aslpd/*_study.cpp)
+add_library(aslpd_studies STATIC ${aslpd_study_sources})
 target_include_directories(aslpd_studies PUBLIC aslpd)
 target_link_libraries(aslpd_studies PUBLIC aslpd_firmware aslpd_hal_inprocess aslpd_sim
   PRIVATE aslpd_warnings)
+if(TARGET aslpd_fivebar)
+  target_link_libraries(aslpd_studies PUBLIC aslpd_fivebar)
+endif()
 
 # Rooms of later work (configuration, learned profiles, ...) register here.
 foreach(room config profile)
