@@ -19,6 +19,9 @@ endif()
 
 option(ASLPD_BUILD_TESTS "Build the test suite" ON)
 option(ASLPD_BUILD_BENCHMARKS "Build Google Benchmark targets" ON)
+# Rooms (folders) to leave out of this build tree, e.g. "config;profile" while
+# they are being written. Empty for every normal build.
+set(ASLPD_SKIP_ROOMS "" CACHE STRING "Rooms to leave out of the build")
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
@@ -31,7 +34,7 @@ add_subdirectory(hal/inprocess)
 add_subdirectory(hal/posix)
 # Rooms added by later work register themselves here when present.
 foreach(room sim/fivebar hal/socketcan hal/sim hal/cia402)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${room}/CMakeLists.txt)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${room}/CMakeLists.txt AND NOT room IN_LIST ASLPD_SKIP_ROOMS)
     add_subdirectory(${room})
   endif()
 endforeach()

@@ -6,7 +6,7 @@ add_subdirectory(unit)
 add_subdirectory(closedloop)
 # Rooms added by later work (five-bar, SocketCAN, HIL over vcan).
 foreach(room fivebar socketcan hil config profile)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${room}/CMakeLists.txt)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${room}/CMakeLists.txt AND NOT room IN_LIST ASLPD_SKIP_ROOMS)
     add_subdirectory(${room})
   endif()
 endforeach()

@@ -12,7 +12,7 @@ endif()
 
 # Rooms of later work (configuration, learned profiles, ...) register here.
 foreach(room config profile)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${room}/CMakeLists.txt)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${room}/CMakeLists.txt AND NOT room IN_LIST ASLPD_SKIP_ROOMS)
     add_subdirectory(${room})
   endif()
 endforeach()

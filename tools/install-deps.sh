@@ -15,3 +15,13 @@ if ((${#missing[@]})); then
   $SUDO apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
+
+# HIL tests need a vcan0: natively, or in a throwaway VM (tools/vm/with-vcan.sh)
+# whose kernel comes from Debian's archive with apt-get download.
+"$(dirname "$0")/vm/install-vm-deps.sh"
+if ! apt-cache depends linux-image-amd64 2>/dev/null | grep -q 'Depends: linux-image-[0-9]'; then
+  SUDO=""
+  [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+  echo "install-deps: refreshing apt lists (the VM kernel package is resolved from them)"
+  $SUDO apt-get update -qq
+fi

@@ -82,7 +82,7 @@ IterationReport TickExecutive::run_iteration(int iteration, TickObserver* observ
     if (const Code c = controller_->step(k, ref_, state_, out_); !ok(c)) {
       return fail(rep, controller_->last_fault());
     }
-    rep.metrics.accumulate(out_.e_rad, out_.edot_rad_s);
+    rep.metrics.accumulate(out_.e_rad, out_.edot_rad_s, out_.torque_Nm);
     if (const Code c = hal_->write_torque(k, out_.torque_Nm); !ok(c)) {
       return fail(rep, FaultDetail{c, k, -1, 0.0});
     }

@@ -37,7 +37,7 @@ std::int64_t realtime_ns() {
   do {                                                                                             \
     OpenText t_;                                                                                   \
     const Status s_ = (sock).open(iface(), (opts), &t_);                                           \
-    ASSERT_EQ(s_, Status::kOk) << "cannot open " << iface() << " (" << to_string(s_) << "): " << t_.c_str() \
+    ASSERT_STREQ(to_string(s_), "ok") << "cannot open " << iface() << " (" << to_string(s_) << "): " << t_.c_str() \
                                << "\nRun this test through tools/vm/with-vcan.sh (ctest does), which needs "  \
                                   "a kernel with vcan or qemu-system-x86 + busybox-static + kmod "            \
                                   "(tools/vm/install-vm-deps.sh)."; \

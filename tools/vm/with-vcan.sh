@@ -207,7 +207,7 @@ build_artefacts() {
   cp "$ir/lib/modules/load-order" "$kdir/load-order-$key"
   rm -rf "$tmp"
   # Old initramfs images of other init versions are dropped; the .deb stays for rebuilds.
-  find "$kdir" -maxdepth 1 \( -name "initramfs-*.cpio" ! -name "initramfs-$key.cpio" \) -o \( -name "load-order-*" ! -name "load-order-$key" \) -delete
+  find "$kdir" -maxdepth 1 \( \( -name "initramfs-*.cpio" ! -name "initramfs-$key.cpio" \) -o \( -name "load-order-*" ! -name "load-order-$key" \) \) -delete
   say "built $(basename "$initrd") for $kver: $(tr '\n' ' ' < "$kdir/load-order-$key")"
 }
 

@@ -1,0 +1,481 @@
+#include "aslpd/socketcan/socket.hpp"
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdarg>
+#include <cstdio>
+#include <cstring>
+
+#include <linux/can.h>
+#include <linux/can/raw.h>
+#include <linux/if_arp.h>
+#include <sys/ioctl.h>
+
+namespace aslpd::socketcan {
+
+const char* to_string(Status s) noexcept {
+  switch (s) {
+    case Status::kOk: return "ok";
+    case Status::kNoCanSupport: return "kernel has no SocketCAN (PF_CAN/CAN_RAW)";
+    case Status::kNameTooLong: return "interface name too long";
+    case Status::kNoSuchInterface: return "no such interface";
+    case Status::kInterfaceDown: return "interface is down";
+    case Status::kPermissionDenied: return "permission denied";
+    case Status::kNotCanInterface: return "not a CAN interface";
+    case Status::kFdNotSupported: return "interface does not support CAN FD";
+    case Status::kTooManyFilters: return "too many filters";
+    case Status::kSocketError: return "socket setup failed";
+    case Status::kAlreadyOpen: return "socket already open";
+    case Status::kNotOpen: return "socket not open";
+    case Status::kTimeout: return "timeout";
+    case Status::kTxQueueFull: return "TX queue full (ENOBUFS)";
+    case Status::kInvalidFrame: return "invalid frame";
+    case Status::kShortWrite: return "short write";
+    case Status::kShortRead: return "short read";
+    case Status::kNetworkDown: return "network down";
+    case Status::kIoError: return "I/O error";
+  }
+  return "unknown status";
+}
+
+namespace {
+
+constexpr std::size_t kCanMtu = sizeof(can_frame);      // 16
+constexpr std::size_t kCanFdMtu = sizeof(canfd_frame);  // 72
+static_assert(kCanFdMtu <= 80, "frame_buf_ holds a canfd_frame");
+
+// cmsg arithmetic without the libc macros (they use C casts, which -Wold-style-cast refuses).
+constexpr std::size_t cmsg_align(std::size_t n) noexcept { return (n + sizeof(std::size_t) - 1) & ~(sizeof(std::size_t) - 1); }
+constexpr std::size_t cmsg_space(std::size_t n) noexcept { return cmsg_align(sizeof(cmsghdr)) + cmsg_align(n); }
+static_assert(cmsg_space(sizeof(timespec)) + cmsg_space(sizeof(std::uint32_t)) <= 128, "control_buf_ size");
+
+__attribute__((format(printf, 2, 3))) void set_text(OpenText* t, const char* fmt, ...) noexcept {
+  if (t == nullptr) return;
+  va_list ap;
+  va_start(ap, fmt);
+  std::vsnprintf(t->text.data(), t->text.size(), fmt, ap);
+  va_end(ap);
+}
+
+timespec to_timespec(std::int64_t ns) noexcept {
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(ns / 1'000'000'000);
+  ts.tv_nsec = static_cast<long>(ns % 1'000'000'000);
+  return ts;
+}
+
+void to_kernel(const Filter& f, std::uint32_t& can_id, std::uint32_t& can_mask) noexcept {
+  const std::uint32_t idmask = f.extended ? CAN_EFF_MASK : CAN_SFF_MASK;
+  can_id = (f.id & idmask) | (f.extended ? CAN_EFF_FLAG : 0u) | (f.remote ? CAN_RTR_FLAG : 0u) |
+           (f.invert ? CAN_INV_FILTER : 0u);
+  can_mask = (f.mask & idmask) | CAN_EFF_FLAG | CAN_RTR_FLAG;
+}
+
+}  // namespace
+
+Socket::~Socket() { close(); }
+
+Socket::Socket(Socket&& o) noexcept
+    : ops_(o.ops_),
+      fd_(o.fd_),
+      ifindex_(o.ifindex_),
+      fd_enabled_(o.fd_enabled_),
+      error_mask_(o.error_mask_),
+      bus_state_(o.bus_state_),
+      filter_count_(o.filter_count_),
+      filters_(o.filters_),
+      counters_(o.counters_) {
+  o.fd_ = -1;
+}
+
+Socket& Socket::operator=(Socket&& o) noexcept {
+  if (this != &o) {
+    close();
+    ops_ = o.ops_;
+    fd_ = o.fd_;
+    ifindex_ = o.ifindex_;
+    fd_enabled_ = o.fd_enabled_;
+    error_mask_ = o.error_mask_;
+    bus_state_ = o.bus_state_;
+    filter_count_ = o.filter_count_;
+    filters_ = o.filters_;
+    counters_ = o.counters_;
+    o.fd_ = -1;
+  }
+  return *this;
+}
+
+void Socket::close() noexcept {
+  if (fd_ >= 0) {
+    ops_->close(fd_);
+    fd_ = -1;
+  }
+}
+
+Status Socket::apply_filters(int fd, std::span<const Filter> filters) noexcept {
+  if (filters.size() > kMaxFilters) return Status::kTooManyFilters;
+  std::array<can_filter, kMaxFilters> k{};
+  std::size_t n = 0;
+  if (filters.empty()) {
+    k[0].can_id = 0;  // mask 0: everything passes
+    k[0].can_mask = 0;
+    n = 1;
+  } else {
+    for (const Filter& f : filters) {
+      to_kernel(f, k[n].can_id, k[n].can_mask);
+      ++n;
+    }
+  }
+  const int r = ops_->setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, k.data(), static_cast<socklen_t>(n * sizeof(can_filter)));
+  if (r < 0) return r == -EPERM || r == -EACCES ? Status::kPermissionDenied : Status::kSocketError;
+  for (std::size_t i = 0; i < n; ++i) {
+    filters_[2 * i] = k[i].can_id;
+    filters_[2 * i + 1] = k[i].can_mask;
+  }
+  filter_count_ = n;
+  return Status::kOk;
+}
+
+Status Socket::open(const char* interface, const Options& options, OpenText* text) noexcept {
+  if (text != nullptr) text->text[0] = '\0';
+  if (fd_ >= 0) {
+    set_text(text, "%s: socket already open", interface != nullptr ? interface : "?");
+    return Status::kAlreadyOpen;
+  }
+  if (interface == nullptr || interface[0] == '\0') {
+    set_text(text, "no interface name given");
+    return Status::kNoSuchInterface;
+  }
+  if (std::strlen(interface) >= IFNAMSIZ) {
+    set_text(text, "interface name '%.40s...' is longer than IFNAMSIZ-1 (15) characters", interface);
+    return Status::kNameTooLong;
+  }
+  if (options.filters.size() > kMaxFilters) {
+    set_text(text, "%s: more than kMaxFilters (16) filters", interface);
+    return Status::kTooManyFilters;
+  }
+
+  const int fd = ops_->socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
+  if (fd < 0) {
+    if (fd == -EAFNOSUPPORT || fd == -EPROTONOSUPPORT) {
+      set_text(text, "%s: this kernel has no SocketCAN (socket(PF_CAN, SOCK_RAW, CAN_RAW) failed: %s); "
+               "load can and can-raw, or run under tools/vm/with-vcan.sh", interface, std::strerror(-fd));
+      return Status::kNoCanSupport;
+    }
+    if (fd == -EPERM || fd == -EACCES) {
+      set_text(text, "%s: not permitted to create a CAN raw socket (%s)", interface, std::strerror(-fd));
+      return Status::kPermissionDenied;
+    }
+    set_text(text, "%s: socket(PF_CAN) failed: %s", interface, std::strerror(-fd));
+    return Status::kSocketError;
+  }
+
+  auto fail = [&](Status s) noexcept {
+    ops_->close(fd);
+    return s;
+  };
+
+  ifreq ifr{};
+  std::memcpy(ifr.ifr_name, interface, std::strlen(interface) + 1);
+  int r = ops_->ioctl_ifreq(fd, SIOCGIFINDEX, &ifr);
+  if (r < 0) {
+    if (r == -ENODEV) {
+      set_text(text, "%s: no such interface (vcan: ip link add dev %s type vcan; real CAN: check the driver)",
+               interface, interface);
+      return fail(Status::kNoSuchInterface);
+    }
+    set_text(text, "%s: SIOCGIFINDEX failed: %s", interface, std::strerror(-r));
+    return fail(Status::kSocketError);
+  }
+  const int ifindex = ifr.ifr_ifindex;
+
+  r = ops_->ioctl_ifreq(fd, SIOCGIFHWADDR, &ifr);
+  if (r == 0 && ifr.ifr_hwaddr.sa_family != ARPHRD_CAN) {
+    set_text(text, "%s: not a CAN interface (link type is not ARPHRD_CAN)", interface);
+    return fail(Status::kNotCanInterface);
+  }
+
+  r = ops_->ioctl_ifreq(fd, SIOCGIFFLAGS, &ifr);
+  if (r < 0) {
+    set_text(text, "%s: SIOCGIFFLAGS failed: %s", interface, std::strerror(-r));
+    return fail(Status::kSocketError);
+  }
+  if ((ifr.ifr_flags & IFF_UP) == 0) {
+    set_text(text, "%s: interface is down: ip link set %s up (real CAN: set bitrate and restart-ms first, see docs/vcan-vm.md)",
+             interface, interface);
+    return fail(Status::kInterfaceDown);
+  }
+
+  if (options.fd) {
+    r = ops_->ioctl_ifreq(fd, SIOCGIFMTU, &ifr);
+    if (r < 0 || ifr.ifr_mtu != static_cast<int>(kCanFdMtu)) {
+      set_text(text, "%s: CAN FD requested but the interface MTU is not 72 (ip link set %s mtu 72, or an FD-capable controller)",
+               interface, interface);
+      return fail(Status::kFdNotSupported);
+    }
+  }
+
+  // Options and filters before bind: no frame arrives unfiltered.
+  Status st = apply_filters(fd, options.filters);
+  if (st != Status::kOk) {
+    set_text(text, "%s: setting CAN_RAW_FILTER failed", interface);
+    return fail(st);
+  }
+  auto setopt = [&](int level, int name, int value, const char* what) noexcept {
+    const int rr = ops_->setsockopt(fd, level, name, &value, sizeof value);
+    if (rr < 0) set_text(text, "%s: setsockopt(%s) failed", interface, what);
+    return rr >= 0;
+  };
+  const can_err_mask_t err_mask = options.error_mask & CAN_ERR_MASK;
+  if (ops_->setsockopt(fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask) < 0) {
+    set_text(text, "%s: setsockopt(%s) failed", interface, "CAN_RAW_ERR_FILTER");
+    return fail(Status::kSocketError);
+  }
+  if (!setopt(SOL_CAN_RAW, CAN_RAW_LOOPBACK, options.loopback ? 1 : 0, "CAN_RAW_LOOPBACK") ||
+      !setopt(SOL_CAN_RAW, CAN_RAW_RECV_OWN_MSGS, options.receive_own ? 1 : 0, "CAN_RAW_RECV_OWN_MSGS") ||
+      !setopt(SOL_SOCKET, SO_RXQ_OVFL, 1, "SO_RXQ_OVFL")) {
+    return fail(Status::kSocketError);
+  }
+  if (options.fd && !setopt(SOL_CAN_RAW, CAN_RAW_FD_FRAMES, 1, "CAN_RAW_FD_FRAMES")) return fail(Status::kFdNotSupported);
+  if (options.timestamps && !setopt(SOL_SOCKET, SO_TIMESTAMPNS, 1, "SO_TIMESTAMPNS")) return fail(Status::kSocketError);
+  if (options.receive_buffer_bytes > 0 && !setopt(SOL_SOCKET, SO_RCVBUF, options.receive_buffer_bytes, "SO_RCVBUF")) {
+    return fail(Status::kSocketError);
+  }
+
+  sockaddr_can addr{};
+  addr.can_family = AF_CAN;
+  addr.can_ifindex = ifindex;
+  r = ops_->bind(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr);
+  if (r < 0) {
+    if (r == -ENODEV) {
+      set_text(text, "%s: interface vanished before bind", interface);
+      return fail(Status::kNoSuchInterface);
+    }
+    if (r == -ENETDOWN) {
+      set_text(text, "%s: interface is down: ip link set %s up", interface, interface);
+      return fail(Status::kInterfaceDown);
+    }
+    if (r == -EPERM || r == -EACCES) {
+      set_text(text, "%s: bind not permitted (%s)", interface, std::strerror(-r));
+      return fail(Status::kPermissionDenied);
+    }
+    set_text(text, "%s: bind failed: %s", interface, std::strerror(-r));
+    return fail(Status::kSocketError);
+  }
+
+  fd_ = fd;
+  ifindex_ = ifindex;
+  fd_enabled_ = options.fd;
+  error_mask_ = err_mask;
+  bus_state_ = BusState::kErrorActive;
+  return Status::kOk;
+}
+
+Status Socket::set_filters(std::span<const Filter> filters) noexcept {
+  if (fd_ < 0) return Status::kNotOpen;
+  return apply_filters(fd_, filters);
+}
+
+bool Socket::matches_filters(std::uint32_t raw_id) const noexcept {
+  // Mirrors the kernel's (net/can/af_can.c) receive-list matching.
+  for (std::size_t i = 0; i < filter_count_; ++i) {
+    const std::uint32_t id = filters_[2 * i];
+    std::uint32_t mask = filters_[2 * i + 1];
+    const bool inv = (id & CAN_INV_FILTER) != 0;
+    if ((mask & CAN_EFF_FLAG) != 0 && (id & CAN_EFF_FLAG) == 0) mask &= (CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG);
+    const bool hit = (raw_id & mask) == (id & mask);
+    if (hit != inv) return true;
+  }
+  return false;
+}
+
+Status Socket::send_once(const Frame& f) noexcept {
+  const bool fd = f.is_fd();
+  const bool ext = f.is_extended();
+  const bool rtr = (f.flags & flag::kRemote) != 0;
+  if ((fd && !fd_enabled_) || !valid_length(f.len, fd) || (fd && rtr) || f.is_error() ||
+      f.id > (ext ? CAN_EFF_MASK : CAN_SFF_MASK)) {
+    ++counters_.tx_invalid;
+    return Status::kInvalidFrame;
+  }
+  canfd_frame k{};
+  k.can_id = f.id | (ext ? CAN_EFF_FLAG : 0u) | (rtr ? CAN_RTR_FLAG : 0u);
+  k.len = f.len;
+  if (fd) {
+    k.flags = static_cast<std::uint8_t>(((f.flags & flag::kBrs) != 0 ? CANFD_BRS : 0) |
+                                        ((f.flags & flag::kEsi) != 0 ? CANFD_ESI : 0));
+  }
+  std::memcpy(k.data, f.data.data(), f.len);
+  const std::size_t size = fd ? kCanFdMtu : kCanMtu;
+  const ssize_t n = ops_->send(fd_, &k, size, MSG_DONTWAIT);
+  if (n == static_cast<ssize_t>(size)) {
+    ++counters_.tx_frames;
+    return Status::kOk;
+  }
+  if (n >= 0) {
+    ++counters_.tx_errors;
+    return Status::kShortWrite;
+  }
+  if (n == -ENOBUFS) {
+    ++counters_.tx_queue_full;
+    return Status::kTxQueueFull;
+  }
+  if (n == -EAGAIN || n == -EWOULDBLOCK || n == -EINTR) {
+    ++counters_.tx_would_block;
+    return Status::kTimeout;  // caller decides whether to wait
+  }
+  ++counters_.tx_errors;
+  return n == -ENETDOWN ? Status::kNetworkDown : Status::kIoError;
+}
+
+Status Socket::try_send(const Frame& frame) noexcept {
+  if (fd_ < 0) return Status::kNotOpen;
+  return send_once(frame);
+}
+
+Status Socket::send(const Frame& frame, std::int64_t deadline_ns) noexcept {
+  if (fd_ < 0) return Status::kNotOpen;
+  for (;;) {
+    const Status s = send_once(frame);
+    if (s != Status::kTimeout) return s;
+    const std::int64_t left = deadline_ns - ops_->monotonic_ns();
+    if (left <= 0) {
+      ++counters_.tx_timeouts;
+      return Status::kTimeout;
+    }
+    pollfd p{fd_, POLLOUT, 0};
+    const timespec ts = to_timespec(left);
+    const int r = ops_->ppoll(&p, 1, &ts);
+    if (r < 0 && r != -EINTR) {
+      ++counters_.tx_errors;
+      return Status::kIoError;
+    }
+  }
+}
+
+void Socket::account_error(const Frame& f) noexcept {
+  ++counters_.rx_error_frames;
+  const ErrorInfo e = decode_error(f);
+  if (e.bus_off) ++counters_.bus_off;
+  if (e.restarted) ++counters_.restarted;
+  if (e.no_ack) ++counters_.no_ack;
+  if (e.controller) ++counters_.controller_problems;
+  if (e.protocol) ++counters_.protocol_violations;
+  if (e.lost_arbitration) ++counters_.lost_arbitration;
+  if (e.bus_error) ++counters_.bus_errors;
+  if (e.tx_timeout) ++counters_.tx_timeout_errors;
+  if (e.transceiver) ++counters_.transceiver_errors;
+  if (e.controller && (e.controller_bits & (ctrl::kRxPassive | ctrl::kTxPassive)) != 0) ++counters_.error_passive;
+  if (e.controller && (e.controller_bits & (ctrl::kRxWarning | ctrl::kTxWarning)) != 0) ++counters_.error_warning;
+  if (e.implies_state) bus_state_ = e.state;
+}
+
+Status Socket::receive_once(Frame& out) noexcept {
+  for (;;) {
+    iovec iov{frame_buf_.data(), kCanFdMtu};
+    msghdr msg{};
+    msg.msg_iov = &iov;
+    msg.msg_iovlen = 1;
+    msg.msg_control = control_buf_.data();
+    msg.msg_controllen = control_buf_.size();
+    const ssize_t n = ops_->recvmsg(fd_, &msg, MSG_DONTWAIT);
+    if (n == -EAGAIN || n == -EWOULDBLOCK || n == -EINTR) return Status::kTimeout;
+    if (n < 0) {
+      ++counters_.rx_errors;
+      return n == -ENETDOWN ? Status::kNetworkDown : Status::kIoError;
+    }
+    const auto size = static_cast<std::size_t>(n);
+    if ((size != kCanMtu && size != kCanFdMtu) || (msg.msg_flags & MSG_TRUNC) != 0) {
+      ++counters_.rx_short;
+      return Status::kShortRead;
+    }
+    canfd_frame k{};
+    std::memcpy(&k, frame_buf_.data(), size);
+    const bool fd = size == kCanFdMtu;
+
+    // Control messages: timestamp and the kernel's drop count.
+    std::int64_t stamp = 0;
+    const std::size_t clen = std::min<std::size_t>(msg.msg_controllen, control_buf_.size());
+    std::size_t off = 0;
+    while (off + sizeof(cmsghdr) <= clen) {
+      cmsghdr h{};
+      std::memcpy(&h, control_buf_.data() + off, sizeof h);
+      if (h.cmsg_len < sizeof(cmsghdr) || off + h.cmsg_len > clen) break;
+      const std::byte* payload = control_buf_.data() + off + cmsg_align(sizeof(cmsghdr));
+      const std::size_t plen = h.cmsg_len - cmsg_align(sizeof(cmsghdr));
+      if (h.cmsg_level == SOL_SOCKET && h.cmsg_type == SO_TIMESTAMPNS && plen >= sizeof(timespec)) {
+        timespec ts{};
+        std::memcpy(&ts, payload, sizeof ts);
+        stamp = static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+      } else if (h.cmsg_level == SOL_SOCKET && h.cmsg_type == SO_RXQ_OVFL && plen >= sizeof(std::uint32_t)) {
+        std::uint32_t drops = 0;
+        std::memcpy(&drops, payload, sizeof drops);
+        // Cumulative since the socket was created.
+        counters_.rx_dropped = std::max<std::uint64_t>(counters_.rx_dropped, drops);
+      }
+      off += cmsg_align(h.cmsg_len);
+    }
+
+    if ((k.can_id & CAN_ERR_FLAG) != 0) {
+      out.id = k.can_id & CAN_ERR_MASK;
+      out.flags = flag::kError;
+      out.len = std::min<std::uint8_t>(k.len, static_cast<std::uint8_t>(kClassicMaxPayload));
+    } else {
+      if (!matches_filters(k.can_id)) {
+        ++counters_.rx_filtered;
+        continue;  // queued before set_filters(): not for us
+      }
+      const bool ext = (k.can_id & CAN_EFF_FLAG) != 0;
+      if (!valid_length(k.len, fd)) {
+        ++counters_.rx_short;
+        return Status::kShortRead;
+      }
+      out.id = k.can_id & (ext ? CAN_EFF_MASK : CAN_SFF_MASK);
+      out.len = k.len;
+      std::uint8_t fl = 0;
+      if (ext) fl |= flag::kExtended;
+      if ((k.can_id & CAN_RTR_FLAG) != 0 && !fd) fl |= flag::kRemote;
+      if (fd) {
+        fl |= flag::kFd;
+        if ((k.flags & CANFD_BRS) != 0) fl |= flag::kBrs;
+        if ((k.flags & CANFD_ESI) != 0) fl |= flag::kEsi;
+      }
+      out.flags = fl;
+    }
+    std::memcpy(out.data.data(), k.data, sizeof k.data);
+    out.rx_time_ns = stamp;
+    if (out.is_error()) {
+      account_error(out);
+    } else {
+      ++counters_.rx_frames;
+    }
+    return Status::kOk;
+  }
+}
+
+Status Socket::try_receive(Frame& frame) noexcept {
+  if (fd_ < 0) return Status::kNotOpen;
+  return receive_once(frame);
+}
+
+Status Socket::receive(Frame& frame, std::int64_t deadline_ns) noexcept {
+  if (fd_ < 0) return Status::kNotOpen;
+  for (;;) {
+    const Status s = receive_once(frame);
+    if (s != Status::kTimeout) return s;
+    const std::int64_t left = deadline_ns - ops_->monotonic_ns();
+    if (left <= 0) {
+      ++counters_.rx_timeouts;
+      return Status::kTimeout;
+    }
+    pollfd p{fd_, POLLIN, 0};
+    const timespec ts = to_timespec(left);
+    const int r = ops_->ppoll(&p, 1, &ts);
+    if (r < 0 && r != -EINTR) {
+      ++counters_.rx_errors;
+      return Status::kIoError;
+    }
+  }
+}
+
+}  // namespace aslpd::socketcan
