@@ -20,6 +20,7 @@ Code AslPdController::configure(const ControllerConfig& cfg, std::span<double> s
     if (const Code c = validate(cfg.limits[i]); !ok(c)) return c;
   }
   if (!(cfg.period_s > 0.0) || !std::isfinite(cfg.period_s)) return Code::kConfigRate;
+  if (cfg.learn_from_tick < 0) return Code::kConfigLimitInvalid;
   if (const Code c = schedule_.configure(cfg.schedule); !ok(c)) return c;
   if (const Code c = store_.configure(storage, capacity_ticks, n, banks); !ok(c)) return c;
 
@@ -29,6 +30,9 @@ Code AslPdController::configure(const ControllerConfig& cfg, std::span<double> s
   kp_ = cfg.kp0;
   kd_ = cfg.kd0;
   prev_cmd_Nm_.setZero(n);
+  store_row_.setZero(n);
+  for (bool& f : frozen_) f = false;
+  any_frozen_ = false;
   n_ = n;
   fault_ = {};
   return Code::kOk;
@@ -111,11 +115,28 @@ Code AslPdController::step(Tick k, const ReferenceSample& ref, const hal::JointS
   }
 
   if (cfg_.feedforward_enabled) {
-    if (const Code c = store_.write(k, out.torque_Nm); !ok(c)) return fail(c, k, -1, 0.0);
+    const JointVector* row = &out.torque_Nm;
+    if (k < cfg_.learn_from_tick) {
+      row = &out.feedforward_Nm;
+    } else if (any_frozen_) {
+      store_row_ = out.torque_Nm;
+      for (int i = 0; i < n_; ++i) {
+        if (frozen_[i]) store_row_(i) = out.feedforward_Nm(i);
+      }
+      row = &store_row_;
+    }
+    if (const Code c = store_.write(k, *row); !ok(c)) return fail(c, k, -1, 0.0);
   }
   prev_cmd_Nm_ = out.torque_Nm;
   have_prev_cmd_ = true;
   return Code::kOk;
+}
+
+void AslPdController::set_learning_frozen(int joint, bool frozen) {
+  if (joint < 0 || joint >= n_) return;
+  frozen_[joint] = frozen;
+  any_frozen_ = false;
+  for (int i = 0; i < n_; ++i) any_frozen_ = any_frozen_ || frozen_[i];
 }
 
 Code AslPdController::end_iteration() {

@@ -95,6 +95,7 @@ IterationReport TickExecutive::run_iteration(int iteration, TickObserver* observ
     return fail(rep, FaultDetail{c, ticks_, -1, 0.0});
   }
   rep.result = Code::kOk;
+  if (supervisor_ != nullptr) rep.learning = supervisor_->after_iteration(iteration, rep.metrics, *controller_);
   return rep;
 }
 

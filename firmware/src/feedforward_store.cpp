@@ -72,6 +72,11 @@ std::span<const double> FeedforwardStore::previous_profile() const {
   return {bank_ptr(read_bank_, 0), read_length_ * static_cast<std::size_t>(joints_)};
 }
 
+std::span<double> FeedforwardStore::previous_profile_mutable() {
+  if (read_bank_ < 0) return {};
+  return {bank_ptr(read_bank_, 0), read_length_ * static_cast<std::size_t>(joints_)};
+}
+
 Code FeedforwardStore::load_previous(std::span<const double> samples, std::size_t length_ticks) {
   if (banks_ == 0) return Code::kConfigNotConfigured;
   if (writing_) return Code::kConfigState;

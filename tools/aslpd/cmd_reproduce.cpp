@@ -112,7 +112,24 @@ void print_table1(const std::vector<IterationReport>& reports) {
   std::printf("worst |deviation| over the cells run: %.1f %%\n", 100.0 * worst);
 }
 
-int run_serial(const SerialStudyConfig& cfg, const std::string& out_dir) {
+bool write_torque_csv(const std::filesystem::path& path,
+                      const std::vector<IterationReport>& reports) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (f == nullptr) return false;
+  std::fprintf(f, "iteration,joint,beta,max_abs_torque_Nm,rms_dtorque_Nm,rolled_back\n");
+  for (const IterationReport& r : reports) {
+    for (int i = 0; i < r.metrics.joints; ++i) {
+      std::fprintf(f, "%d,%d,%.9g,%.9g,%.9g,%d\n", r.iteration, i + 1, r.beta,
+                   r.metrics.max_abs_torque_Nm[i], r.metrics.rms_dtorque_Nm(i),
+                   r.learning.rolled_back ? 1 : 0);
+    }
+  }
+  return std::fclose(f) == 0;
+}
+
+// One study into one folder. Returns the exit code.
+int run_serial_variant(const SerialStudyConfig& cfg, const std::string& out_dir,
+                       const char* label) {
   std::error_code ec;
   std::filesystem::create_directories(out_dir, ec);
   if (ec) {
@@ -125,10 +142,24 @@ int run_serial(const SerialStudyConfig& cfg, const std::string& out_dir) {
     std::fprintf(stderr, "aslpd: error: %s\n", err.c_str());
     return 2;
   }
-  std::printf("serial arm, in-process plant: %.0f Hz, a = %g, %d iterations (0..%d)\n",
-              cfg.rate_hz, cfg.disturbance, cfg.iterations, cfg.iterations - 1);
-  std::printf("%4s %6s %12s %12s %14s %14s %12s %12s\n", "iter", "beta", "max|e1| rad",
-              "max|e2| rad", "max|e1'| rad/s", "max|e2'| rad/s", "rms e1 rad", "rms e2 rad");
+  std::printf("\n== %s: serial arm, in-process plant: %.0f Hz, a = %g, delay %d tick(s), "
+              "%d iterations (0..%d)\n",
+              label, cfg.rate_hz, cfg.disturbance, cfg.actuation_delay_ticks, cfg.iterations,
+              cfg.iterations - 1);
+  const auto& b = study.gain_bound();
+  std::printf("gain bound: beta < %.1f (stability limit %.1f x safety %.2f; max lambda(D^-1 Kd0) "
+              "= %.1f 1/s at t = %.3f s)%s\n",
+              b.beta_max, b.beta_limit, cfg.bound_safety, b.lambda_max_per_s, b.worst_t_s,
+              cfg.robust ? (study.beta_capped() ? "; schedule CAPPED there (warning)"
+                                                : "; schedule stays below it")
+                         : "; not applied (paper's law)");
+  if (cfg.robust && cfg.q_filter) {
+    std::printf("Q-filter: zero-phase Butterworth order %d, cut-off %.1f Hz, between iterations\n",
+                cfg.learning.q_filter.order, cfg.learning.q_filter.cutoff_hz);
+  }
+  std::printf("%4s %6s %12s %12s %14s %14s %12s %12s %11s %11s %11s\n", "iter", "beta",
+              "max|e1| rad", "max|e2| rad", "max|e1'| rad/s", "max|e2'| rad/s", "rms e1 rad",
+              "rms e2 rad", "max|T2| Nm", "rms dT2 Nm", "event");
   std::vector<IterationReport> reports;
   reports.reserve(static_cast<std::size_t>(cfg.iterations));
   int rc = 0;
@@ -136,22 +167,27 @@ int run_serial(const SerialStudyConfig& cfg, const std::string& out_dir) {
     const IterationReport r = study.run_iteration(j);
     if (!aslpd::ok(r.result)) {
       std::fprintf(stderr,
-                   "aslpd: iteration %d aborted at tick %lld (joint %d, value %g): %s; safe stop "
-                   "requested\n",
-                   j, static_cast<long long>(r.fault.tick), r.fault.joint + 1, r.fault.value,
-                   aslpd::to_string(r.result));
+                   "aslpd: %s: iteration %d aborted at tick %lld (joint %d, value %g): %s; safe "
+                   "stop requested\n",
+                   label, j, static_cast<long long>(r.fault.tick), r.fault.joint + 1,
+                   r.fault.value, aslpd::to_string(r.result));
       rc = 3;  // fault during a run
       break;
     }
     reports.push_back(r);
     const auto& m = r.metrics;
-    std::printf("%4d %6.1f %12.5g %12.5g %14.5g %14.5g %12.5g %12.5g\n", j, r.beta,
-                m.max_abs_e_rad[0], m.max_abs_e_rad[1], m.max_abs_edot_rad_s[0],
-                m.max_abs_edot_rad_s[1], m.rms_e_rad(0), m.rms_e_rad(1));
+    const char* event = r.learning.rolled_back      ? "rollback"
+                        : r.learning.learning_stopped ? "stop"
+                                                      : "";
+    std::printf("%4d %6.1f %12.5g %12.5g %14.5g %14.5g %12.5g %12.5g %11.4g %11.4g %11s\n", j,
+                r.beta, m.max_abs_e_rad[0], m.max_abs_e_rad[1], m.max_abs_edot_rad_s[0],
+                m.max_abs_edot_rad_s[1], m.rms_e_rad(0), m.rms_e_rad(1), m.max_abs_torque_Nm[1],
+                m.rms_dtorque_Nm(1), event);
   }
   print_table1(reports);
   const std::filesystem::path dir(out_dir);
   bool io_ok = write_iterations_csv(dir / "iterations.csv", reports);
+  io_ok = write_torque_csv(dir / "torque.csv", reports) && io_ok;
   for (const auto& t : study.traces()) {
     if (t.rows.empty()) continue;
     io_ok = write_trace_csv(dir / ("trace_iter" + std::to_string(t.iteration) + ".csv"), t) && io_ok;
@@ -160,11 +196,23 @@ int run_serial(const SerialStudyConfig& cfg, const std::string& out_dir) {
     std::fprintf(stderr, "aslpd: error: writing results into %s failed\n", out_dir.c_str());
     return 1;
   }
-  std::printf("wrote %s/iterations.csv and per-tick traces\n", out_dir.c_str());
+  std::printf("wrote %s/iterations.csv, torque.csv and per-tick traces\n", out_dir.c_str());
   return rc;
 }
 
-
+// --compare: the paper's law and the robust variant side by side, each in its
+// own folder. The exit code is the robust variant's (the paper's law is
+// expected to diverge in the hard scenarios; that is the point of comparing).
+int run_serial(const SerialStudyConfig& cfg, const std::string& out_dir, bool compare) {
+  if (!compare) return run_serial_variant(cfg, out_dir, cfg.robust ? "robust" : "paper's law");
+  SerialStudyConfig paper = cfg;
+  paper.robust = false;
+  SerialStudyConfig robust = cfg;
+  robust.robust = true;
+  const int rc_paper = run_serial_variant(paper, out_dir + "/paper-law", "paper's law");
+  if (rc_paper == 1 || rc_paper == 2) return rc_paper;
+  return run_serial_variant(robust, out_dir + "/robust", "robust");
+}
 
 }  // namespace
 
@@ -184,8 +232,40 @@ void register_reproduce(CLI::App& app, Action& action) {
   serial->add_option("--substeps", cfg->substeps, "RK4 sub-steps per tick")
       ->check(CLI::Range(1, 64));
   serial->add_option("--out", *out_dir, "output directory");
-  serial->callback([&action, cfg, out_dir] {
-    action = [cfg, out_dir] { return run_serial(*cfg, *out_dir); };
+  serial->add_option("--delay-ticks", cfg->actuation_delay_ticks,
+                     "actuation delay, ticks (1: synchronous CANopen)")
+      ->check(CLI::Range(0, aslpd::hal::InProcessHal::kMaxDelayTicks));
+  serial->add_option("--noise-q-rad", cfg->sensor.sigma_q_rad, "position noise sigma, rad")
+      ->check(kFinite)->check(CLI::Range(0.0, 1.0));
+  serial->add_option("--noise-qdot-rad-s", cfg->sensor.sigma_qdot_rad_s,
+                     "velocity noise sigma, rad/s")
+      ->check(kFinite)->check(CLI::Range(0.0, 100.0));
+  serial->add_option("--encoder-counts", cfg->sensor.encoder_counts_per_rev,
+                     "encoder counts per revolution (0: none)")
+      ->check(kFinite)->check(CLI::Range(0.0, 1e9));
+  serial->add_option("--torque-lsb-Nm", cfg->sensor.torque_lsb_Nm, "torque quantum, N m (0: none)")
+      ->check(kFinite)->check(CLI::Range(0.0, 100.0));
+  serial->add_option("--seed", cfg->sensor.seed, "noise seed");
+  serial->add_flag("--robust", cfg->robust,
+                   "cap beta at the computed gain bound and Q-filter the learned profile");
+  serial->add_option("--q-filter-hz", cfg->learning.q_filter.cutoff_hz, "Q-filter cut-off, Hz")
+      ->check(kFinitePositive);
+  serial->add_option("--q-filter-order", cfg->learning.q_filter.order,
+                     "Q-filter Butterworth order (2, 4, 6, 8)")
+      ->check(CLI::IsMember({2, 4, 6, 8}));
+  serial->add_option("--bound-safety", cfg->bound_safety,
+                     "fraction of the stability limit beta may reach")
+      ->check(CLI::Range(0.01, 1.0));
+  serial->add_option("--beta-cap", cfg->beta_cap, "explicit cap on beta (either mode)")
+      ->check(CLI::Range(1.0, 1e6));
+  auto no_filter = std::make_shared<bool>(false);
+  serial->add_flag("--no-q-filter", *no_filter, "robust variant without the Q-filter (cap only)");
+  auto compare = std::make_shared<bool>(false);
+  serial->add_flag("--compare", *compare,
+                   "run the paper's law and the robust variant into OUT/paper-law and OUT/robust");
+  serial->callback([&action, cfg, out_dir, compare, no_filter] {
+    cfg->q_filter = !*no_filter;
+    action = [cfg, out_dir, compare] { return run_serial(*cfg, *out_dir, *compare); };
   });
 }
 

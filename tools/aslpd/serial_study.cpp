@@ -25,6 +25,11 @@ ControllerConfig paper_serial_controller(double period_s, bool feedforward) {
   return c;
 }
 
+void SerialArmInertia::inertia(const JointVector& q_rad, JointMatrix& d_kgm2) const {
+  const Eigen::Matrix2d d = model_.inertia(Eigen::Vector2d(q_rad(0), q_rad(1)));
+  d_kgm2 = d;
+}
+
 std::string SerialStudy::configure(const SerialStudyConfig& cfg) {
   if (cfg.iterations < 1) return "iterations must be >= 1";
   if (!(cfg.rate_hz > 0.0) || !std::isfinite(cfg.rate_hz)) return "rate must be > 0";
@@ -34,14 +39,36 @@ std::string SerialStudy::configure(const SerialStudyConfig& cfg) {
   sim::SerialArmParams p{};
   p.disturbance_scale = cfg.disturbance;
   plant_ = std::make_unique<sim::SerialArmPlant>(p, cfg.substeps);
-  hal_ = std::make_unique<hal::InProcessHal>(*plant_, cfg.actuation_delay_ticks);
+  measured_ = std::make_unique<sim::MeasuredPlant>(*plant_, cfg.sensor);
+  hal_ = std::make_unique<hal::InProcessHal>(*measured_, cfg.actuation_delay_ticks);
 
   const double period_s = 1.0 / cfg.rate_hz;
+  ControllerConfig cc = paper_serial_controller(period_s, cfg.feedforward);
+  cc.schedule.cap = cfg.beta_cap;
+  // The bound is always computed (and printed); it is applied when robust.
+  GainBoundConfig gb{};
+  gb.period_s = period_s;
+  gb.delay_ticks = cfg.actuation_delay_ticks;
+  gb.safety_factor = cfg.bound_safety;
+  const SerialArmInertia nominal(sim::SerialArmParams{});
+  if (const Code c = compute_gain_bound(gb, cc.kd0, reference_, nominal, bound_); !ok(c)) {
+    return std::string("gain bound: ") + to_string(c);
+  }
+  capped_ = false;
+  cap_ = cc.schedule.cap;
+  if (cfg.robust) {
+    if (const Code c = apply_gain_bound(cc.schedule, bound_.beta_max, cfg.iterations,
+                                        GainBoundPolicy::kCap, capped_);
+        !ok(c)) {
+      return std::string("gain bound: ") + to_string(c);
+    }
+    cap_ = cc.schedule.cap;
+    cc.learn_from_tick = cfg.actuation_delay_ticks > 0 ? cfg.actuation_delay_ticks + 1 : 0;
+  }
   const auto ticks = static_cast<std::size_t>(std::llround(reference_.duration_s() * cfg.rate_hz));
   constexpr int kBanks = 2;
   store_storage_.assign(FeedforwardStore::required_doubles(ticks, 2, kBanks), 0.0);
-  if (const Code c = controller_.configure(paper_serial_controller(period_s, cfg.feedforward),
-                                           store_storage_, ticks, kBanks);
+  if (const Code c = controller_.configure(cc, store_storage_, ticks, kBanks);
       !ok(c)) {
     return std::string("controller: ") + to_string(c);
   }
@@ -51,6 +78,18 @@ std::string SerialStudy::configure(const SerialStudyConfig& cfg) {
     return std::string("executive: ") + to_string(c);
   }
   if (const Code c = hal_->activate(); !ok(c)) return std::string("hal: ") + to_string(c);
+  executive_.set_supervisor(nullptr);
+  if (cfg.robust) {
+    LearningConfig lc = cfg.learning;
+    lc.q_filter_enabled = cfg.q_filter;
+    supervisor_scratch_.assign(LearningSupervisor::required_scratch(lc, ticks, 2, cfg.rate_hz), 0.0);
+    if (const Code c = supervisor_.configure(lc, 2, cfg.rate_hz, ticks, supervisor_scratch_);
+        !ok(c)) {
+      return std::string("learning: ") + to_string(c);
+    }
+    supervisor_.apply_freeze(controller_);
+    executive_.set_supervisor(&supervisor_);
+  }
 
   traces_.clear();
   for (int it : cfg.trace_iterations) {

@@ -9,7 +9,10 @@
 #include <vector>
 
 #include "aslpd/executive.hpp"
+#include "aslpd/gain_bound.hpp"
 #include "aslpd/hal/inprocess_hal.hpp"
+#include "aslpd/learning_supervisor.hpp"
+#include "aslpd/sim/measured_plant.hpp"
 #include "aslpd/sim/serial_arm.hpp"
 
 namespace aslpd::tools {
@@ -22,6 +25,15 @@ struct SerialStudyConfig {
   int actuation_delay_ticks = 0;
   bool feedforward = true;     // false: plain PD with the same guards
   std::vector<int> trace_iterations{0, 6, 8};
+  // Encoder-like noise and quantisation in the simulated plant (off: ideal).
+  sim::SensorModel sensor{};
+  // The robust variant: beta capped at the computed gain bound and the stored
+  // profile Q-filtered between iterations. Off: exactly the paper's law.
+  bool robust = false;
+  bool q_filter = true;        // robust only: false leaves just the gain cap
+  double beta_cap = __builtin_huge_val();  // explicit cap on beta, either mode
+  double bound_safety = 0.5;   // fraction of the stability limit
+  LearningConfig learning{};   // used when robust (q_filter_enabled set by robust)
 };
 
 // One per-tick row of a trace, for Figs. 2 and 3.
@@ -50,6 +62,10 @@ class SerialStudy final : private TickObserver {
   const std::vector<Trace>& traces() const { return traces_; }
   const SerialStudyConfig& config() const { return cfg_; }
   hal::InProcessHal& hal() { return *hal_; }
+  // The gain bound computed at configure (whether or not it was applied).
+  const GainBound& gain_bound() const { return bound_; }
+  bool beta_capped() const { return capped_; }
+  double beta_cap() const { return cap_; }
   AslPdController& controller() { return controller_; }
 
  private:
@@ -58,7 +74,13 @@ class SerialStudy final : private TickObserver {
   SerialStudyConfig cfg_{};
   SinusoidReference reference_{};
   std::unique_ptr<sim::SerialArmPlant> plant_;
+  std::unique_ptr<sim::MeasuredPlant> measured_;
   std::unique_ptr<hal::InProcessHal> hal_;
+  std::vector<double> supervisor_scratch_;
+  LearningSupervisor supervisor_{};
+  GainBound bound_{};
+  bool capped_ = false;
+  double cap_ = 0.0;
   std::vector<double> store_storage_;
   AslPdController controller_{};
   TickExecutive executive_{};
@@ -69,5 +91,16 @@ class SerialStudy final : private TickObserver {
 // Default controller configuration for the paper's arm: Kp0 = Kd0 = diag(20, 10),
 // beta(j) = 2j, guards wide enough never to bind on the paper's run.
 ControllerConfig paper_serial_controller(double period_s, bool feedforward);
+
+// The loop's nominal inertia model of the serial arm (for the gain bound).
+class SerialArmInertia final : public InertiaModel {
+ public:
+  explicit SerialArmInertia(const sim::SerialArmParams& p) : model_(p) {}
+  int joints() const override { return 2; }
+  void inertia(const JointVector& q_rad, JointMatrix& d_kgm2) const override;
+
+ private:
+  sim::SerialArmModel model_;
+};
 
 }  // namespace aslpd::tools

@@ -27,6 +27,12 @@ struct ControllerConfig {
   JointLimits limits[kMaxJoints]{};
   double period_s = 0.0;
   bool feedforward_enabled = true;
+  // Ticks k < learn_from_tick carry the previous profile unchanged into the
+  // store (their feedback still acts). Why: with d ticks of actuation delay
+  // the errors at ticks 0..d cannot respond to any command of the iteration;
+  // learning from them integrates the same error every iteration and the
+  // profile drifts near t = 0. d + 1 for a delayed backend; 0 is the paper.
+  Tick learn_from_tick = 0;
 };
 
 // What one tick produced, for metrics and traces.
@@ -61,6 +67,12 @@ class AslPdController {
   // t = 0). Applies to one iteration; 0 turns it off.
   void ramp_in_feedforward(std::size_t ramp_ticks) { ramp_ticks_next_ = ramp_ticks; }
 
+  // Per-joint learning freeze: a frozen joint's profile is carried over
+  // unchanged (the store receives its feedforward, not its command), so its
+  // learned torque stops changing while its feedback still acts.
+  void set_learning_frozen(int joint, bool frozen);
+  bool learning_frozen(int joint) const { return joint >= 0 && joint < n_ && frozen_[joint]; }
+
   // Iteration completed: commit (the written profile becomes T^{j}).
   Code end_iteration();
   // Iteration aborted: the store keeps the last complete profile.
@@ -87,6 +99,9 @@ class AslPdController {
   JointVector max_step_Nm_;  // slew limit per tick
   JointVector prev_cmd_Nm_;
   bool have_prev_cmd_ = false;
+  bool any_frozen_ = false;
+  bool frozen_[kMaxJoints]{};
+  JointVector store_row_;
   std::size_t ramp_ticks_next_ = 0;
   std::size_t ramp_ticks_ = 0;
   bool in_iteration_ = false;

@@ -13,6 +13,7 @@
 
 #include "aslpd/controller.hpp"
 #include "aslpd/hal/clock.hpp"
+#include "aslpd/learning_supervisor.hpp"
 #include "aslpd/metrics.hpp"
 
 namespace aslpd {
@@ -33,6 +34,7 @@ struct IterationReport {
   IterationMetrics metrics{};
   std::int64_t overruns = 0;     // paced only
   std::int64_t max_wake_late_ns = 0;  // paced only
+  LearningEvent learning{};           // what the supervisor did after commit
 };
 
 // Everything the loop knew at one tick; the observer must not allocate or
@@ -64,6 +66,10 @@ class TickExecutive {
   Code configure(AslPdController& controller, const Reference& reference, hal::Hal& hal,
                  hal::Clock* clock, const ExecutiveConfig& cfg);
 
+  // Optional between-iteration supervisor (Q-filter, clamp, rollback, stop);
+  // called after every committed iteration. nullptr: the paper's plain law.
+  void set_supervisor(LearningSupervisor* supervisor) { supervisor_ = supervisor; }
+
   // Runs iteration j from prepare_iteration() to commit (or abort).
   IterationReport run_iteration(int iteration, TickObserver* observer = nullptr);
 
@@ -77,6 +83,7 @@ class TickExecutive {
   const Reference* reference_ = nullptr;
   hal::Hal* hal_ = nullptr;
   hal::Clock* clock_ = nullptr;
+  LearningSupervisor* supervisor_ = nullptr;
   ExecutiveConfig cfg_{};
   double period_s_ = 0.0;
   std::int64_t period_ns_ = 0;

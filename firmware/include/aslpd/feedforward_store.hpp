@@ -53,6 +53,9 @@ class FeedforwardStore {
   // [k * joints + i]; previous_length() ticks. Empty before the first commit.
   // For persistence (a non-real-time thread copies it between iterations).
   std::span<const double> previous_profile() const;
+  // The same, writable: for between-iteration shaping (Q-filter, clamp).
+  std::span<double> previous_profile_mutable();
+  int joints() const { return joints_; }
   // Installs a profile (e.g. loaded from disk) as the last committed one:
   // copied into the write bank and committed. length_ticks * joints samples,
   // tick-major. Errors: kConfigState while an iteration is being written,
