@@ -1,7 +1,14 @@
 find_package(CLI11 REQUIRED)
 
+# Developer aid while a command is half-written: a regex of sources to leave
+# out (e.g. "cmd_validate|cmd_run"). Empty for every normal build.
+set(ASLPD_SKIP_SOURCES "" CACHE STRING "Regex of tools/aslpd sources to leave out")
+
 # The paper's studies (aslpd/*_study.cpp), shared by the CLI, tests and benchmarks.
 file(GLOB aslpd_study_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/aslpd/*_study.cpp)
+if(ASLPD_SKIP_SOURCES)
+  list(FILTER aslpd_study_sources EXCLUDE REGEX "${ASLPD_SKIP_SOURCES}")
+endif()
 add_library(aslpd_studies STATIC ${aslpd_study_sources})
 target_include_directories(aslpd_studies PUBLIC aslpd)
 target_link_libraries(aslpd_studies PUBLIC aslpd_firmware aslpd_hal_inprocess aslpd_sim
@@ -19,6 +26,9 @@ endforeach()
 
 # One program; every subcommand lives in its own aslpd/cmd_*.cpp.
 file(GLOB aslpd_cmd_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/aslpd/cmd_*.cpp)
+if(ASLPD_SKIP_SOURCES)
+  list(FILTER aslpd_cmd_sources EXCLUDE REGEX "${ASLPD_SKIP_SOURCES}")
+endif()
 add_executable(aslpd aslpd/main.cpp ${aslpd_cmd_sources})
 target_link_libraries(aslpd PRIVATE aslpd_studies CLI11::CLI11 aslpd_warnings)
 # Libraries of the optional rooms, when present.

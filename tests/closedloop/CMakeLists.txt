@@ -7,3 +7,7 @@ target_link_libraries(test_cli PRIVATE aslpd_studies GTest::gtest_main aslpd_war
 target_compile_definitions(test_cli PRIVATE ASLPD_CLI="$<TARGET_FILE:aslpd>")
 add_dependencies(test_cli aslpd)
 gtest_discover_tests(test_cli PROPERTIES LABELS closedloop)
+
+add_executable(test_robust_learning test_robust_learning.cpp)
+target_link_libraries(test_robust_learning PRIVATE aslpd_studies GTest::gtest_main aslpd_warnings)
+gtest_discover_tests(test_robust_learning PROPERTIES LABELS closedloop)

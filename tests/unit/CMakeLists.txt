@@ -6,7 +6,11 @@ set(unit_tests
   test_executive
   test_inprocess_hal
   test_serial_arm
-  test_posix_clock)
+  test_posix_clock
+  test_q_filter
+  test_gain_bound
+  test_learning_supervisor
+  test_measured_plant)
 foreach(t ${unit_tests})
   add_executable(${t} ${t}.cpp)
   target_link_libraries(${t} PRIVATE aslpd_firmware aslpd_hal_inprocess aslpd_hal_posix aslpd_sim

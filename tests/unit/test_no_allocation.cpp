@@ -93,3 +93,33 @@ TEST(NoAllocation, WholeIterationsAfterConfigureAllocateNothing) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(NoAllocation, RobustVariantWithNoiseAndDelayAllocatesNothing) {
+  // Gain cap, Q-filter between iterations, sensor noise and a one-tick delay:
+  // the supervisor's work between iterations must not allocate either.
+  aslpd::tools::SerialStudy study;
+  aslpd::tools::SerialStudyConfig cfg{};
+  cfg.rate_hz = 1000.0;
+  cfg.iterations = 25;  // 125 000 ticks, 24 filter passes
+  cfg.actuation_delay_ticks = 1;
+  cfg.robust = true;
+  cfg.sensor.sigma_q_rad = 1e-4;
+  cfg.sensor.sigma_qdot_rad_s = 0.01;
+  cfg.learning.rollback_factor = 3.0;
+  ASSERT_EQ(study.configure(cfg), "");
+  long ticks = 0;
+  g_allocations = 0;
+  g_counting = true;
+  for (int j = 0; j < cfg.iterations; ++j) {
+    const aslpd::IterationReport r = study.run_iteration(j);
+    if (!aslpd::ok(r.result)) break;
+    ticks += r.ticks_run;
+  }
+  g_counting = false;
+  EXPECT_EQ(ticks, 125000);
+  EXPECT_EQ(g_allocations.load(), 0);
+}
+
+}  // namespace

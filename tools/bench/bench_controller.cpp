@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "aslpd/controller.hpp"
+#include "aslpd/q_filter.hpp"
 #include "serial_study.hpp"
 
 namespace {
@@ -84,6 +85,24 @@ void BM_AslPdStep(benchmark::State& st) { run_steps(st, true); }
 void BM_PlainPdStep(benchmark::State& st) { run_steps(st, false); }
 BENCHMARK(BM_AslPdStep)->Arg(2)->Arg(6)->Arg(12);
 BENCHMARK(BM_PlainPdStep)->Arg(2)->Arg(6)->Arg(12);
+
+// The Q-filter pass that runs between iterations: 5 s at 1 kHz, every joint,
+// order 2 (one biquad) forward and backward.
+void BM_QFilterBetweenIterations(benchmark::State& st) {
+  const int n = static_cast<int>(st.range(0));
+  constexpr std::size_t kProfileTicks = 5000;
+  std::vector<double> profile(kProfileTicks * static_cast<std::size_t>(n));
+  for (std::size_t i = 0; i < profile.size(); ++i) profile[i] = std::sin(0.001 * static_cast<double>(i));
+  std::vector<double> scratch(QFilter::required_scratch(kProfileTicks));
+  QFilter f;
+  if (!ok(f.configure({20.0, 2}, 1000.0, scratch, kProfileTicks))) std::abort();
+  for (auto _ : st) {
+    for (int j = 0; j < n; ++j) f.apply(profile, kProfileTicks, n, j);
+    benchmark::DoNotOptimize(profile.data());
+  }
+  st.SetItemsProcessed(st.iterations() * static_cast<std::int64_t>(profile.size()));
+}
+BENCHMARK(BM_QFilterBetweenIterations)->Arg(2)->Arg(6)->Unit(benchmark::kMicrosecond);
 
 void BM_SerialReproduction9Iterations(benchmark::State& st) {
   for (auto _ : st) {
