@@ -68,10 +68,12 @@ IterationReport TickExecutive::run_iteration(int iteration, TickObserver* observ
 
   for (Tick k = 0; k < ticks_; ++k) {
     std::int64_t deadline_ns = 0;
+    std::int64_t wake_ns = 0;
     if (paced) {
       deadline_ns = t0_ns + k * period_ns_;
       clock_->sleep_until_ns(deadline_ns);
-      const std::int64_t late_ns = clock_->now_ns() - deadline_ns;
+      wake_ns = clock_->now_ns();
+      const std::int64_t late_ns = wake_ns - deadline_ns;
       if (late_ns > rep.max_wake_late_ns) rep.max_wake_late_ns = late_ns;
     }
     const double t_s = static_cast<double>(k) * period_s_;
@@ -86,9 +88,18 @@ IterationReport TickExecutive::run_iteration(int iteration, TickObserver* observ
     if (const Code c = hal_->write_torque(k, out_.torque_Nm); !ok(c)) {
       return fail(rep, FaultDetail{c, k, -1, 0.0});
     }
+    const std::int64_t written_ns = paced ? clock_->now_ns() : 0;
     rep.ticks_run = k + 1;
     if (observer != nullptr) observer->on_tick(TickRecord{iteration, k, t_s, &ref_, &state_, &out_});
-    if (paced && clock_->now_ns() > deadline_ns + period_ns_) ++rep.overruns;
+    if (paced) {
+      const std::int64_t end_ns = clock_->now_ns();
+      const bool overrun = end_ns > deadline_ns + period_ns_;
+      if (overrun) ++rep.overruns;
+      if (cycle_observer_ != nullptr) {
+        cycle_observer_->on_cycle(CycleTiming{k, deadline_ns, wake_ns - deadline_ns,
+                                              written_ns - wake_ns, end_ns - wake_ns, overrun});
+      }
+    }
   }
 
   if (const Code c = controller_->end_iteration(); !ok(c)) {

@@ -127,6 +127,31 @@ TEST(Executive, PacedDeadlinesStayOnTheGridAndOverrunsAreCounted) {
   EXPECT_EQ(rep.max_wake_late_ns, 1'500'000);  // tick 4 woke 1.5 ms late
 }
 
+class RecordingCycles final : public CycleObserver {
+ public:
+  void on_cycle(const CycleTiming& t) override { cycles.push_back(t); }
+  std::vector<CycleTiming> cycles;
+};
+
+TEST(Executive, CycleObserverGetsWakeComputeAndOverrunPerTick) {
+  Rig r(Pacing::kPaced);
+  r.hal.cost_ns = 200'000;
+  r.hal.slow_tick = 3;
+  r.hal.slow_cost_ns = 2'500'000;
+  RecordingCycles rec;
+  r.exec.set_cycle_observer(&rec);
+  ASSERT_EQ(r.exec.run_iteration(0).result, Code::kOk);
+  ASSERT_EQ(rec.cycles.size(), 10u);
+  EXPECT_EQ(rec.cycles[0].wake_late_ns, 0);
+  EXPECT_EQ(rec.cycles[0].compute_ns, 200'000);  // the HAL write charges the work
+  EXPECT_EQ(rec.cycles[3].compute_ns, 2'500'000);
+  EXPECT_TRUE(rec.cycles[3].overrun);
+  EXPECT_EQ(rec.cycles[4].wake_late_ns, 1'500'000);
+  EXPECT_TRUE(rec.cycles[4].overrun);
+  EXPECT_FALSE(rec.cycles[5].overrun);
+  EXPECT_EQ(rec.cycles[9].k, 9);
+}
+
 TEST(Executive, FreeRunningNeverSleeps) {
   Rig r(Pacing::kFreeRunning);
   const IterationReport rep = r.exec.run_iteration(0);

@@ -57,6 +57,29 @@ class TickObserver {
   virtual void on_tick(const TickRecord& record) = 0;
 };
 
+// Per-cycle timing of the paced loop (all from the executive's Clock):
+// wake latency = actual wake - deadline; compute = wake -> torque written;
+// cycle = wake -> end of the tick's work (observer included).
+struct CycleTiming {
+  Tick k;
+  std::int64_t deadline_ns;
+  std::int64_t wake_late_ns;
+  std::int64_t compute_ns;
+  std::int64_t cycle_ns;
+  bool overrun;
+};
+
+// Receives every paced cycle's timing; runs on the loop thread, so it must be
+// bounded and allocation-free (a histogram and a lock-free ring, say).
+class CycleObserver {
+ public:
+  CycleObserver() = default;
+  CycleObserver(const CycleObserver&) = delete;
+  CycleObserver& operator=(const CycleObserver&) = delete;
+  virtual ~CycleObserver() = default;
+  virtual void on_cycle(const CycleTiming& timing) = 0;
+};
+
 class TickExecutive {
  public:
   // Ticks per iteration = round(tf * rate). Errors: kConfigRate (rate not
@@ -69,6 +92,8 @@ class TickExecutive {
   // Optional between-iteration supervisor (Q-filter, clamp, rollback, stop);
   // called after every committed iteration. nullptr: the paper's plain law.
   void set_supervisor(LearningSupervisor* supervisor) { supervisor_ = supervisor; }
+  // Optional per-cycle timing sink (paced mode only).
+  void set_cycle_observer(CycleObserver* observer) { cycle_observer_ = observer; }
 
   // Runs iteration j from prepare_iteration() to commit (or abort).
   IterationReport run_iteration(int iteration, TickObserver* observer = nullptr);
@@ -84,6 +109,7 @@ class TickExecutive {
   hal::Hal* hal_ = nullptr;
   hal::Clock* clock_ = nullptr;
   LearningSupervisor* supervisor_ = nullptr;
+  CycleObserver* cycle_observer_ = nullptr;
   ExecutiveConfig cfg_{};
   double period_s_ = 0.0;
   std::int64_t period_ns_ = 0;
