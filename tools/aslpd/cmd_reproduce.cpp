@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <string>
 
@@ -140,11 +141,15 @@ int run_serial_variant(const SerialStudyConfig& cfg, const std::string& out_dir,
   SerialStudy study;
   if (const std::string err = study.configure(cfg); !err.empty()) {
     std::fprintf(stderr, "aslpd: error: %s\n", err.c_str());
-    return 2;
+    return study.bus_unavailable() ? 4 : 2;
   }
-  std::printf("\n== %s: serial arm, in-process plant: %.0f Hz, a = %g, delay %d tick(s), "
+  std::printf("\n== %s: serial arm, %s: %.0f Hz, a = %g, delay %d tick(s), "
               "%d iterations (0..%d)\n",
-              label, cfg.rate_hz, cfg.disturbance, cfg.actuation_delay_ticks, cfg.iterations,
+              label,
+              cfg.backend == aslpd::tools::Backend::kSimCan
+                  ? ("virtual plant over " + cfg.iface).c_str()
+                  : "in-process plant",
+              cfg.rate_hz, cfg.disturbance, cfg.actuation_delay_ticks, cfg.iterations,
               cfg.iterations - 1);
   const auto& b = study.gain_bound();
   std::printf("gain bound: beta < %.1f (stability limit %.1f x safety %.2f; max lambda(D^-1 Kd0) "
@@ -185,6 +190,24 @@ int run_serial_variant(const SerialStudyConfig& cfg, const std::string& out_dir,
                 m.rms_dtorque_Nm(1), event);
   }
   print_table1(reports);
+  if (aslpd::hal::SimCanHal* sim = study.sim_can_hal(); sim != nullptr) {
+    const auto& c = sim->counters();
+    std::printf("sim-can: %llu frames sent, %llu states received; ignored: %llu stale, %llu "
+                "malformed, %llu unexpected; %llu timeouts\n",
+                static_cast<unsigned long long>(c.frames_sent),
+                static_cast<unsigned long long>(c.states_received),
+                static_cast<unsigned long long>(c.rejected_stale),
+                static_cast<unsigned long long>(c.rejected_malformed),
+                static_cast<unsigned long long>(c.unexpected),
+                static_cast<unsigned long long>(c.timeouts));
+    aslpd::simproto::Ack a{};
+    if (aslpd::ok(sim->query_plant(a))) {
+      std::printf("virtual plant: %u ticks stepped; rejected %u length, %u unknown, %u stale, %u "
+                  "joint count, %u before select/reset\n",
+                  a.ticks_stepped, a.rejected_length, a.rejected_unknown, a.rejected_stale,
+                  a.rejected_joints, a.rejected_not_selected);
+    }
+  }
   const std::filesystem::path dir(out_dir);
   bool io_ok = write_iterations_csv(dir / "iterations.csv", reports);
   io_ok = write_torque_csv(dir / "torque.csv", reports) && io_ok;
@@ -232,6 +255,16 @@ void register_reproduce(CLI::App& app, Action& action) {
   serial->add_option("--substeps", cfg->substeps, "RK4 sub-steps per tick")
       ->check(CLI::Range(1, 64));
   serial->add_option("--out", *out_dir, "output directory");
+  serial->add_option("--backend", cfg->backend, "in-process or sim-can (virtual plant over CAN)")
+      ->transform(CLI::CheckedTransformer(
+          std::map<std::string, aslpd::tools::Backend>{
+              {"in-process", aslpd::tools::Backend::kInProcess},
+              {"sim-can", aslpd::tools::Backend::kSimCan}},
+          CLI::ignore_case));
+  serial->add_option("--iface", cfg->iface, "CAN interface of the virtual plant (sim-can)");
+  serial->add_option("--reply-timeout-s", cfg->reply_timeout_s,
+                     "sim-can: the plant must answer each tick within this")
+      ->check(CLI::Range(0.001, 60.0));
   serial->add_option("--delay-ticks", cfg->actuation_delay_ticks,
                      "actuation delay, ticks (1: synchronous CANopen)")
       ->check(CLI::Range(0, aslpd::hal::InProcessHal::kMaxDelayTicks));
@@ -267,6 +300,7 @@ void register_reproduce(CLI::App& app, Action& action) {
     cfg->q_filter = !*no_filter;
     action = [cfg, out_dir, compare] { return run_serial(*cfg, *out_dir, *compare); };
   });
+  register_reproduce_parallel(*reproduce, action);
 }
 
 }  // namespace aslpd::cli

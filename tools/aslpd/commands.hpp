@@ -12,5 +12,13 @@ namespace aslpd::cli {
 using Action = std::function<int()>;
 
 void register_reproduce(CLI::App& app, Action& action);
+// `plant`: the virtual plant process (sim protocol on a CAN interface).
+void register_plant(CLI::App& app, Action& action);
+void register_validate(CLI::App& app, Action& action);
+void register_run(CLI::App& app, Action& action);
+// `reproduce parallel` (five-bar, Section 4.2); called from register_reproduce.
+void register_reproduce_parallel(CLI::App& reproduce, Action& action);
+// `report`: runs both studies and writes the paper's figures and tables.
+void register_report(CLI::App& app, Action& action);
 
 }  // namespace aslpd::cli

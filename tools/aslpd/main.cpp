@@ -1,5 +1,7 @@
 // aslpd: the command-line front end. One program, subcommands (see commands.hpp):
 //   reproduce serial   the paper's Table 1 (Section 4.1) over the in-process plant
+//   reproduce parallel the five-bar study (Section 4.2, Figs. 6-8)
+//   report             both studies as figures (gnuplot) and tables in one folder
 // Exit codes (commands.hpp): 0 ok, 1 I/O, 2 usage/config, 3 fault in a run, 4 no hardware.
 #include <CLI/CLI.hpp>
 #include <cstdio>
@@ -11,6 +13,10 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   aslpd::cli::Action action;
   aslpd::cli::register_reproduce(app, action);
+  aslpd::cli::register_plant(app, action);
+  aslpd::cli::register_report(app, action);
+  aslpd::cli::register_validate(app, action);
+  aslpd::cli::register_run(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

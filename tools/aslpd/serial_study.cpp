@@ -31,6 +31,7 @@ void SerialArmInertia::inertia(const JointVector& q_rad, JointMatrix& d_kgm2) co
 }
 
 std::string SerialStudy::configure(const SerialStudyConfig& cfg) {
+  bus_unavailable_ = false;
   if (cfg.iterations < 1) return "iterations must be >= 1";
   if (!(cfg.rate_hz > 0.0) || !std::isfinite(cfg.rate_hz)) return "rate must be > 0";
   if (!std::isfinite(cfg.disturbance)) return "disturbance must be finite";
@@ -38,9 +39,38 @@ std::string SerialStudy::configure(const SerialStudyConfig& cfg) {
   SinusoidReference::make_paper_serial(reference_);
   sim::SerialArmParams p{};
   p.disturbance_scale = cfg.disturbance;
-  plant_ = std::make_unique<sim::SerialArmPlant>(p, cfg.substeps);
-  measured_ = std::make_unique<sim::MeasuredPlant>(*plant_, cfg.sensor);
-  hal_ = std::make_unique<hal::InProcessHal>(*measured_, cfg.actuation_delay_ticks);
+  hal_.reset();
+  sim_hal_.reset();
+  io_.reset();
+  if (cfg.backend == Backend::kInProcess) {
+    plant_ = std::make_unique<sim::SerialArmPlant>(p, cfg.substeps);
+    measured_ = std::make_unique<sim::MeasuredPlant>(*plant_, cfg.sensor);
+    hal_ = std::make_unique<hal::InProcessHal>(*measured_, cfg.actuation_delay_ticks);
+    active_hal_ = hal_.get();
+  } else {
+    // The sim protocol is zero-order hold with the plant's own ideal sensors.
+    const auto& n = cfg.sensor;
+    if (cfg.actuation_delay_ticks != 0 || n.sigma_q_rad != 0.0 || n.sigma_qdot_rad_s != 0.0 ||
+        n.encoder_counts_per_rev != 0.0 || n.torque_lsb_Nm != 0.0) {
+      return "the sim-can backend has no actuation delay or sensor noise (use the in-process "
+             "backend for those)";
+    }
+    io_ = std::make_unique<hal::SocketFrameIo>();
+    socketcan::OpenText text{};
+    if (io_->open(cfg.iface.c_str(), hal::SocketFrameIo::Side::kController, &text) !=
+        socketcan::Status::kOk) {
+      bus_unavailable_ = true;
+      return std::string("CAN: ") + text.c_str();
+    }
+    hal::SimCanConfig sc{};
+    sc.joints = 2;
+    sc.robot = simproto::Robot::kSerialArm;
+    sc.disturbance = cfg.disturbance;
+    sc.substeps = cfg.substeps;
+    sc.reply_timeout_s = cfg.reply_timeout_s;
+    sim_hal_ = std::make_unique<hal::SimCanHal>(*io_, sc);
+    active_hal_ = sim_hal_.get();
+  }
 
   const double period_s = 1.0 / cfg.rate_hz;
   ControllerConfig cc = paper_serial_controller(period_s, cfg.feedforward);
@@ -74,10 +104,18 @@ std::string SerialStudy::configure(const SerialStudyConfig& cfg) {
   }
   ExecutiveConfig ec{};
   ec.rate_hz = cfg.rate_hz;
-  if (const Code c = executive_.configure(controller_, reference_, *hal_, nullptr, ec); !ok(c)) {
-    return std::string("executive: ") + to_string(c);
+  if (const Code c = executive_.configure(controller_, reference_, *active_hal_, nullptr, ec);
+      !ok(c)) {
+    bus_unavailable_ = cfg.backend == Backend::kSimCan &&
+                       (c == Code::kHalTimeout || c == Code::kHalReadFailed ||
+                        c == Code::kHalWriteFailed || c == Code::kHalDeviceFault);
+    return std::string(cfg.backend == Backend::kSimCan ? "virtual plant on " + cfg.iface + ": "
+                                                       : "executive: ") +
+           to_string(c) +
+           (c == Code::kHalTimeout ? " (is `aslpd plant --iface " + cfg.iface + "` running?)"
+                                   : "");
   }
-  if (const Code c = hal_->activate(); !ok(c)) return std::string("hal: ") + to_string(c);
+  if (const Code c = active_hal_->activate(); !ok(c)) return std::string("hal: ") + to_string(c);
   executive_.set_supervisor(nullptr);
   if (cfg.robust) {
     LearningConfig lc = cfg.learning;

@@ -11,13 +11,23 @@
 #include "aslpd/executive.hpp"
 #include "aslpd/gain_bound.hpp"
 #include "aslpd/hal/inprocess_hal.hpp"
+#include "aslpd/hal/sim_can_hal.hpp"
+#include "aslpd/hal/socket_frame_io.hpp"
 #include "aslpd/learning_supervisor.hpp"
 #include "aslpd/sim/measured_plant.hpp"
 #include "aslpd/sim/serial_arm.hpp"
 
 namespace aslpd::tools {
 
+enum class Backend : std::uint8_t {
+  kInProcess,  // plant in this process (hal/inprocess)
+  kSimCan,     // virtual plant process over CAN (hal/sim), e.g. on vcan0
+};
+
 struct SerialStudyConfig {
+  Backend backend = Backend::kInProcess;
+  std::string iface = "vcan0";   // sim-can only
+  double reply_timeout_s = 0.5;  // sim-can only: the plant must answer within this
   int iterations = 9;          // numbered 0 .. iterations-1
   double rate_hz = 4000.0;     // see README: 4 -> 8 kHz moves no cell > 2 %
   double disturbance = 1.0;    // a in d1 = a 0.3 sin t, d2 = a 0.1 (1 - e^-t)
@@ -59,9 +69,16 @@ class SerialStudy final : private TickObserver {
   // Returns a message on error (empty on success); allocation happens here.
   std::string configure(const SerialStudyConfig& cfg);
   IterationReport run_iteration(int iteration);
+  // After a failed configure(): the bus or the virtual plant was not there
+  // (exit code 4), as opposed to a bad configuration (exit code 2).
+  bool bus_unavailable() const { return bus_unavailable_; }
   const std::vector<Trace>& traces() const { return traces_; }
   const SerialStudyConfig& config() const { return cfg_; }
-  hal::InProcessHal& hal() { return *hal_; }
+  hal::Hal& hal() { return *active_hal_; }
+  // The in-process backend, or nullptr when running over CAN.
+  hal::InProcessHal* inprocess_hal() { return hal_.get(); }
+  // The sim-can backend, or nullptr when running in-process.
+  hal::SimCanHal* sim_can_hal() { return sim_hal_.get(); }
   // The gain bound computed at configure (whether or not it was applied).
   const GainBound& gain_bound() const { return bound_; }
   bool beta_capped() const { return capped_; }
@@ -76,6 +93,10 @@ class SerialStudy final : private TickObserver {
   std::unique_ptr<sim::SerialArmPlant> plant_;
   std::unique_ptr<sim::MeasuredPlant> measured_;
   std::unique_ptr<hal::InProcessHal> hal_;
+  std::unique_ptr<hal::SocketFrameIo> io_;
+  std::unique_ptr<hal::SimCanHal> sim_hal_;
+  hal::Hal* active_hal_ = nullptr;
+  bool bus_unavailable_ = false;
   std::vector<double> supervisor_scratch_;
   LearningSupervisor supervisor_{};
   GainBound bound_{};

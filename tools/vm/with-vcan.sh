@@ -238,6 +238,19 @@ for d in "${rw_raw[@]}"; do
   [ -d "$d" ] || die "ASLPD_VM_RW: $d is not a directory"
   rw_dirs+=("$(cd "$d" && pwd -P)")
 done
+# The VM gets a fresh tmpfs on /tmp. A job that lives under the host's /tmp
+# (a clone there, a build dir there) would not find itself: share the host's
+# /tmp read-write instead, so the VM sees exactly what a native run would.
+cmd_path=$(command -v "$1" 2>/dev/null || true)
+case "$cwd/ $cmd_path" in
+  /tmp/*|*" /tmp/"*)
+    tmp_shared=0
+    for d in "${rw_dirs[@]}"; do [ "$d" = /tmp ] && tmp_shared=1; done
+    if [ "$tmp_shared" = 0 ]; then
+      rw_dirs+=("/tmp")
+      say "the job lives under /tmp: sharing the host's /tmp read-write"
+    fi ;;
+esac
 {
   echo "JOB_CWD=$(q "$cwd")"
   n=0
