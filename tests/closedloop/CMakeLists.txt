@@ -8,6 +8,20 @@ target_compile_definitions(test_cli PRIVATE ASLPD_CLI="$<TARGET_FILE:aslpd>")
 add_dependencies(test_cli aslpd)
 gtest_discover_tests(test_cli PROPERTIES LABELS closedloop)
 
+add_executable(test_fivebar_study test_fivebar_study.cpp)
+target_link_libraries(test_fivebar_study PRIVATE aslpd_studies GTest::gtest_main aslpd_warnings)
+# The allocation count interposes malloc: not in sanitizer builds (they own the allocator).
+if(NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
+  target_compile_definitions(test_fivebar_study PRIVATE ASLPD_COUNT_ALLOCATIONS=1)
+endif()
+gtest_discover_tests(test_fivebar_study PROPERTIES LABELS closedloop DISCOVERY_TIMEOUT 60)
+
+add_executable(test_report test_report.cpp)
+target_link_libraries(test_report PRIVATE aslpd_studies GTest::gtest_main aslpd_warnings)
+target_compile_definitions(test_report PRIVATE ASLPD_CLI="$<TARGET_FILE:aslpd>")
+add_dependencies(test_report aslpd)
+gtest_discover_tests(test_report PROPERTIES LABELS closedloop DISCOVERY_TIMEOUT 60)
+
 add_executable(test_robust_learning test_robust_learning.cpp)
 target_link_libraries(test_robust_learning PRIVATE aslpd_studies GTest::gtest_main aslpd_warnings)
 gtest_discover_tests(test_robust_learning PROPERTIES LABELS closedloop)

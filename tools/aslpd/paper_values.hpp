@@ -17,3 +17,24 @@ inline constexpr const char* kTable1Rows[4] = {"max|e1| rad", "max|e2| rad", "ma
                                                "max|e2'| rad/s"};
 
 }  // namespace aslpd::paper
+
+// Section 4.2 (five-bar parallel robot), stated in the text for Figs. 6 and 7:
+// "at the initial iteration", "after four iterations", "after eight iterations".
+// We read those as iterations 0, 4 and 8 (the iteration numbered 4 is the
+// fifth run, but "after four iterations" of learning has beta(4) = 8 applied:
+// the same reading as Table 1, whose columns are iterations 0, 2, .., 8).
+namespace aslpd::paper {
+
+inline constexpr int kFiveBarIterations[3] = {0, 4, 8};
+// [row][column]: rows max|e1|, max|e2| (rad), max|e1'|, max|e2'| (rad/s) of the
+// two actuators (phi1 at O1, phi4 at O2 in docs/fivebar.md).
+inline constexpr double kFiveBar[4][3] = {
+    {0.11, 0.08, 0.0003},
+    {0.38, 0.05, 0.0008},
+    {1.17, 0.15, 0.0046},
+    {2.68, 0.14, 0.0102},
+};
+inline constexpr const char* kFiveBarRows[4] = {"max|e1| rad", "max|e2| rad", "max|e1'| rad/s",
+                                                "max|e2'| rad/s"};
+
+}  // namespace aslpd::paper
