@@ -1,0 +1,20 @@
+# Configuration loading and validation (unit), and the example configuration
+# against `aslpd reproduce serial` (closedloop: runs the CLI).
+foreach(t test_config_validation test_trajectory)
+  add_executable(${t} ${t}.cpp)
+  target_link_libraries(${t} PRIVATE aslpd_config GTest::gtest_main aslpd_warnings)
+  gtest_discover_tests(${t} PROPERTIES LABELS unit)
+endforeach()
+
+add_executable(test_example_config test_example_config.cpp)
+target_link_libraries(test_example_config PRIVATE aslpd_profile GTest::gtest_main aslpd_warnings)
+target_compile_definitions(test_example_config PRIVATE ASLPD_CLI="$<TARGET_FILE:aslpd>"
+  ASLPD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(test_example_config aslpd)
+gtest_discover_tests(test_example_config PROPERTIES LABELS unit)
+# GCC 12 false -Wrestrict inside std::string (PR 105651), as in tools/config.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  foreach(t test_config_validation test_trajectory test_example_config)
+    target_compile_options(${t} PRIVATE -Wno-restrict)
+  endforeach()
+endif()

@@ -1,0 +1,282 @@
+// Table-driven validation: each malformed configuration is a valid base file
+// with a few lines replaced, and must be refused with a diagnostic naming the
+// exact key path and line. The bases themselves must load cleanly (else every
+// case would pass for the wrong reason).
+#include <gtest/gtest.h>
+
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "aslpd/config/config.hpp"
+
+namespace {
+
+using aslpd::config::Diagnostic;
+using aslpd::config::LoadResult;
+
+// Line numbers matter: the table below refers to them.
+const char* const kSerial[] = {
+    "format_version: 1",                                               // 1
+    "backend:",                                                        // 2
+    "  kind: in-process",                                              // 3
+    "  plant: serial-arm",                                             // 4
+    "  disturbance_scale: 1.0",                                        // 5
+    "  substeps: 1",                                                   // 6
+    "  actuation_delay_ticks: 0",                                      // 7
+    "joints:",                                                         // 8
+    "  - name: shoulder",                                              // 9
+    "    max_torque_Nm: 2000",                                         // 10
+    "  - name: elbow",                                                 // 11
+    "    max_torque_Nm: 2000",                                         // 12
+    "controller:",                                                     // 13
+    "  kp0_Nm_per_rad: [20, 10]",                                      // 14
+    "  kd0_Nm_s_per_rad: [20, 10]",                                    // 15
+    "  schedule:",                                                     // 16
+    "    kind: paper",                                                 // 17
+    "  feedforward: true",                                             // 18
+    "  limits:",                                                       // 19
+    "    - { max_abs_error_rad: 3.0, max_abs_velocity_rad_s: 50.0 }",  // 20
+    "    - { max_abs_error_rad: 3.0, max_abs_velocity_rad_s: 50.0 }",  // 21
+    "task:",                                                           // 22
+    "  reference:",                                                    // 23
+    "    kind: paper-serial",                                          // 24
+    "  rate_hz: 4000",                                                 // 25
+    "  iterations: 9",                                                 // 26
+    "logging:",                                                        // 27
+    "  out_dir: out/x",                                                // 28
+    "  trace_iterations: [0, 6, 8]",                                   // 29
+};
+
+// Two CiA 402 drives at 500 Hz: 665 bits per cycle, 33 % of 1 Mbit/s.
+const char* const kCan[] = {
+    "format_version: 1",  // 1
+    "backend:",           // 2
+    "  kind: cia402",     // 3
+    "  bus:",             // 4
+    "    interface: can0",  // 5
+    "    bitrate_bit_s: 1000000",  // 6
+    "    max_load: 0.6",           // 7
+    "joints:",                     // 8
+    "  - { name: j1, node_id: 1, encoder_counts_per_rev: 524288, gear_ratio: 100, "
+    "motor_rated_torque_Nm: 1.0, max_torque_Nm: 150 }",  // 9
+    "  - { name: j2, node_id: 2, encoder_counts_per_rev: 524288, gear_ratio: 100, "
+    "motor_rated_torque_Nm: 0.5, max_torque_Nm: 40 }",  // 10
+    "controller:",                                      // 11
+    "  kp0_Nm_per_rad: [20, 10]",                       // 12
+    "  kd0_Nm_s_per_rad: [20, 10]",                     // 13
+    "  schedule: { kind: paper }",                      // 14
+    "task:",                                            // 15
+    "  reference: { kind: paper-serial }",              // 16
+    "  rate_hz: 500",                                   // 17
+    "  iterations: 9",                                  // 18
+};
+
+struct Edit {
+  int line;          // 1-based line of the base to replace
+  const char* text;  // its replacement (may hold several lines, or be empty)
+};
+
+struct Case {
+  const char* name;
+  bool can;  // base: kCan instead of kSerial
+  std::vector<Edit> edits;
+  const char* key;
+  int line;
+};
+
+// gtest prints the case by name, not as bytes.
+void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
+
+template <std::size_t N>
+std::string build(const char* const (&base)[N], const std::vector<Edit>& edits) {
+  std::ostringstream out;
+  for (std::size_t i = 0; i < N; ++i) {
+    const char* line = base[i];
+    for (const Edit& e : edits) {
+      if (e.line == static_cast<int>(i + 1)) line = e.text;
+    }
+    out << line << "\n";
+  }
+  return out.str();
+}
+
+std::string dump(const LoadResult& r) {
+  std::string s;
+  for (const Diagnostic& d : r.diagnostics) s += "  " + d.format() + "\n";
+  return s;
+}
+
+LoadResult load(const std::string& text) {
+  return aslpd::config::load_config_text(text, "cfg.yaml", ::testing::TempDir());
+}
+
+TEST(ConfigBase, BothBasesAreValid) {
+  const LoadResult a = load(build(kSerial, {}));
+  EXPECT_TRUE(a.ok()) << dump(a);
+  EXPECT_EQ(a.config.joint_count(), 2);
+  EXPECT_EQ(a.config.task.rate_hz, 4000.0);
+  const LoadResult b = load(build(kCan, {}));
+  EXPECT_TRUE(b.ok()) << dump(b);
+  EXPECT_DOUBLE_EQ(aslpd::config::bus_bits_per_cycle(b.config), 665.0);  // issue 5's figure
+}
+
+class Malformed : public ::testing::TestWithParam<Case> {};
+
+TEST_P(Malformed, RefusedNamingKeyAndLine) {
+  const Case& c = GetParam();
+  const LoadResult r = load(c.can ? build(kCan, c.edits) : build(kSerial, c.edits));
+  ASSERT_FALSE(r.ok()) << c.name << ": accepted";
+  bool found = false;
+  for (const Diagnostic& d : r.diagnostics) {
+    if (!d.warning && d.key == c.key && d.line == c.line) {
+      found = true;
+      // The printed form carries file:line:column and the key.
+      EXPECT_NE(d.format().find("cfg.yaml:" + std::to_string(c.line) + ":"), std::string::npos);
+      EXPECT_NE(d.format().find(c.key), std::string::npos);
+      EXPECT_FALSE(d.message.empty());
+    }
+  }
+  EXPECT_TRUE(found) << c.name << ": no error for key '" << c.key << "' at line " << c.line
+                     << "; got:\n" << dump(r);
+}
+
+const std::vector<Case> kCases = {
+    {"rate not a number", false, {{25, "  rate_hz: fast"}}, "task.rate_hz", 25},
+    {"rate quoted", false, {{25, "  rate_hz: \"4000\""}}, "task.rate_hz", 25},
+    {"rate zero", false, {{25, "  rate_hz: 0"}}, "task.rate_hz", 25},
+    {"rate negative", false, {{25, "  rate_hz: -5"}}, "task.rate_hz", 25},
+    {"rate NaN", false, {{25, "  rate_hz: .nan"}}, "task.rate_hz", 25},
+    {"rate above 100 kHz", false, {{25, "  rate_hz: 200000"}}, "task.rate_hz", 25},
+    {"iterations fractional", false, {{26, "  iterations: 2.5"}}, "task.iterations", 26},
+    {"iterations zero", false, {{26, "  iterations: 0"}}, "task.iterations", 26},
+    {"iterations a list", false, {{26, "  iterations: [9]"}}, "task.iterations", 26},
+    {"unknown top-level key", false, {{29, "  trace_iterations: [0, 6, 8]\nextra: 1"}}, "extra", 30},
+    {"typo in a key", false, {{25, "  rate_Hz: 4000"}}, "task.rate_Hz", 25},
+    {"typo leaves required key missing", false, {{25, "  rate_Hz: 4000"}}, "task.rate_hz", 23},
+    {"missing kp0", false, {{14, ""}}, "controller.kp0_Nm_per_rad", 15},
+    {"missing backend kind", false, {{3, ""}}, "backend.kind", 4},
+    {"duplicate key in task", false, {{26, "  iterations: 9\n  iterations: 12"}}, "task.iterations", 27},
+    {"duplicate top-level section", false, {{29, "  trace_iterations: [0]\nbackend: {kind: in-process}"}},
+     "backend", 30},
+    {"duplicate key in a joint", false, {{10, "    max_torque_Nm: 2000\n    max_torque_Nm: 10"}},
+     "joints[0].max_torque_Nm", 11},
+    {"duplicate key in a flow map", false,
+     {{20, "    - { max_abs_error_rad: 3.0, max_abs_error_rad: 1.0 }"}},
+     "controller.limits[0].max_abs_error_rad", 20},
+    {"negative gain", false, {{14, "  kp0_Nm_per_rad: [20, -1]"}}, "controller.kp0_Nm_per_rad[1]", 14},
+    {"gain count differs from joints", false, {{14, "  kp0_Nm_per_rad: [20]"}},
+     "controller.kp0_Nm_per_rad", 14},
+    {"gain list is a word", false, {{15, "  kd0_Nm_s_per_rad: twenty"}}, "controller.kd0_Nm_s_per_rad", 15},
+    {"unknown schedule kind", false, {{17, "    kind: exponential"}}, "controller.schedule.kind", 17},
+    {"schedule parameter of another kind", false, {{17, "    kind: paper\n    b: 2"}},
+     "controller.schedule.b", 18},
+    {"linear schedule without slope", false, {{17, "    kind: linear\n    a: 1"}},
+     "controller.schedule.b", 17},
+    {"geometric ratio below 1", false, {{17, "    kind: geometric\n    r: 0.5"}},
+     "controller.schedule.r", 18},
+    {"cap below beta(0)", false, {{17, "    kind: paper\n    cap: 0.5"}}, "controller.schedule.cap", 18},
+    {"yes is not a boolean", false, {{18, "  feedforward: yes"}}, "controller.feedforward", 18},
+    {"limits for one joint only", false, {{21, ""}}, "controller.limits", 19},
+    {"negative error bound", false, {{20, "    - { max_abs_error_rad: -3.0 }"}},
+     "controller.limits[0].max_abs_error_rad", 20},
+    {"position bounds crossed", false, {{20, "    - { min_position_rad: 1.0, max_position_rad: -1.0 }"}},
+     "controller.limits[0].max_position_rad", 20},
+    {"unknown backend", false, {{3, "  kind: ethercat"}}, "backend.kind", 3},
+    {"bus on the in-process backend", false, {{7, "  actuation_delay_ticks: 0\n  bus: {interface: can0}"}},
+     "backend.bus", 8},
+    {"delay beyond the delay line", false, {{7, "  actuation_delay_ticks: 9"}},
+     "backend.actuation_delay_ticks", 7},
+    {"zero substeps", false, {{6, "  substeps: 0"}}, "backend.substeps", 6},
+    {"three joints on a two-link arm", false, {{12, "    max_torque_Nm: 2000\n  - name: wrist"}}, "joints", 8},
+    {"node id out of range", false, {{9, "  - name: shoulder\n    node_id: 200"}}, "joints[0].node_id", 10},
+    {"duplicate node id (sim)", false,
+     {{9, "  - name: shoulder\n    node_id: 3"}, {11, "  - name: elbow\n    node_id: 3"}},
+     "joints[1].node_id", 13},
+    {"sign zero", false, {{10, "    max_torque_Nm: 2000\n    sign: 0"}}, "joints[0].sign", 11},
+    {"negative torque limit", false, {{10, "    max_torque_Nm: -5"}}, "joints[0].max_torque_Nm", 10},
+    {"unknown reference", false, {{24, "    kind: circle"}}, "task.reference.kind", 24},
+    {"file key on the sinusoid", false, {{24, "    kind: paper-serial\n    file: x.csv"}},
+     "task.reference.file", 25},
+    {"five-bar path on the serial arm", false, {{24, "    kind: fivebar-abc"}}, "task.reference.kind", 24},
+    {"trace of an iteration not run", false, {{29, "  trace_iterations: [0, 6, 9]"}},
+     "logging.trace_iterations[2]", 29},
+    {"format version from the future", false, {{1, "format_version: 2"}}, "format_version", 1},
+    {"ramp longer than the task", false,
+     {{29, "  trace_iterations: [0]\nprofile:\n  path: p.prof\n  ramp_in_s: 10"}}, "profile.ramp_in_s", 32},
+    {"typo in the profile section", false, {{29, "  trace_iterations: [0]\nprofile:\n  path: p\n  laod: false"}},
+     "profile.laod", 32},
+    {"iteration does not fit the feedforward capacity", false,
+     {{18, "  feedforward: true\n  feedforward_capacity_ticks: 1000"}}, "task.rate_hz", 26},
+    {"octal-looking integer is decimal, a float is refused", false, {{6, "  substeps: 1.0"}},
+     "backend.substeps", 6},
+    // CiA 402 drives on a bus.
+    {"rate too high for the bus", true, {{17, "  rate_hz: 4000"}}, "task.rate_hz", 17},
+    {"duplicate node id", true,
+     {{10, "  - { name: j2, node_id: 1, encoder_counts_per_rev: 524288, motor_rated_torque_Nm: 0.5, "
+           "max_torque_Nm: 40 }"}},
+     "joints[1].node_id", 10},
+    {"drive without node id", true,
+     {{9, "  - { name: j1, encoder_counts_per_rev: 524288, motor_rated_torque_Nm: 1.0, max_torque_Nm: 150 }"}},
+     "joints[0].node_id", 9},
+    {"drive without a torque limit", true,
+     {{9, "  - { name: j1, node_id: 1, encoder_counts_per_rev: 524288, motor_rated_torque_Nm: 1.0 }"}},
+     "joints[0].max_torque_Nm", 9},
+    {"plant key on drives", true, {{3, "  kind: cia402\n  plant: serial-arm"}}, "backend.plant", 4},
+    {"bus without interface", true, {{5, ""}}, "backend.bus.interface", 6},
+    {"bus load share above 1", true, {{7, "    max_load: 1.5"}}, "backend.bus.max_load", 7},
+    {"unknown PDO layout", true, {{7, "    max_load: 0.6\n    pdo_layout: fast"}}, "backend.bus.pdo_layout", 8},
+    {"drives without a bus", true, {{4, ""}, {5, ""}, {6, ""}, {7, ""}}, "backend.bus", 3},
+};
+
+INSTANTIATE_TEST_SUITE_P(Table, Malformed, ::testing::ValuesIn(kCases),
+                         [](const ::testing::TestParamInfo<Case>& p) {
+                           std::string s = p.param.name;
+                           for (char& ch : s) ch = std::isalnum(static_cast<unsigned char>(ch)) ? ch : '_';
+                           return s;
+                         });
+
+TEST(ConfigSyntax, YamlSyntaxErrorIsLocated) {
+  const LoadResult r = load(build(kSerial, {{25, "  rate_hz: [4000"}}));
+  ASSERT_FALSE(r.ok());
+  ASSERT_EQ(r.diagnostics.size(), 1u) << dump(r);
+  EXPECT_GE(r.diagnostics[0].line, 25) << dump(r);
+  EXPECT_NE(r.diagnostics[0].message.find("YAML syntax error"), std::string::npos);
+}
+
+TEST(ConfigAll, EveryProblemOfAFileIsReported) {
+  const LoadResult r = load(build(kSerial, {{25, "  rate_hz: 0"}, {6, "  substeps: 0"}, {3, "  kind: x"}}));
+  int errors = 0;
+  for (const Diagnostic& d : r.diagnostics) errors += d.warning ? 0 : 1;
+  EXPECT_EQ(errors, 3) << dump(r);
+}
+
+TEST(ConfigValues, ReadAsWritten) {
+  const LoadResult r = load(build(kSerial, {{17, "    kind: linear\n    a: 1.5\n    b: 0.5\n    cap: 8"},
+                                            {5, "  disturbance_scale: 100"}}));
+  ASSERT_TRUE(r.ok()) << dump(r);
+  EXPECT_EQ(r.config.controller.schedule.kind, aslpd::ScheduleKind::kLinear);
+  EXPECT_EQ(r.config.controller.schedule.a, 1.5);
+  EXPECT_EQ(r.config.controller.schedule.b, 0.5);
+  EXPECT_EQ(r.config.controller.schedule.cap, 8.0);
+  EXPECT_EQ(r.config.backend.disturbance_scale, 100.0);
+  EXPECT_EQ(r.config.joints[1].limits.max_abs_velocity_rad_s, 50.0);
+  const aslpd::ControllerConfig cc = aslpd::config::to_controller_config(r.config);
+  EXPECT_EQ(cc.kp0(1), 10.0);
+  EXPECT_EQ(cc.limits[0].max_torque_Nm, 2000.0);
+  EXPECT_EQ(cc.period_s, 1.0 / 4000.0);
+}
+
+TEST(ConfigValues, InfinityTurnsALimitOff) {
+  const LoadResult r = load(build(kSerial, {{20, "    - { max_abs_error_rad: .inf }"}}));
+  ASSERT_TRUE(r.ok()) << dump(r);
+  EXPECT_TRUE(std::isinf(r.config.joints[0].limits.max_abs_error_rad));
+}
+
+TEST(ConfigFile, MissingFileIsAnIoError) {
+  const LoadResult r = aslpd::config::load_config("/nonexistent/cfg.yaml");
+  EXPECT_TRUE(r.io_error);
+  EXPECT_FALSE(r.ok());
+}
+
+}  // namespace

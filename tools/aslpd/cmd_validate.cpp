@@ -1,0 +1,70 @@
+// `aslpd validate CONFIG`: every check `run` makes before anything moves,
+// without running. Exit 0 valid, 1 the file cannot be read, 2 invalid.
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "aslpd/config/config.hpp"
+#include "commands.hpp"
+
+namespace aslpd::cli {
+
+namespace {
+
+int validate(const std::string& path, bool quiet) {
+  const config::LoadResult res = config::load_config(path);
+  int errors = 0;
+  for (const config::Diagnostic& d : res.diagnostics) {
+    std::fprintf(stderr, "%s\n", d.format().c_str());
+    errors += d.warning ? 0 : 1;
+  }
+  if (res.io_error) return 1;
+  if (errors > 0) {
+    std::fprintf(stderr, "%s: %d error%s, nothing was run\n", path.c_str(), errors,
+                 errors == 1 ? "" : "s");
+    return 2;
+  }
+  if (quiet) return 0;
+  const config::Config& c = res.config;
+  const double ticks = std::round(config::task_duration_s(res) * c.task.rate_hz);
+  std::printf("%s: valid\n", path.c_str());
+  std::printf("  backend    %s%s%s\n", config::to_string(c.backend.kind),
+              c.backend.kind == config::BackendKind::kCia402 ? "" : ", plant ",
+              c.backend.kind == config::BackendKind::kCia402 ? ""
+                                                             : config::to_string(c.backend.plant));
+  std::printf("  joints     %d\n", c.joint_count());
+  std::printf("  reference  %s, %.0f ticks per iteration at %g Hz, %d iterations\n",
+              config::to_string(c.task.reference), ticks, c.task.rate_hz, c.task.iterations);
+  if (const double bits = config::bus_bits_per_cycle(c);
+      bits > 0.0 && c.backend.bus.bitrate_bit_s > 0.0) {
+    std::printf("  bus        %s: %.0f bits per cycle, %.0f %% of %.0f bit/s (max %.0f %%)\n",
+                c.backend.bus.interface.c_str(), bits,
+                100.0 * bits * c.task.rate_hz / c.backend.bus.bitrate_bit_s,
+                c.backend.bus.bitrate_bit_s, 100.0 * c.backend.bus.max_load);
+  }
+  std::printf("  profile    %s\n", c.profile.path.empty() ? "not persisted" : c.profile.path.c_str());
+  if (c.backend.kind != config::BackendKind::kInProcess) {
+    std::printf("  note       backend %s is not built in this binary yet: `run` exits 4\n",
+                config::to_string(c.backend.kind));
+  }
+  return 0;
+}
+
+}  // namespace
+
+void register_validate(CLI::App& app, Action& action) {
+  CLI::App* cmd = app.add_subcommand(
+      "validate", "check a configuration file without running it (exit 0 valid, 2 invalid)");
+  auto path = std::make_shared<std::string>();
+  auto quiet = std::make_shared<bool>(false);
+  cmd->add_option("CONFIG", *path, "YAML configuration file")->required();
+  cmd->add_flag("-q,--quiet", *quiet, "print errors only");
+  cmd->footer("Example:\n  aslpd validate examples/paper-serial.yaml");
+  cmd->callback([&action, path, quiet] {
+    action = [path, quiet] { return validate(*path, *quiet); };
+  });
+}
+
+}  // namespace aslpd::cli

@@ -1,0 +1,143 @@
+// The one configuration file of a run (docs/config.md has every key, its unit
+// and range). load_config() parses YAML, refuses unknown and duplicate keys,
+// checks type and range of every value and the cross-field rules, and returns
+// every problem it found, each located (file:line:column) and naming the key
+// path and what was expected. Nothing here is on the tick path.
+//
+// Extension points for the CAN backends (issues 4 and 5): `backend.bus` holds
+// the interface and bus timing, each joint carries its drive's node id and
+// scaling; a new drive key goes into the joint's allowed-key table in
+// config_load.cpp and into JointConfig, a new bus key into BusConfig.
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "aslpd/config/diagnostic.hpp"
+#include "aslpd/config/trajectory.hpp"
+#include "aslpd/executive.hpp"
+#include "aslpd/gain_schedule.hpp"
+#include "aslpd/limits.hpp"
+
+namespace aslpd::config {
+
+inline constexpr int kFormatVersion = 1;
+
+enum class BackendKind : std::uint8_t { kInProcess, kSimCan, kCia402 };
+enum class PlantModel : std::uint8_t { kSerialArm, kFiveBar };
+enum class ReferenceKind : std::uint8_t { kPaperSerial, kFiveBarAbc, kTrajectoryFile };
+// CiA 402 TPDO layout: statusword + position + velocity in two cyclic TPDOs,
+// or position + velocity in one TPDO with the statusword event-driven.
+enum class PdoLayout : std::uint8_t { kStatuswordCyclic, kStatuswordEvent };
+
+const char* to_string(BackendKind k);
+const char* to_string(PlantModel m);
+const char* to_string(ReferenceKind k);
+
+struct BusConfig {
+  std::string interface;             // e.g. "can0", "vcan0"
+  double bitrate_bit_s = 1'000'000.0;
+  double max_load = 0.6;             // share of the bus a cycle may use
+  PdoLayout pdo_layout = PdoLayout::kStatuswordCyclic;
+};
+
+struct BackendConfig {
+  BackendKind kind = BackendKind::kInProcess;
+  // In-process (and the virtual plant behind sim-can): which model and how.
+  PlantModel plant = PlantModel::kSerialArm;
+  double disturbance_scale = 1.0;
+  int substeps = 1;
+  int actuation_delay_ticks = 0;
+  BusConfig bus{};  // sim-can and cia402 only
+};
+
+// Per joint: identity, drive calibration and the hardware torque limit.
+struct JointConfig {
+  std::string name;
+  int node_id = 0;                        // CANopen node id 1..127; 0 = none (in-process)
+  std::int64_t encoder_counts_per_rev = 0;  // 0 = not given
+  double gear_ratio = 1.0;                // motor turns per joint turn
+  int sign = 1;                           // +1 or -1: joint direction vs motor
+  double offset_rad = 0.0;                // joint angle at encoder zero
+  double motor_rated_torque_Nm = 0.0;     // 0x6076; 0 = not given
+  double max_torque_Nm = std::numeric_limits<double>::infinity();  // joint side saturation
+  JointLimits limits{};                   // max_torque_Nm is copied in here
+};
+
+struct TaskConfig {
+  ReferenceKind reference = ReferenceKind::kPaperSerial;
+  TrajectoryFileConfig trajectory{};
+  double rate_hz = 4000.0;
+  int iterations = 9;
+  Pacing pacing = Pacing::kFreeRunning;
+};
+
+struct ControllerSection {
+  std::vector<double> kp0_Nm_per_rad;
+  std::vector<double> kd0_Nm_s_per_rad;
+  ScheduleConfig schedule{};
+  bool feedforward = true;
+  std::int64_t feedforward_capacity_ticks = 1'000'000;  // budget per bank
+};
+
+struct LoggingConfig {
+  std::string out_dir = "out/run";  // resolved relative to the working directory
+  std::vector<int> trace_iterations{};
+};
+
+struct ProfileConfig {
+  std::string path;              // empty: persistence off
+  bool load = true;              // load at start when the file exists
+  double ramp_in_s = 0.5;        // a loaded profile is ramped in over this
+  bool allow_other_backend = false;  // accept a profile learned on another backend
+};
+
+struct Config {
+  std::string source;  // the file it came from
+  int format_version = kFormatVersion;
+  BackendConfig backend{};
+  std::vector<JointConfig> joints;
+  ControllerSection controller{};
+  TaskConfig task{};
+  LoggingConfig logging{};
+  ProfileConfig profile{};
+
+  int joint_count() const { return static_cast<int>(joints.size()); }
+};
+
+struct LoadResult {
+  Config config{};
+  std::vector<Diagnostic> diagnostics;  // errors and warnings, in file order
+  TrajectoryData trajectory{};          // filled for a trajectory-file reference
+  bool io_error = false;                // the file could not be read at all
+  bool ok() const;                      // no errors (warnings allowed)
+};
+
+// Reads and validates `path`; the trajectory file of the task is loaded and
+// validated too (its problems are diagnostics of the trajectory file).
+LoadResult load_config(const std::string& path);
+// Same, from text (tests); `name` stands in for the file name in messages and
+// `base_dir` for the directory relative paths are resolved against.
+LoadResult load_config_text(const std::string& text, const std::string& name,
+                            const std::string& base_dir = ".");
+
+// Bits on the bus per control cycle for the configured backend (worst-case
+// bit stuffing, 11-bit identifiers); 0 for in-process. Used by the rate check.
+double bus_bits_per_cycle(const Config& cfg);
+
+// Task duration tf, seconds: 5 s for paper-serial, 0.5 s for fivebar-abc,
+// the file's for a trajectory.
+double task_duration_s(const LoadResult& res);
+
+// The controller configuration the file describes (gains, schedule, limits).
+ControllerConfig to_controller_config(const Config& cfg);
+
+// FNV-1a 64 hashes for the learned-profile header: of the reference the task
+// describes (kind, and the trajectory samples if any) and of the plant or
+// drive calibration (backend, model, disturbance, per-joint scaling).
+std::uint64_t reference_hash(const Config& cfg, const TrajectoryData& trajectory);
+std::uint64_t calibration_hash(const Config& cfg);
+
+}  // namespace aslpd::config

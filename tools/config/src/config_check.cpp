@@ -1,0 +1,237 @@
+// Cross-field rules: what no single key can check on its own.
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "aslpd/config/config.hpp"
+#include "aslpd/reference.hpp"
+#include "config_internal.hpp"
+
+namespace aslpd::config {
+
+const char* to_string(BackendKind k) {
+  switch (k) {
+    case BackendKind::kInProcess: return "in-process";
+    case BackendKind::kSimCan: return "sim-can";
+    case BackendKind::kCia402: return "cia402";
+  }
+  return "?";
+}
+const char* to_string(PlantModel m) { return m == PlantModel::kSerialArm ? "serial-arm" : "fivebar"; }
+const char* to_string(ReferenceKind k) {
+  switch (k) {
+    case ReferenceKind::kPaperSerial: return "paper-serial";
+    case ReferenceKind::kFiveBarAbc: return "fivebar-abc";
+    case ReferenceKind::kTrajectoryFile: return "trajectory-file";
+  }
+  return "?";
+}
+
+namespace {
+
+// Worst-case bits of a classic CAN frame with 11-bit identifier and n data
+// bytes, bit stuffing included (Davis et al., 2007): 8n + 47 + floor((34 + 8n - 1) / 4).
+double frame_bits(int data_bytes) {
+  return 8.0 * data_bytes + 47.0 + std::floor((34.0 + 8.0 * data_bytes - 1.0) / 4.0);
+}
+
+// The five-bar A -> B -> C task: two segments of 0.25 s (sim/fivebar AbcTask).
+constexpr double kFiveBarAbcDuration_s = 0.5;
+
+std::string g(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+std::string f0(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.0f", v);
+  return buf;
+}
+
+}  // namespace
+
+double bus_bits_per_cycle(const Config& cfg) {
+  const int n = cfg.joint_count();
+  switch (cfg.backend.kind) {
+    case BackendKind::kInProcess: return 0.0;
+    case BackendKind::kCia402: {
+      // Per cycle: SYNC; per drive an RPDO (controlword + target torque, 4 B)
+      // and the TPDOs: statusword + position (6 B) and velocity (4 B) when the
+      // statusword is cyclic, position + velocity (8 B) when it is event-driven.
+      const double tpdo = cfg.backend.bus.pdo_layout == PdoLayout::kStatuswordCyclic
+                              ? frame_bits(6) + frame_bits(4)
+                              : frame_bits(8);
+      return frame_bits(0) + n * (frame_bits(4) + tpdo);
+    }
+    case BackendKind::kSimCan:
+      // Estimate until the sim protocol (issue 4) fixes its frames: one 8-byte
+      // command and one 8-byte state reply per joint and tick.
+      return n * 2.0 * frame_bits(8);
+  }
+  return 0.0;
+}
+
+double task_duration_s(const LoadResult& res) {
+  switch (res.config.task.reference) {
+    case ReferenceKind::kPaperSerial: {
+      SinusoidReference r;
+      SinusoidReference::make_paper_serial(r);
+      return r.duration_s();
+    }
+    case ReferenceKind::kFiveBarAbc: return kFiveBarAbcDuration_s;
+    case ReferenceKind::kTrajectoryFile: return res.trajectory.duration_s();
+  }
+  return 0.0;
+}
+
+
+ControllerConfig to_controller_config(const Config& cfg) {
+  ControllerConfig c{};
+  const int n = cfg.joint_count();
+  c.joints = n;
+  c.kp0.resize(n);
+  c.kd0.resize(n);
+  for (int i = 0; i < n; ++i) {
+    const auto u = static_cast<std::size_t>(i);
+    c.kp0(i) = u < cfg.controller.kp0_Nm_per_rad.size() ? cfg.controller.kp0_Nm_per_rad[u] : 0.0;
+    c.kd0(i) = u < cfg.controller.kd0_Nm_s_per_rad.size() ? cfg.controller.kd0_Nm_s_per_rad[u] : 0.0;
+    if (i < kMaxJoints) {
+      c.limits[i] = cfg.joints[u].limits;
+      c.limits[i].max_torque_Nm = cfg.joints[u].max_torque_Nm;
+    }
+  }
+  c.schedule = cfg.controller.schedule;
+  c.period_s = 1.0 / cfg.task.rate_hz;
+  c.feedforward_enabled = cfg.controller.feedforward;
+  return c;
+}
+
+namespace detail {
+
+namespace {
+
+void error(Context& ctx, const std::string& key, const std::string& msg) {
+  const auto [line, col] = ctx.locate(key);
+  ctx.error_at(line, col, key, msg);
+}
+
+}  // namespace
+
+void check_config(Context& ctx, const std::vector<JointLimits>& limits, LoadResult& res) {
+  Config& cfg = res.config;
+  const int n = cfg.joint_count();
+  const auto un = static_cast<std::size_t>(n);
+  if (n > kMaxJoints) {
+    error(ctx, "joints", "at most " + std::to_string(kMaxJoints) + " joints, got " + std::to_string(n));
+    return;
+  }
+  const bool simulated = cfg.backend.kind != BackendKind::kCia402;
+  if (simulated && n != 2) {
+    error(ctx, "joints", std::string("the ") + to_string(cfg.backend.plant) +
+                             " plant has 2 joints, the file lists " + std::to_string(n));
+  }
+  if (cfg.controller.kp0_Nm_per_rad.size() != un) {
+    error(ctx, "controller.kp0_Nm_per_rad", "expected one gain per joint (" + std::to_string(n) +
+                                                "), got " +
+                                                std::to_string(cfg.controller.kp0_Nm_per_rad.size()));
+  }
+  if (cfg.controller.kd0_Nm_s_per_rad.size() != un) {
+    error(ctx, "controller.kd0_Nm_s_per_rad",
+          "expected one gain per joint (" + std::to_string(n) + "), got " +
+              std::to_string(cfg.controller.kd0_Nm_s_per_rad.size()));
+  }
+  if (!limits.empty() && limits.size() != un) {
+    error(ctx, "controller.limits", "expected one map of limits per joint (" + std::to_string(n) +
+                                        "), got " + std::to_string(limits.size()));
+  }
+  for (std::size_t i = 0; i < un && i < limits.size(); ++i) {
+    cfg.joints[i].limits = limits[i];
+    if (!(limits[i].min_position_rad < limits[i].max_position_rad)) {
+      error(ctx, "controller.limits[" + std::to_string(i) + "].max_position_rad",
+            "must be greater than min_position_rad");
+    }
+  }
+  if (GainSchedule gs; !ok(gs.configure(cfg.controller.schedule))) {
+    error(ctx, "controller.schedule.cap", "the cap must be >= beta(0) of the schedule");
+  }
+
+  // Node ids: required on drives, unique wherever given.
+  for (std::size_t i = 0; i < un; ++i) {
+    const std::string p = "joints[" + std::to_string(i) + "]";
+    const JointConfig& j = cfg.joints[i];
+    if (cfg.backend.kind == BackendKind::kCia402) {
+      if (j.node_id == 0) error(ctx, p + ".node_id", "missing required key (a cia402 drive needs one)");
+      if (j.encoder_counts_per_rev == 0) {
+        error(ctx, p + ".encoder_counts_per_rev", "missing required key (needed to scale 0x6064)");
+      }
+      if (j.motor_rated_torque_Nm == 0.0) {
+        error(ctx, p + ".motor_rated_torque_Nm", "missing required key (needed to scale 0x6071)");
+      }
+      if (!std::isfinite(j.max_torque_Nm)) {
+        error(ctx, p + ".max_torque_Nm", "a drive needs a finite torque limit (0x6072)");
+      }
+    }
+    for (std::size_t k = 0; k < i && j.node_id != 0; ++k) {
+      if (cfg.joints[k].node_id == j.node_id) {
+        error(ctx, p + ".node_id", "duplicate node id " + std::to_string(j.node_id) +
+                                       " (also used by joints[" + std::to_string(k) + "])");
+      }
+    }
+  }
+
+  // References and the plant they need.
+  const ReferenceKind ref = cfg.task.reference;
+  if (ref == ReferenceKind::kFiveBarAbc && simulated && cfg.backend.plant != PlantModel::kFiveBar) {
+    error(ctx, "task.reference.kind", "fivebar-abc needs backend.plant: fivebar");
+  }
+  if (ref == ReferenceKind::kPaperSerial && n != 2) {
+    error(ctx, "task.reference.kind", "paper-serial is a 2-joint reference");
+  }
+  if (ref == ReferenceKind::kTrajectoryFile) {
+    std::vector<Diagnostic> tdiag;
+    if (!load_trajectory_csv(cfg.task.trajectory, n, res.trajectory, tdiag)) {
+      const auto [line, col] = ctx.locate("task.reference.file");
+      ctx.error_at(line, col, "task.reference.file",
+                   "the trajectory file " + cfg.task.trajectory.path + " is refused (see below)");
+    }
+    for (Diagnostic& d : tdiag) res.diagnostics.push_back(std::move(d));
+    if (res.trajectory.rows() == 0) return;
+  }
+
+  // Feedforward capacity: one bank holds tf * rate ticks.
+  const double ticks = std::round(task_duration_s(res) * cfg.task.rate_hz);
+  if (ticks > static_cast<double>(cfg.controller.feedforward_capacity_ticks)) {
+    error(ctx, "task.rate_hz",
+          f0(ticks) + " ticks per iteration (duration x rate) exceed" +
+              " controller.feedforward_capacity_ticks = " +
+              std::to_string(cfg.controller.feedforward_capacity_ticks));
+  }
+  // The bus: bits per cycle at the rate must stay under max_load of the bitrate.
+  const double bits = bus_bits_per_cycle(cfg);
+  if (bits > 0.0 && cfg.backend.bus.bitrate_bit_s > 0.0) {
+    const double load = bits * cfg.task.rate_hz / cfg.backend.bus.bitrate_bit_s;
+    if (load > cfg.backend.bus.max_load) {
+      const double max_rate = cfg.backend.bus.max_load * cfg.backend.bus.bitrate_bit_s / bits;
+      error(ctx, "task.rate_hz",
+            "rate too high for the bus: " + f0(bits) + " bits per cycle (worst-case stuffing) need " +
+                f0(100.0 * load) + " % of " + f0(cfg.backend.bus.bitrate_bit_s) +
+                " bit/s; backend.bus.max_load = " + g(cfg.backend.bus.max_load) +
+                " allows at most " + f0(std::floor(max_rate)) + " Hz");
+    }
+  }
+  for (std::size_t i = 0; i < cfg.logging.trace_iterations.size(); ++i) {
+    if (cfg.logging.trace_iterations[i] >= cfg.task.iterations) {
+      error(ctx, "logging.trace_iterations[" + std::to_string(i) + "]",
+            "iteration " + std::to_string(cfg.logging.trace_iterations[i]) +
+                " is not run (task.iterations = " + std::to_string(cfg.task.iterations) + ")");
+    }
+  }
+  if (!cfg.profile.path.empty() && cfg.profile.ramp_in_s > task_duration_s(res)) {
+    error(ctx, "profile.ramp_in_s",
+          "must not exceed the task duration (" + g(task_duration_s(res)) + " s)");
+  }
+}
+
+}  // namespace detail
+}  // namespace aslpd::config

@@ -1,0 +1,303 @@
+// The schema: which keys exist where, their types and ranges. Cross-field
+// rules are in config_check.cpp. Every section is read even after an error,
+// so one run of `aslpd validate` reports every problem of the file.
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include "aslpd/config/config.hpp"
+#include "config_internal.hpp"
+#include "yaml_reader.hpp"
+
+namespace aslpd::config {
+
+using detail::Context;
+using detail::MapReader;
+using detail::positive;
+using detail::Range;
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+void read_bus(MapReader& parent, BusConfig& bus) {
+  MapReader m(parent.ctx(), parent.get("bus"), parent.path("bus"),
+              {"interface", "bitrate_bit_s", "max_load", "pdo_layout"});
+  if (!m.valid()) return;
+  m.req_string("interface", bus.interface);
+  m.opt_number("bitrate_bit_s", Range{1000.0, 8e6}, bus.bitrate_bit_s);
+  m.opt_number("max_load", Range{0.0, 1.0, true}, bus.max_load);
+  int layout = 0;
+  if (m.opt_choice("pdo_layout", {"statusword-cyclic", "statusword-event"}, layout)) {
+    bus.pdo_layout = static_cast<PdoLayout>(layout);
+  }
+}
+
+void read_backend(Context& ctx, const YAML::Node& node, BackendConfig& b) {
+  MapReader m(ctx, node, "backend",
+              {"kind", "plant", "disturbance_scale", "substeps", "actuation_delay_ticks", "bus"});
+  if (!m.valid()) return;
+  int kind = 0;
+  if (m.req_choice("kind", {"in-process", "sim-can", "cia402"}, kind)) {
+    b.kind = static_cast<BackendKind>(kind);
+  }
+  int plant = 0;
+  if (m.opt_choice("plant", {"serial-arm", "fivebar"}, plant)) b.plant = static_cast<PlantModel>(plant);
+  m.opt_number("disturbance_scale", Range{-1e6, 1e6}, b.disturbance_scale);
+  m.opt_int("substeps", 1, 64, b.substeps);
+  m.opt_int("actuation_delay_ticks", 0, 8, b.actuation_delay_ticks);
+  // Keys that belong to another backend are refused, not ignored: a drive
+  // config that says `plant:` was probably meant for the simulator.
+  const bool sim = b.kind != BackendKind::kCia402;
+  const bool can = b.kind != BackendKind::kInProcess;
+  for (const char* k : {"plant", "disturbance_scale", "substeps"}) {
+    if (!sim && m.has(k)) {
+      ctx.error(m.get(k).Mark(), m.path(k), "applies to the in-process and sim-can backends only");
+    }
+  }
+  if (b.kind != BackendKind::kInProcess && m.has("actuation_delay_ticks")) {
+    ctx.error(m.get("actuation_delay_ticks").Mark(), m.path("actuation_delay_ticks"),
+              "applies to the in-process backend only (a real bus has its own delay)");
+  }
+  if (!can && m.has("bus")) {
+    ctx.error(m.get("bus").Mark(), m.path("bus"), "applies to the sim-can and cia402 backends only");
+  } else if (can) {
+    // vcan has no bitrate: the sim-can bus is checked only when one is given.
+    if (b.kind == BackendKind::kSimCan) b.bus.bitrate_bit_s = 0.0;
+    if (m.require("bus").IsDefined()) read_bus(m, b.bus);
+    if (b.kind == BackendKind::kSimCan && b.bus.pdo_layout != PdoLayout::kStatuswordCyclic) {
+      ctx.error(m.mark(), "backend.bus.pdo_layout", "applies to the cia402 backend only");
+    }
+  }
+}
+
+void read_joint(Context& ctx, const YAML::Node& node, const std::string& path, JointConfig& j) {
+  MapReader m(ctx, node, path,
+              {"name", "node_id", "encoder_counts_per_rev", "gear_ratio", "sign", "offset_rad",
+               "motor_rated_torque_Nm", "max_torque_Nm"});
+  if (!m.valid()) return;
+  m.opt_string("name", j.name);
+  m.opt_int("node_id", 1, 127, j.node_id);
+  m.opt_int("encoder_counts_per_rev", std::int64_t{1}, std::int64_t{1} << 40,
+            j.encoder_counts_per_rev);
+  m.opt_number("gear_ratio", Range{0.0, 1e6, true}, j.gear_ratio);
+  std::int64_t sign = j.sign;
+  if (m.has("sign")) {
+    if (ctx.integer(m.get("sign"), m.path("sign"), -1, 1, sign) && sign == 0) {
+      ctx.error(m.get("sign").Mark(), m.path("sign"), "expected +1 or -1, got 0");
+    }
+    j.sign = static_cast<int>(sign);
+  }
+  m.opt_number("offset_rad", Range{-1e3, 1e3}, j.offset_rad);
+  m.opt_number("motor_rated_torque_Nm", positive(1e6), j.motor_rated_torque_Nm);
+  m.opt_number("max_torque_Nm", Range{0.0, 1e6, true, false, true}, j.max_torque_Nm);
+}
+
+void read_limits(Context& ctx, const YAML::Node& node, const std::string& path, JointLimits& l) {
+  MapReader m(ctx, node, path,
+              {"max_slew_Nm_per_s", "max_abs_error_rad", "max_abs_velocity_rad_s",
+               "min_position_rad", "max_position_rad"});
+  if (!m.valid()) return;
+  const Range pos_mag{0.0, 1e9, true, false, true};
+  m.opt_number("max_slew_Nm_per_s", pos_mag, l.max_slew_Nm_per_s);
+  m.opt_number("max_abs_error_rad", pos_mag, l.max_abs_error_rad);
+  m.opt_number("max_abs_velocity_rad_s", pos_mag, l.max_abs_velocity_rad_s);
+  m.opt_number("min_position_rad", Range{-1e6, 1e6, false, false, true}, l.min_position_rad);
+  m.opt_number("max_position_rad", Range{-1e6, 1e6, false, false, true}, l.max_position_rad);
+}
+
+void read_schedule(MapReader& parent, ScheduleConfig& s) {
+  Context& ctx = parent.ctx();
+  MapReader m(ctx, parent.get("schedule"), parent.path("schedule"), {"kind", "a", "b", "r", "cap"});
+  if (!m.valid()) return;
+  int kind = 0;
+  if (!m.req_choice("kind", {"paper", "constant", "linear", "geometric"}, kind)) return;
+  s.kind = static_cast<ScheduleKind>(kind);
+  // Which parameters each kind takes; a stray one is a mistake, not a no-op.
+  const bool takes_a = s.kind == ScheduleKind::kConstant || s.kind == ScheduleKind::kLinear;
+  const bool takes_b = s.kind == ScheduleKind::kLinear;
+  const bool takes_r = s.kind == ScheduleKind::kGeometric;
+  const std::string kind_name = m.get("kind").Scalar();
+  for (auto [key, takes] : {std::pair{"a", takes_a}, {"b", takes_b}, {"r", takes_r}}) {
+    if (!takes && m.has(key)) {
+      ctx.error(m.get(key).Mark(), m.path(key),
+                std::string("does not apply to schedule kind '") + kind_name + "'");
+    }
+  }
+  if (takes_a) m.req_number("a", Range{1.0, 1e6}, s.a);
+  if (takes_b) m.req_number("b", Range{0.0, 1e6}, s.b);
+  if (takes_r) m.req_number("r", Range{1.0, 1e3}, s.r);
+  m.opt_number("cap", Range{1.0, 1e9, false, false, true}, s.cap);
+}
+
+void read_controller(Context& ctx, const YAML::Node& node, Config& cfg,
+                     std::vector<JointLimits>& limits) {
+  MapReader m(ctx, node, "controller",
+              {"kp0_Nm_per_rad", "kd0_Nm_s_per_rad", "schedule", "feedforward",
+               "feedforward_capacity_ticks", "limits"});
+  if (!m.valid()) return;
+  ControllerSection& c = cfg.controller;
+  const YAML::Node kp = m.require("kp0_Nm_per_rad");
+  if (kp.IsDefined()) ctx.number_list(kp, m.path("kp0_Nm_per_rad"), positive(1e7), c.kp0_Nm_per_rad);
+  const YAML::Node kd = m.require("kd0_Nm_s_per_rad");
+  if (kd.IsDefined()) {
+    ctx.number_list(kd, m.path("kd0_Nm_s_per_rad"), positive(1e7), c.kd0_Nm_s_per_rad);
+  }
+  if (m.require("schedule").IsDefined()) read_schedule(m, c.schedule);
+  m.opt_bool("feedforward", c.feedforward);
+  m.opt_int("feedforward_capacity_ticks", std::int64_t{1}, std::int64_t{100'000'000},
+            c.feedforward_capacity_ticks);
+  if (m.has("limits")) {
+    const YAML::Node l = m.get("limits");
+    if (!l.IsSequence()) {
+      ctx.error(l.Mark(), m.path("limits"), "expected a list with one map of limits per joint");
+    } else {
+      limits.assign(l.size(), JointLimits{});
+      for (std::size_t i = 0; i < l.size(); ++i) {
+        read_limits(ctx, l[i], m.path("limits") + "[" + std::to_string(i) + "]", limits[i]);
+      }
+    }
+  }
+}
+
+void read_task(Context& ctx, const YAML::Node& node, const std::string& base_dir, TaskConfig& t) {
+  MapReader m(ctx, node, "task", {"reference", "rate_hz", "iterations", "pacing"});
+  if (!m.valid()) return;
+  m.req_number("rate_hz", Range{1.0, 100000.0}, t.rate_hz);
+  m.req_int("iterations", 1, 100000, t.iterations);
+  int pacing = 0;
+  if (m.opt_choice("pacing", {"free-running", "paced"}, pacing)) t.pacing = static_cast<Pacing>(pacing);
+  MapReader r(ctx, m.require("reference"), m.path("reference"),
+              {"kind", "file", "max_jerk_rad_s3", "consistency_tolerance"});
+  if (!r.valid()) return;
+  int kind = 0;
+  if (!r.req_choice("kind", {"paper-serial", "fivebar-abc", "trajectory-file"}, kind)) return;
+  t.reference = static_cast<ReferenceKind>(kind);
+  if (t.reference != ReferenceKind::kTrajectoryFile) {
+    for (const char* k : {"file", "max_jerk_rad_s3", "consistency_tolerance"}) {
+      if (r.has(k)) ctx.error(r.get(k).Mark(), r.path(k), "applies to kind trajectory-file only");
+    }
+    return;
+  }
+  std::string file;
+  if (r.req_string("file", file)) {
+    const std::filesystem::path p(file);
+    t.trajectory.path = p.is_absolute() ? file : (std::filesystem::path(base_dir) / p).string();
+  }
+  r.opt_number("max_jerk_rad_s3", positive(1e12), t.trajectory.max_jerk_rad_s3);
+  r.opt_number("consistency_tolerance", Range{0.0, 1.0, true}, t.trajectory.consistency_tolerance);
+}
+
+void read_logging(Context& ctx, const YAML::Node& node, LoggingConfig& l) {
+  MapReader m(ctx, node, "logging", {"out_dir", "trace_iterations"});
+  if (!m.valid()) return;
+  m.opt_string("out_dir", l.out_dir);
+  if (m.has("trace_iterations")) {
+    std::vector<double> its;
+    const YAML::Node n = m.get("trace_iterations");
+    if (n.IsSequence()) {
+      for (std::size_t i = 0; i < n.size(); ++i) {
+        std::int64_t v = 0;
+        const std::string k = m.path("trace_iterations") + "[" + std::to_string(i) + "]";
+        ctx.note(k, n[i].Mark());
+        if (ctx.integer(n[i], k, 0, 100000, v)) l.trace_iterations.push_back(static_cast<int>(v));
+      }
+    } else {
+      ctx.error(n.Mark(), m.path("trace_iterations"), "expected a list of iteration numbers");
+    }
+  }
+}
+
+void read_profile(Context& ctx, const YAML::Node& node, const std::string& base_dir,
+                  ProfileConfig& p) {
+  MapReader m(ctx, node, "profile", {"path", "load", "ramp_in_s", "allow_other_backend"});
+  if (!m.valid()) return;
+  std::string path;
+  if (m.req_string("path", path)) {
+    const std::filesystem::path fp(path);
+    p.path = fp.is_absolute() ? path : (std::filesystem::path(base_dir) / fp).string();
+  }
+  m.opt_bool("load", p.load);
+  m.opt_number("ramp_in_s", Range{0.0, 1e4}, p.ramp_in_s);
+  m.opt_bool("allow_other_backend", p.allow_other_backend);
+}
+
+}  // namespace
+
+bool LoadResult::ok() const {
+  for (const Diagnostic& d : diagnostics) {
+    if (!d.warning) return false;
+  }
+  return true;
+}
+
+LoadResult load_config_text(const std::string& text, const std::string& name,
+                            const std::string& base_dir) {
+  LoadResult res;
+  res.config.source = name;
+  Context ctx(name, res.diagnostics);
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    ctx.error(e.mark, "", "YAML syntax error: " + e.msg);
+    return res;
+  }
+  Config& cfg = res.config;
+  std::vector<JointLimits> limits;
+  try {
+    MapReader top(ctx, root, "",
+                  {"format_version", "backend", "joints", "controller", "task", "logging", "profile"});
+    if (!top.valid()) {
+      if (!root.IsDefined() || root.IsNull()) ctx.error_at(1, 1, "(top level)", "the file is empty");
+      return res;
+    }
+    if (top.req_int("format_version", 1, 1000, cfg.format_version) &&
+        cfg.format_version != kFormatVersion) {
+      ctx.error(top.get("format_version").Mark(), "format_version",
+                "expected " + std::to_string(kFormatVersion) + " (the only version this build reads)");
+    }
+    read_backend(ctx, top.require("backend"), cfg.backend);
+    const YAML::Node joints = top.require("joints");
+    if (joints.IsDefined()) {
+      if (!joints.IsSequence() || joints.size() == 0) {
+        ctx.error(joints.Mark(), "joints", "expected a non-empty list with one map per joint");
+      } else {
+        cfg.joints.assign(joints.size(), JointConfig{});
+        for (std::size_t i = 0; i < joints.size(); ++i) {
+          const std::string p = "joints[" + std::to_string(i) + "]";
+          ctx.note(p, joints[i].Mark());
+          read_joint(ctx, joints[i], p, cfg.joints[i]);
+        }
+      }
+    }
+    read_controller(ctx, top.require("controller"), cfg, limits);
+    read_task(ctx, top.require("task"), base_dir, cfg.task);
+    if (top.has("logging")) read_logging(ctx, top.get("logging"), cfg.logging);
+    if (top.has("profile")) read_profile(ctx, top.get("profile"), base_dir, cfg.profile);
+  } catch (const YAML::Exception& e) {
+    // Not expected (every access is checked first), but never let one escape.
+    ctx.error(e.mark, "", std::string("YAML error: ") + e.what());
+    return res;
+  }
+  if (ctx.errors() == 0) detail::check_config(ctx, limits, res);
+  return res;
+}
+
+LoadResult load_config(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    LoadResult res;
+    res.config.source = path;
+    res.io_error = true;
+    res.diagnostics.push_back(Diagnostic{path, 0, 0, "", "cannot open the file", false});
+    return res;
+  }
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  return load_config_text(ss.str(), path, dir.empty() ? "." : dir.string());
+}
+
+}  // namespace aslpd::config
