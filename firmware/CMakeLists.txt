@@ -11,7 +11,8 @@ add_library(aslpd_firmware STATIC
   src/executive.cpp
   src/gain_bound.cpp
   src/q_filter.cpp
-  src/learning_supervisor.cpp)
+  src/learning_supervisor.cpp
+  src/telemetry.cpp)
 target_include_directories(aslpd_firmware PUBLIC include)
 target_link_libraries(aslpd_firmware PUBLIC aslpd_hal_iface PRIVATE aslpd_warnings aslpd_realtime)
 target_compile_definitions(aslpd_firmware PRIVATE EIGEN_NO_MALLOC)

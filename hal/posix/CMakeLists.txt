@@ -1,3 +1,3 @@
-add_library(aslpd_hal_posix STATIC posix_clock.cpp)
+add_library(aslpd_hal_posix STATIC posix_clock.cpp rt_setup.cpp)
 target_include_directories(aslpd_hal_posix PUBLIC include)
 target_link_libraries(aslpd_hal_posix PUBLIC aslpd_hal_iface PRIVATE aslpd_warnings aslpd_realtime)

@@ -1,0 +1,18 @@
+# Telemetry (histogram, SPSC ring, recorder), the real-time set-up's report
+# logic, and the recording path's zero-allocation / zero-page-fault test.
+# Correctness only: no timing assertions.
+find_package(Threads REQUIRED)
+foreach(t test_telemetry test_rt_setup)
+  add_executable(${t} ${t}.cpp)
+  target_link_libraries(${t} PRIVATE aslpd_firmware aslpd_hal_posix GTest::gtest_main Threads::Threads
+    aslpd_warnings)
+  gtest_discover_tests(${t} PROPERTIES LABELS unit)
+endforeach()
+
+# Interposes malloc: not for sanitizer builds (they own the allocator).
+if(NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
+  add_executable(test_recording_no_allocation test_recording_no_allocation.cpp)
+  target_link_libraries(test_recording_no_allocation PRIVATE aslpd_firmware aslpd_hal_posix
+    GTest::gtest_main Threads::Threads aslpd_warnings)
+  gtest_discover_tests(test_recording_no_allocation PROPERTIES LABELS unit)
+endif()
