@@ -9,34 +9,14 @@
 #include <string>
 #include <sys/wait.h>
 
+#include "cli_runner.hpp"
 #include "serial_study.hpp"
 
 namespace {
 
-struct Result {
-  int exit_code;
-  std::string err;
-};
-
-Result run_cli(const std::string& args) {
-  // One file per test and process: ctest runs these in parallel.
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  std::string name = std::string(info->test_suite_name()) + "_" + info->name();
-  for (char& c : name) c = (c == '/') ? '_' : c;
-  const std::string err_file = ::testing::TempDir() + "aslpd_cli_" + name + ".stderr";
-  const std::string cmd = std::string(ASLPD_CLI) + " " + args + " >/dev/null 2>" + err_file;
-  const int status = std::system(cmd.c_str());
-  std::ifstream in(err_file);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, ss.str()};
-}
-
-int lines(const std::string& s) {
-  int n = 0;
-  for (char c : s) n += c == '\n';
-  return n;
-}
+using aslpd::testing_support::lines;
+using aslpd::testing_support::run_cli;
+using Result = aslpd::testing_support::CliResult;
 
 class BadArgument : public ::testing::TestWithParam<std::pair<const char*, const char*>> {};
 

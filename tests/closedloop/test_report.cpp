@@ -14,40 +14,17 @@
 #include <unistd.h>
 #include <vector>
 
+#include "cli_runner.hpp"
 #include "fivebar_study.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int exit_code;
-  std::string err;
-};
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-Result run_cli(const std::string& args) {
-  // One file per test and process: ctest runs these in parallel.
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  std::string name = std::string(info->test_suite_name()) + "_" + info->name();
-  for (char& c : name) c = (c == '/') ? '_' : c;
-  const std::string err_file = ::testing::TempDir() + "aslpd_report_" + name + ".stderr";
-  const std::string cmd = std::string(ASLPD_CLI) + " " + args + " >/dev/null 2>" + err_file;
-  const int status = std::system(cmd.c_str());
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(err_file)};
-}
-
-int lines(const std::string& s) {
-  int n = 0;
-  for (char c : s) n += c == '\n';
-  return n;
-}
+using aslpd::testing_support::lines;
+using aslpd::testing_support::run_cli;
+using aslpd::testing_support::slurp;
+using Result = aslpd::testing_support::CliResult;
 
 class BadParallelArgument
     : public ::testing::TestWithParam<std::pair<const char*, const char*>> {};

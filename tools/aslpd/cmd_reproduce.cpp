@@ -8,6 +8,7 @@
 #include <memory>
 #include <string>
 
+#include "cli_validators.hpp"
 #include "commands.hpp"
 #include "paper_values.hpp"
 #include "serial_study.hpp"
@@ -19,63 +20,6 @@ namespace {
 using aslpd::IterationReport;
 using aslpd::tools::SerialStudy;
 using aslpd::tools::SerialStudyConfig;
-
-const CLI::Validator kFinitePositive(
-    [](std::string& s) -> std::string {
-      try {
-        std::size_t used = 0;
-        const double v = std::stod(s, &used);
-        if (used != s.size() || !std::isfinite(v) || !(v > 0.0)) {
-          return "must be a finite number > 0, got '" + s + "'";
-        }
-      } catch (...) {
-        return "must be a finite number > 0, got '" + s + "'";
-      }
-      return {};
-    },
-    "POSITIVE", "finite positive");
-
-const CLI::Validator kFinite(
-    [](std::string& s) -> std::string {
-      try {
-        std::size_t used = 0;
-        const double v = std::stod(s, &used);
-        if (used != s.size() || !std::isfinite(v)) return "must be a finite number, got '" + s + "'";
-      } catch (...) {
-        return "must be a finite number, got '" + s + "'";
-      }
-      return {};
-    },
-    "FINITE", "finite");
-
-bool write_iterations_csv(const std::filesystem::path& path,
-                          const std::vector<IterationReport>& reports) {
-  std::FILE* f = std::fopen(path.c_str(), "w");
-  if (f == nullptr) return false;
-  std::fprintf(f, "iteration,joint,max_abs_e_rad,max_abs_edot_rad_s,rms_e_rad\n");
-  for (const IterationReport& r : reports) {
-    for (int i = 0; i < r.metrics.joints; ++i) {
-      std::fprintf(f, "%d,%d,%.9g,%.9g,%.9g\n", r.iteration, i + 1, r.metrics.max_abs_e_rad[i],
-                   r.metrics.max_abs_edot_rad_s[i], r.metrics.rms_e_rad(i));
-    }
-  }
-  return std::fclose(f) == 0;
-}
-
-bool write_trace_csv(const std::filesystem::path& path, const aslpd::tools::Trace& t) {
-  std::FILE* f = std::fopen(path.c_str(), "w");
-  if (f == nullptr) return false;
-  std::fprintf(f,
-               "t_s,q_d1_rad,q_d2_rad,q1_rad,q2_rad,qdot_d1_rad_s,qdot_d2_rad_s,qdot1_rad_s,"
-               "qdot2_rad_s,e1_rad,e2_rad,edot1_rad_s,edot2_rad_s,torque1_Nm,torque2_Nm\n");
-  for (const auto& r : t.rows) {
-    std::fprintf(f, "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n",
-                 r.t_s, r.q_d_rad[0], r.q_d_rad[1], r.q_rad[0], r.q_rad[1], r.qdot_d_rad_s[0],
-                 r.qdot_d_rad_s[1], r.qdot_rad_s[0], r.qdot_rad_s[1], r.e_rad[0], r.e_rad[1],
-                 r.edot_rad_s[0], r.edot_rad_s[1], r.torque_Nm[0], r.torque_Nm[1]);
-  }
-  return std::fclose(f) == 0;
-}
 
 double cell(const IterationReport& r, int row) {
   switch (row) {
@@ -209,11 +153,12 @@ int run_serial_variant(const SerialStudyConfig& cfg, const std::string& out_dir,
     }
   }
   const std::filesystem::path dir(out_dir);
-  bool io_ok = write_iterations_csv(dir / "iterations.csv", reports);
+  bool io_ok = aslpd::tools::write_iterations_csv((dir / "iterations.csv").string(), reports);
   io_ok = write_torque_csv(dir / "torque.csv", reports) && io_ok;
   for (const auto& t : study.traces()) {
     if (t.rows.empty()) continue;
-    io_ok = write_trace_csv(dir / ("trace_iter" + std::to_string(t.iteration) + ".csv"), t) && io_ok;
+    io_ok = aslpd::tools::write_trace_csv(
+        (dir / ("trace_iter" + std::to_string(t.iteration) + ".csv")).string(), t) && io_ok;
   }
   if (!io_ok) {
     std::fprintf(stderr, "aslpd: error: writing results into %s failed\n", out_dir.c_str());

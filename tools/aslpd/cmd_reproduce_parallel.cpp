@@ -10,6 +10,7 @@
 #include <memory>
 #include <string>
 
+#include "cli_validators.hpp"
 #include "commands.hpp"
 #include "fivebar_study.hpp"
 #include "paper_values.hpp"
@@ -27,22 +28,6 @@ struct ParallelOptions {
   std::string out_dir = "out/parallel";
   std::string mode = "out";  // working mode, see kModes
 };
-
-// Rejects what CLI11's numeric checks let through (nan passes Range).
-const CLI::Validator kFinitePositive(
-    [](std::string& s) -> std::string {
-      try {
-        std::size_t used = 0;
-        const double v = std::stod(s, &used);
-        if (used != s.size() || !std::isfinite(v) || !(v > 0.0)) {
-          return "must be a finite number > 0, got '" + s + "'";
-        }
-      } catch (...) {
-        return "must be a finite number > 0, got '" + s + "'";
-      }
-      return {};
-    },
-    "POSITIVE", "finite positive");
 
 // Working modes by name: (elbow1, elbow2) of docs/fivebar.md.
 const std::map<std::string, std::pair<int, int>> kModes = {

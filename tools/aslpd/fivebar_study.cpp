@@ -189,32 +189,4 @@ double torque_rms_Nm(const Trace& t, int joint) {
   return std::sqrt(sum / static_cast<double>(t.rows.size()));
 }
 
-bool write_iterations_csv(const std::string& path, const std::vector<IterationReport>& reports) {
-  std::FILE* f = std::fopen(path.c_str(), "w");
-  if (f == nullptr) return false;
-  std::fprintf(f, "iteration,joint,max_abs_e_rad,max_abs_edot_rad_s,rms_e_rad\n");
-  for (const IterationReport& r : reports) {
-    for (int i = 0; i < r.metrics.joints; ++i) {
-      std::fprintf(f, "%d,%d,%.9g,%.9g,%.9g\n", r.iteration, i + 1, r.metrics.max_abs_e_rad[i],
-                   r.metrics.max_abs_edot_rad_s[i], r.metrics.rms_e_rad(i));
-    }
-  }
-  return std::fclose(f) == 0;
-}
-
-bool write_trace_csv(const std::string& path, const Trace& t) {
-  std::FILE* f = std::fopen(path.c_str(), "w");
-  if (f == nullptr) return false;
-  std::fprintf(f,
-               "t_s,q_d1_rad,q_d2_rad,q1_rad,q2_rad,qdot_d1_rad_s,qdot_d2_rad_s,qdot1_rad_s,"
-               "qdot2_rad_s,e1_rad,e2_rad,edot1_rad_s,edot2_rad_s,torque1_Nm,torque2_Nm\n");
-  for (const auto& r : t.rows) {
-    std::fprintf(f, "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n",
-                 r.t_s, r.q_d_rad[0], r.q_d_rad[1], r.q_rad[0], r.q_rad[1], r.qdot_d_rad_s[0],
-                 r.qdot_d_rad_s[1], r.qdot_rad_s[0], r.qdot_rad_s[1], r.e_rad[0], r.e_rad[1],
-                 r.edot_rad_s[0], r.edot_rad_s[1], r.torque_Nm[0], r.torque_Nm[1]);
-  }
-  return std::fclose(f) == 0;
-}
-
 }  // namespace aslpd::tools

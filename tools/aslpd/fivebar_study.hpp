@@ -108,7 +108,5 @@ double torque_rms_Nm(const Trace& t, int joint);
 
 // CSV writers shared by `reproduce parallel` and `report` (same columns as
 // the serial study's). False on an I/O error.
-bool write_iterations_csv(const std::string& path, const std::vector<IterationReport>& reports);
-bool write_trace_csv(const std::string& path, const Trace& t);
 
 }  // namespace aslpd::tools

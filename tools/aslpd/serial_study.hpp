@@ -109,6 +109,11 @@ class SerialStudy final : private TickObserver {
   Trace* active_trace_ = nullptr;
 };
 
+// The studies' CSV files: iterations.csv (header
+// iteration,joint,max_abs_e_rad,max_abs_edot_rad_s,rms_e_rad) and per-tick traces.
+bool write_iterations_csv(const std::string& path, const std::vector<IterationReport>& reports);
+bool write_trace_csv(const std::string& path, const Trace& t);
+
 // Default controller configuration for the paper's arm: Kp0 = Kd0 = diag(20, 10),
 // beta(j) = 2j, guards wide enough never to bind on the paper's run.
 ControllerConfig paper_serial_controller(double period_s, bool feedforward);
