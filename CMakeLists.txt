@@ -40,6 +40,8 @@ foreach(room sim/fivebar sim/protocol sim/plant_server hal/socketcan hal/sim hal
 endforeach()
 add_subdirectory(tools)
 
+include(cmake/install.cmake)
+
 if(ASLPD_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -13,6 +13,7 @@ add_library(aslpd_firmware STATIC
   src/q_filter.cpp
   src/learning_supervisor.cpp
   src/telemetry.cpp)
-target_include_directories(aslpd_firmware PUBLIC include)
+target_include_directories(aslpd_firmware PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(aslpd_firmware PUBLIC aslpd_hal_iface PRIVATE aslpd_warnings aslpd_realtime)
 target_compile_definitions(aslpd_firmware PRIVATE EIGEN_NO_MALLOC)

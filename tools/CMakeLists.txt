@@ -31,6 +31,7 @@ if(ASLPD_SKIP_SOURCES)
 endif()
 add_executable(aslpd aslpd/main.cpp ${aslpd_cmd_sources})
 target_link_libraries(aslpd PRIVATE aslpd_studies CLI11::CLI11 aslpd_warnings)
+target_compile_definitions(aslpd PRIVATE ASLPD_VERSION="${PROJECT_VERSION}")
 # Libraries of the optional rooms, when present.
 foreach(lib aslpd_config aslpd_profile aslpd_fivebar)
   if(TARGET ${lib})

@@ -10,6 +10,7 @@
 
 int main(int argc, char** argv) {
   CLI::App app{"aslpd: ASL-PD iterative learning joint controller"};
+  app.set_version_flag("--version", "aslpd " ASLPD_VERSION);
   app.require_subcommand(1);
   aslpd::cli::Action action;
   aslpd::cli::register_reproduce(app, action);
@@ -22,6 +23,8 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
   } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     std::fprintf(stderr, "aslpd: error: %s (see --help)\n", e.what());
