@@ -133,7 +133,7 @@ class ReportFolder : public ::testing::Test {
 const char* const kFigures[] = {"fig2_serial_position_errors", "fig3_serial_velocity_errors",
                                 "fig4_serial_disturbance",     "fig6_fivebar_position_errors",
                                 "fig7_fivebar_velocity_errors", "fig8_fivebar_torques",
-                                "max_errors_log"};
+                                "max_errors_log", "robust_learning_log"};
 
 std::uint32_t be32(const std::string& s, std::size_t at) {
   std::uint32_t v = 0;

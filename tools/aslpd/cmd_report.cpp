@@ -45,7 +45,13 @@ struct StudyRuns {
   std::vector<IterationReport> serial;
   std::vector<std::vector<IterationReport>> fig4;  // per disturbance level
   std::vector<IterationReport> fivebar;
+  // Beyond iteration 8 at 1 kHz with a one-tick delay: the paper's law and the
+  // robust variant (issue 6, docs/robust-learning.md).
+  std::vector<IterationReport> delayed_paper_law;
+  std::vector<IterationReport> delayed_robust;
 };
+
+constexpr int kDelayedIterations = 30;
 
 constexpr double kFig4Levels[5] = {0.0, 1.0, 10.0, 50.0, 100.0};
 
@@ -173,6 +179,42 @@ std::string gp_max_log() {
   return s + "unset multiplot\n";
 }
 
+// Max error and peak torque per iteration, paper's law vs robust, log axis.
+std::string gp_robust() {
+  std::string s = kGpHeader;
+  s += "set datafile separator whitespace\nset output 'robust_learning_log.png'\n";
+  s += "set multiplot layout 1,2 title 'Serial arm, 1 kHz, one-tick delay: paper law vs robust "
+       "(beta capped at the gain bound, Q-filter)'\n";
+  s += "set logscale y\nset format y '%.0e'\nset xlabel 'iteration'\n";
+  s += "set title 'max position error'\nset ylabel 'max |e| (rad)'\nplot "
+       "'data/delayed_paper_law.dat' using 1:2 with linespoints lw 2 lc 1 title 'paper law |e1|', "
+       "'data/delayed_paper_law.dat' using 1:3 with linespoints lw 2 lc 2 title 'paper law |e2|', "
+       "'data/delayed_robust.dat' using 1:2 with linespoints lw 2 lc 3 title 'robust |e1|', "
+       "'data/delayed_robust.dat' using 1:3 with linespoints lw 2 lc 4 title 'robust |e2|'\n";
+  s += "set title 'peak torque, joint 2'\nset ylabel 'max |T2| (N m)'\nplot "
+       "'data/delayed_paper_law_torque.dat' using 1:2 with linespoints lw 2 lc 1 title 'paper law', "
+       "'data/delayed_robust_torque.dat' using 1:2 with linespoints lw 2 lc 3 title 'robust'\n";
+  return s + "unset multiplot\n";
+}
+
+bool write_torque_dat(const fs::path& path, const std::vector<IterationReport>& reps) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (f == nullptr) return false;
+  std::fprintf(f, "# iteration max_abs_torque2_Nm\n");
+  for (const auto& r : reps) std::fprintf(f, "%d %.9g\n", r.iteration, r.metrics.max_abs_torque_Nm[1]);
+  return std::fclose(f) == 0;
+}
+
+// Runs until the end or the first aborted iteration (the paper's law may trip
+// a guard when it diverges: that is a result here, not a failure of the report).
+void run_until_abort(tools::SerialStudy& s, int iterations, std::vector<IterationReport>& out) {
+  for (int j = 0; j < iterations; ++j) {
+    const IterationReport r = s.run_iteration(j);
+    if (!aslpd::ok(r.result)) return;
+    out.push_back(r);
+  }
+}
+
 bool write_text(const fs::path& path, const std::string& text) {
   std::FILE* f = std::fopen(path.c_str(), "w");
   if (f == nullptr) return false;
@@ -239,6 +281,15 @@ std::string html_index(const StudyRuns& runs, const tools::FiveBarStudy& fb,
   s += buf;
   s += "<h2>Both robots: max error per iteration</h2>\n<img src=\"max_errors_log.png\" alt=\"max "
        "errors, log axis\">\n";
+  std::snprintf(buf, sizeof buf,
+                "<h2>Beyond iteration 8: 1 kHz with a one-tick delay</h2>\n<p>%d iterations of the "
+                "paper's law (%zu completed) and of the robust variant (beta capped at the "
+                "computed gain bound, zero-phase Q-filter between iterations; %zu completed). "
+                "Data: <code>serial/delayed_paper_law.csv</code>, "
+                "<code>serial/delayed_robust.csv</code>; see docs/robust-learning.md.</p>\n"
+                "<img src=\"robust_learning_log.png\" alt=\"paper law vs robust\">\n",
+                kDelayedIterations, runs.delayed_paper_law.size(), runs.delayed_robust.size());
+  s += buf;
   s += "<h2>Serial arm (Section 4.1)</h2>\n<h3>Table 1: paper vs ours</h3>\n";
   s += html_vs_paper(runs.serial, paper::kTable1Iterations, paper::kTable1, paper::kTable1Rows);
   s += "<h3>Per iteration (serial/iterations.csv)</h3>\n";
@@ -316,6 +367,22 @@ int run_report(const ReportOptions& opt) {
     io_ok = tools::write_iterations_csv((dir / "serial" / (std::string(name) + ".csv")).string(),
                                         runs.fig4.back()) && io_ok;
   }
+  for (const bool robust : {false, true}) {
+    tools::SerialStudyConfig c = scfg;
+    c.rate_hz = 1000.0;
+    c.actuation_delay_ticks = 1;
+    c.iterations = kDelayedIterations;
+    c.robust = robust;
+    c.trace_iterations.clear();
+    tools::SerialStudy s;
+    if (err.empty()) err = s.configure(c);
+    auto& reps = robust ? runs.delayed_robust : runs.delayed_paper_law;
+    if (err.empty()) run_until_abort(s, c.iterations, reps);
+    const std::string name = robust ? "delayed_robust" : "delayed_paper_law";
+    io_ok = write_max_dat(dir / "data" / (name + ".dat"), reps) &&
+            write_torque_dat(dir / "data" / (name + "_torque.dat"), reps) &&
+            tools::write_iterations_csv((dir / "serial" / (name + ".csv")).string(), reps) && io_ok;
+  }
   tools::FiveBarStudy fb;
   if (err.empty()) err = fb.configure(tools::FiveBarStudyConfig{});
   if (!err.empty()) {
@@ -358,6 +425,7 @@ int run_report(const ReportOptions& opt) {
                  "de1/dt", "de2/dt", "velocity error (rad/s)")},
       {"fig8_fivebar_torques", gp_fig8()},
       {"max_errors_log", gp_max_log()},
+      {"robust_learning_log", gp_robust()},
   };
   for (const auto& [name, script] : figures) {
     io_ok = write_text(dir / (name + ".gp"), script) && io_ok;
@@ -376,7 +444,7 @@ int run_report(const ReportOptions& opt) {
       return 1;
     }
   }
-  std::printf("wrote %s/index.html, 7 figures (PNG), their data and gnuplot scripts\n",
+  std::printf("wrote %s/index.html, 8 figures (PNG), their data and gnuplot scripts\n",
               opt.out_dir.c_str());
   return 0;
 }
