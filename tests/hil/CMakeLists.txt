@@ -9,7 +9,8 @@ set(ASLPD_WITH_VCAN ${PROJECT_SOURCE_DIR}/tools/vm/with-vcan.sh)
 add_test(NAME hil.vcan_roundtrip
          COMMAND ${ASLPD_WITH_VCAN} -- $<TARGET_FILE:aslpd_hil_vcan_roundtrip>)
 # A first VM run downloads and unpacks the kernel (~70 MB); later runs reuse the cache.
-set_tests_properties(hil.vcan_roundtrip PROPERTIES LABELS hil TIMEOUT 900)
+set_tests_properties(hil.vcan_roundtrip PROPERTIES LABELS hil TIMEOUT 1800 RUN_SERIAL TRUE
+  ENVIRONMENT "ASLPD_VM_TIMEOUT=1500")
 
 # Controller + virtual plant process over vcan (sim protocol), through the runner.
 add_executable(test_hil_sim_can test_hil_sim_can.cpp)
@@ -18,4 +19,7 @@ target_link_libraries(test_hil_sim_can PRIVATE aslpd_studies aslpd_hal_sim GTest
 target_compile_definitions(test_hil_sim_can PRIVATE ASLPD_CLI="$<TARGET_FILE:aslpd>")
 add_dependencies(test_hil_sim_can aslpd)
 add_test(NAME hil.sim_can COMMAND ${ASLPD_WITH_VCAN} -- $<TARGET_FILE:test_hil_sim_can>)
-set_tests_properties(hil.sim_can PROPERTIES LABELS hil TIMEOUT 900)
+# Serial: two VMs and the lockstep pair on two cores would only slow each other down.
+# Generous VM timeout: software emulation under load ran 3 ms per tick (10 min).
+set_tests_properties(hil.sim_can PROPERTIES LABELS hil TIMEOUT 1800 RUN_SERIAL TRUE
+  ENVIRONMENT "ASLPD_VM_TIMEOUT=1500")
