@@ -12,6 +12,7 @@ endif()
 add_library(aslpd_studies STATIC ${aslpd_study_sources})
 target_include_directories(aslpd_studies PUBLIC aslpd)
 target_link_libraries(aslpd_studies PUBLIC aslpd_firmware aslpd_hal_inprocess aslpd_hal_sim
+  aslpd_hal_cia402 aslpd_virtual_drives
   aslpd_plant_server aslpd_sim PRIVATE aslpd_warnings)
 if(TARGET aslpd_fivebar)
   target_link_libraries(aslpd_studies PUBLIC aslpd_fivebar)

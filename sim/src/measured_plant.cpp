@@ -23,6 +23,9 @@ void MeasuredPlant::measure() {
     if (lsb > 0.0) q = std::round(q / lsb) * lsb;
     if (model_.sigma_q_rad > 0.0) q += model_.sigma_q_rad * normal_(rng_);
     double v = v_true_[i];
+    if (model_.velocity_lsb_rad_s > 0.0) {
+      v = std::round(v / model_.velocity_lsb_rad_s) * model_.velocity_lsb_rad_s;
+    }
     if (model_.sigma_qdot_rad_s > 0.0) v += model_.sigma_qdot_rad_s * normal_(rng_);
     q_meas_[i] = q;
     v_meas_[i] = v;

@@ -23,3 +23,13 @@ add_test(NAME hil.sim_can COMMAND ${ASLPD_WITH_VCAN} -- $<TARGET_FILE:test_hil_s
 # Generous VM timeout: software emulation under load ran 3 ms per tick (10 min).
 set_tests_properties(hil.sim_can PROPERTIES LABELS hil TIMEOUT 1800 RUN_SERIAL TRUE
   ENVIRONMENT "ASLPD_VM_TIMEOUT=1500")
+
+# CiA 402 master + virtual drives (`aslpd plant --protocol cia402`) over vcan, through the runner.
+add_executable(test_hil_cia402 test_hil_cia402.cpp)
+target_link_libraries(test_hil_cia402 PRIVATE aslpd_studies aslpd_hal_cia402 GTest::gtest_main
+  Threads::Threads aslpd_warnings)
+target_compile_definitions(test_hil_cia402 PRIVATE ASLPD_CLI="$<TARGET_FILE:aslpd>")
+add_dependencies(test_hil_cia402 aslpd)
+add_test(NAME hil.cia402 COMMAND ${ASLPD_WITH_VCAN} -- $<TARGET_FILE:test_hil_cia402>)
+set_tests_properties(hil.cia402 PROPERTIES LABELS hil TIMEOUT 1800 RUN_SERIAL TRUE
+  ENVIRONMENT "ASLPD_VM_TIMEOUT=1500")

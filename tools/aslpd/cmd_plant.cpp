@@ -1,5 +1,6 @@
 // `aslpd plant`: the virtual plant process. Serves the sim protocol
-// (docs/sim-protocol.md) on a CAN interface until SIGINT/SIGTERM, stepping the
+// (docs/sim-protocol.md), or with `--protocol cia402` emulates CiA 402 drives
+// (docs/cia402.md), on a CAN interface until SIGINT/SIGTERM, stepping the
 // selected sim/ model exactly one period per torque command (lockstep), and
 // logs what it rejected. Exit: 0 after a signal, 4 when the interface cannot
 // be opened, 1 on an I/O error.
@@ -7,9 +8,13 @@
 #include <csignal>
 #include <cstdio>
 #include <memory>
+#include <map>
 #include <string>
+#include <vector>
 
 #include "aslpd/hal/socket_frame_io.hpp"
+#include "aslpd/sim/virtual_drives.hpp"
+#include "aslpd/socketcan/socket.hpp"
 #include "aslpd/sim/plant_server.hpp"
 #include "commands.hpp"
 
@@ -26,7 +31,120 @@ struct PlantArgs {
   double disturbance = 0.0;
   bool pin_disturbance = false;
   bool quiet = false;
+  // --protocol cia402: virtual drives, one per joint of the serial arm.
+  std::string protocol = "sim";
+  std::vector<int> nodes{1, 2};
+  std::uint32_t rated_torque_mNm = 200000;
+  std::uint32_t encoder_increments = 1048576;
+  double velocity_units_per_rev_s = 1048576.0;
+  std::string fault = "none";
+  int fault_node = 0;
+  std::uint64_t fault_step = 0;
+  int fault_sdo_index = 0;
+  int fault_emcy = 0x2310;
 };
+
+// Virtual CiA 402 drives on `iface` (classic frames). Physics slaved to SYNC; watchdogs
+// on CLOCK_MONOTONIC. Wakes at least every 2 ms to run them.
+int run_cia402(const PlantArgs& a) {
+  socketcan::Socket sock;
+  socketcan::Options o{};
+  o.receive_buffer_bytes = 1 << 20;
+  socketcan::OpenText text{};
+  if (sock.open(a.iface.c_str(), o, &text) != socketcan::Status::kOk) {
+    std::fprintf(stderr, "aslpd plant: error: %s\n", text.c_str());
+    return 4;
+  }
+  sim::VirtualDrivesConfig vc{};
+  if (a.nodes.empty() || a.nodes.size() > static_cast<std::size_t>(sim::kMaxVirtualDrives)) {
+    std::fprintf(stderr, "aslpd plant: error: --nodes takes 1..%d node ids (one per joint)\n",
+                 sim::kMaxVirtualDrives);
+    return 2;
+  }
+  vc.count = static_cast<int>(a.nodes.size());
+  for (int i = 0; i < vc.count; ++i) {
+    const int id = a.nodes[static_cast<std::size_t>(i)];
+    if (id < 1 || id > 127) {
+      std::fprintf(stderr, "aslpd plant: error: node id %d outside 1..127\n", id);
+      return 2;
+    }
+    vc.drive[i].node_id = static_cast<std::uint8_t>(id);
+    vc.drive[i].rated_torque_mNm = a.rated_torque_mNm;
+    vc.drive[i].encoder_increments = a.encoder_increments;
+    vc.drive[i].velocity_units_per_rev_s = a.velocity_units_per_rev_s;
+  }
+  vc.disturbance = a.pin_disturbance ? a.disturbance : 1.0;
+  const std::map<std::string, sim::InjectedFault> kinds{
+      {"none", sim::InjectedFault::kNone},           {"fault", sim::InjectedFault::kFault},
+      {"silent-tpdo", sim::InjectedFault::kSilentTpdo}, {"silent-heartbeat", sim::InjectedFault::kSilentHeartbeat},
+      {"sdo-abort", sim::InjectedFault::kSdoAbort}};
+  vc.fault.kind = kinds.at(a.fault);
+  vc.fault.node = static_cast<std::uint8_t>(a.fault_node);
+  vc.fault.at_step = a.fault_step;
+  vc.fault.sdo_index = static_cast<std::uint16_t>(a.fault_sdo_index);
+  vc.fault.emcy_code = static_cast<std::uint16_t>(a.fault_emcy);
+  sim::VirtualDrives drives(vc);
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  if (!a.quiet) {
+    std::fprintf(stderr, "aslpd plant: %d virtual CiA 402 drive(s) on %s (fault: %s)\n", vc.count,
+                 a.iface.c_str(), a.fault.c_str());
+  }
+  socketcan::Frame in{};
+  sim::CanFrame out[sim::VirtualDrives::kMaxOut];
+  const auto send_all = [&](int n) {
+    for (int i = 0; i < n; ++i) {
+      if (sock.send(out[i], sock.ops().monotonic_ns() + 100'000'000) != socketcan::Status::kOk) {
+        return false;
+      }
+    }
+    return true;
+  };
+  if (!send_all(drives.boot(sock.ops().monotonic_ns(), out))) {
+    std::fprintf(stderr, "aslpd plant: error: send failed on %s\n", a.iface.c_str());
+    return 1;
+  }
+  sim::DriveState last[sim::kMaxVirtualDrives]{};
+  for (int i = 0; i < vc.count; ++i) last[i] = drives.state(i);
+  while (g_stop == 0) {
+    const socketcan::Status r = sock.receive(in, sock.ops().monotonic_ns() + 2'000'000);
+    const std::int64_t now = sock.ops().monotonic_ns();
+    if (r == socketcan::Status::kOk && !in.is_error()) {
+      if (!send_all(drives.handle(in, now, out))) {
+        std::fprintf(stderr, "aslpd plant: error: send failed on %s\n", a.iface.c_str());
+        return 1;
+      }
+    } else if (r != socketcan::Status::kOk && r != socketcan::Status::kTimeout) {
+      std::fprintf(stderr, "aslpd plant: error: receive failed on %s\n", a.iface.c_str());
+      return 1;
+    }
+    if (!send_all(drives.poll(now, out))) return 1;
+    for (int i = 0; i < vc.count; ++i) {
+      if (drives.state(i) != last[i]) {
+        last[i] = drives.state(i);
+        if (!a.quiet) {
+          std::fprintf(stderr, "aslpd plant: node %d: %s (after %llu steps; last EMCY 0x%04X)\n",
+                       a.nodes[static_cast<std::size_t>(i)], sim::to_string(last[i]),
+                       static_cast<unsigned long long>(drives.counters().steps),
+                       static_cast<unsigned>(drives.last_emcy(i)));
+        }
+      }
+    }
+  }
+  const auto& c = drives.counters();
+  std::fprintf(stderr,
+               "aslpd plant: stopped: %llu SYNCs, %llu steps, %llu resets, %llu RPDOs (%llu wrong "
+               "length), %llu TPDOs, %llu SDO (%llu aborted), %llu EMCY, %llu heartbeat and %llu "
+               "RPDO timeouts, %llu malformed\n",
+               static_cast<unsigned long long>(c.syncs), static_cast<unsigned long long>(c.steps),
+               static_cast<unsigned long long>(c.resets), static_cast<unsigned long long>(c.rpdos),
+               static_cast<unsigned long long>(c.rpdo_length_errors),
+               static_cast<unsigned long long>(c.tpdos_sent), static_cast<unsigned long long>(c.sdo_requests),
+               static_cast<unsigned long long>(c.sdo_aborts), static_cast<unsigned long long>(c.emcys_sent),
+               static_cast<unsigned long long>(c.heartbeat_timeouts),
+               static_cast<unsigned long long>(c.rpdo_timeouts), static_cast<unsigned long long>(c.malformed));
+  return 0;
+}
 
 void log_counters(const sim::PlantServerCounters& c, const char* when) {
   std::fprintf(stderr,
@@ -39,6 +157,7 @@ void log_counters(const sim::PlantServerCounters& c, const char* when) {
 }
 
 int run_plant(const PlantArgs& a) {
+  if (a.protocol == "cia402") return run_cia402(a);
   hal::SocketFrameIo io;
   socketcan::OpenText text{};
   if (io.open(a.iface.c_str(), hal::SocketFrameIo::Side::kPlant, &text) != socketcan::Status::kOk) {
@@ -104,6 +223,19 @@ void register_plant(CLI::App& app, Action& action) {
   auto* dist = plant->add_option("--disturbance", a->disturbance,
                                  "serve only this disturbance level a (default: as selected)");
   plant->add_flag("--quiet", a->quiet, "log only the final counters");
+  plant->add_option("--protocol", a->protocol, "sim (default) or cia402 (virtual CiA 402 drives)")
+      ->check(CLI::IsMember({"sim", "cia402"}));
+  plant->add_option("--nodes", a->nodes, "cia402: node ids, one per joint (default 1,2)")->delimiter(',');
+  plant->add_option("--rated-torque-mNm", a->rated_torque_mNm, "cia402: 0x6076 of every drive");
+  plant->add_option("--encoder-increments", a->encoder_increments, "cia402: 0x608F:1 (per motor rev)");
+  plant->add_option("--velocity-units-per-rev-s", a->velocity_units_per_rev_s,
+                    "cia402: 0x606C units per motor rev/s (increments/s: = encoder; rpm: 60)");
+  plant->add_option("--fault", a->fault, "cia402: inject a fault")
+      ->check(CLI::IsMember({"none", "fault", "silent-tpdo", "silent-heartbeat", "sdo-abort"}));
+  plant->add_option("--fault-node", a->fault_node, "cia402: node the fault hits");
+  plant->add_option("--fault-step", a->fault_step, "cia402: plant steps (all iterations) before the fault");
+  plant->add_option("--fault-sdo-index", a->fault_sdo_index, "cia402 sdo-abort: object whose writes abort");
+  plant->add_option("--fault-emcy", a->fault_emcy, "cia402 fault: EMCY error code (default 0x2310)");
   plant->callback([&action, a, dist] {
     a->pin_disturbance = dist->count() > 0;
     action = [a] { return run_plant(*a); };

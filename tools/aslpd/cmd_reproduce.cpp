@@ -92,8 +92,10 @@ int run_serial_variant(const SerialStudyConfig& cfg, const std::string& out_dir,
               label,
               cfg.backend == aslpd::tools::Backend::kSimCan
                   ? ("virtual plant over " + cfg.iface).c_str()
+              : cfg.backend == aslpd::tools::Backend::kCia402
+                  ? ("CiA 402 drives over " + cfg.iface).c_str()
                   : "in-process plant",
-              cfg.rate_hz, cfg.disturbance, cfg.actuation_delay_ticks, cfg.iterations,
+              cfg.rate_hz, cfg.disturbance, study.config().actuation_delay_ticks, cfg.iterations,
               cfg.iterations - 1);
   const auto& b = study.gain_bound();
   std::printf("gain bound: beta < %.1f (stability limit %.1f x safety %.2f; max lambda(D^-1 Kd0) "
@@ -120,6 +122,11 @@ int run_serial_variant(const SerialStudyConfig& cfg, const std::string& out_dir,
                    "stop requested\n",
                    label, j, static_cast<long long>(r.fault.tick), r.fault.joint + 1,
                    r.fault.value, aslpd::to_string(r.result));
+      if (auto* cia = study.cia402_hal(); cia != nullptr) {
+        char text[256];
+        std::fprintf(stderr, "aslpd: %s: %s; the feedforward of iteration %d is kept\n", label,
+                     aslpd::cia402::format_fault(cia->fault(), text, sizeof text), j - 1);
+      }
       rc = 3;  // fault during a run
       break;
     }
@@ -134,6 +141,26 @@ int run_serial_variant(const SerialStudyConfig& cfg, const std::string& out_dir,
                 m.rms_dtorque_Nm(1), event);
   }
   print_table1(reports);
+  if (auto* cia = study.cia402_hal(); cia != nullptr) {
+    const auto& l = cia->bus_load();
+    const auto& c = cia->counters();
+    std::printf("cia402: bus load %d bits per cycle, %.1f %% of %.0f kbit/s at %.0f Hz (max rate "
+                "%.0f Hz); %llu SYNCs, %llu TPDOs, %llu SDOs (%llu retries), %llu EMCY, %llu "
+                "ignored (stale %llu, malformed %llu, unexpected %llu)\n",
+                l.bits_per_cycle, 100.0 * l.load, cia->config().bitrate_bps / 1e3, cfg.rate_hz,
+                l.max_rate_hz, static_cast<unsigned long long>(c.syncs_sent),
+                static_cast<unsigned long long>(c.tpdos_received),
+                static_cast<unsigned long long>(c.sdo_requests),
+                static_cast<unsigned long long>(c.sdo_retries),
+                static_cast<unsigned long long>(c.emcys_received),
+                static_cast<unsigned long long>(c.stale_or_duplicate + c.malformed + c.unexpected),
+                static_cast<unsigned long long>(c.stale_or_duplicate),
+                static_cast<unsigned long long>(c.malformed),
+                static_cast<unsigned long long>(c.unexpected));
+    if (!aslpd::ok(cia->deactivate())) {
+      std::fprintf(stderr, "aslpd: warning: orderly shutdown of the drives not confirmed\n");
+    }
+  }
   if (aslpd::hal::SimCanHal* sim = study.sim_can_hal(); sim != nullptr) {
     const auto& c = sim->counters();
     std::printf("sim-can: %llu frames sent, %llu states received; ignored: %llu stale, %llu "
@@ -189,6 +216,8 @@ void register_reproduce(CLI::App& app, Action& action) {
   reproduce->require_subcommand(1);
   CLI::App* serial = reproduce->add_subcommand("serial", "serial arm, Table 1 (Section 4.1)");
   auto cfg = std::make_shared<SerialStudyConfig>();
+  cfg->cia402 = aslpd::tools::paper_cia402_config();
+  auto cia_res = std::make_shared<bool>(false);
   auto out_dir = std::make_shared<std::string>("out/serial");
   serial->add_option("--iterations", cfg->iterations, "iterations to run, numbered 0..N-1")
       ->check(CLI::Range(1, 100000));
@@ -204,7 +233,8 @@ void register_reproduce(CLI::App& app, Action& action) {
       ->transform(CLI::CheckedTransformer(
           std::map<std::string, aslpd::tools::Backend>{
               {"in-process", aslpd::tools::Backend::kInProcess},
-              {"sim-can", aslpd::tools::Backend::kSimCan}},
+              {"sim-can", aslpd::tools::Backend::kSimCan},
+              {"cia402", aslpd::tools::Backend::kCia402}},
           CLI::ignore_case));
   serial->add_option("--iface", cfg->iface, "CAN interface of the virtual plant (sim-can)");
   serial->add_option("--reply-timeout-s", cfg->reply_timeout_s,
@@ -223,6 +253,12 @@ void register_reproduce(CLI::App& app, Action& action) {
       ->check(kFinite)->check(CLI::Range(0.0, 1e9));
   serial->add_option("--torque-lsb-Nm", cfg->sensor.torque_lsb_Nm, "torque quantum, N m (0: none)")
       ->check(kFinite)->check(CLI::Range(0.0, 100.0));
+  serial->add_option("--velocity-lsb-rad-s", cfg->sensor.velocity_lsb_rad_s,
+                     "velocity quantum, rad/s (0: none)")
+      ->check(kFinite)->check(CLI::Range(0.0, 100.0));
+  serial->add_flag("--cia402-resolution", *cia_res,
+                   "in-process: the delay and resolutions of the cia402 drives (1 tick; 0.2 N m, "
+                   "2^20 increments, increments/s)");
   serial->add_option("--seed", cfg->sensor.seed, "noise seed");
   serial->add_flag("--robust", cfg->robust,
                    "cap beta at the computed gain bound and Q-filter the learned profile");
@@ -241,8 +277,12 @@ void register_reproduce(CLI::App& app, Action& action) {
   auto compare = std::make_shared<bool>(false);
   serial->add_flag("--compare", *compare,
                    "run the paper's law and the robust variant into OUT/paper-law and OUT/robust");
-  serial->callback([&action, cfg, out_dir, compare, no_filter] {
+  serial->callback([&action, cfg, out_dir, compare, no_filter, cia_res] {
     cfg->q_filter = !*no_filter;
+    if (*cia_res) {
+      cfg->actuation_delay_ticks = 1;
+      cfg->sensor = aslpd::tools::cia402_equivalent_sensor(cfg->cia402);
+    }
     action = [cfg, out_dir, compare] { return run_serial(*cfg, *out_dir, *compare); };
   });
   register_reproduce_parallel(*reproduce, action);

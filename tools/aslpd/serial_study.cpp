@@ -26,6 +26,36 @@ ControllerConfig paper_serial_controller(double period_s, bool feedforward) {
   return c;
 }
 
+cia402::Cia402Config paper_cia402_config() {
+  cia402::Cia402Config c{};
+  c.drives = 2;
+  // Watchdogs generous for the software-emulated VM under load (a first HIL run with 0.5 s
+  // RPDO event timers saw drives stop during a host-load stall); real drives want tighter.
+  c.rpdo_timeout_s = 2.0;
+  c.tpdo_timeout_s = 1.0;
+  c.master_heartbeat_timeout_s = 3.0;
+  for (int i = 0; i < 2; ++i) {
+    cia402::DriveConfig& d = c.drive[i];
+    d.node_id = static_cast<std::uint8_t>(i + 1);
+    d.scale = cia402::JointScale{};  // 2^20 increments, increments/s, gear 1, 200 N m rated
+    d.max_torque_Nm = 1000.0;        // 5000 per mille: far outside the paper's run
+    d.max_velocity_rad_s = 50.0;
+    d.min_position_rad = -50.0;
+    d.max_position_rad = 50.0;
+    d.heartbeat_timeout_s = 3.0;
+  }
+  return c;
+}
+
+sim::SensorModel cia402_equivalent_sensor(const cia402::Cia402Config& c) {
+  sim::SensorModel m{};
+  const cia402::JointScale& s = c.drive[0].scale;
+  m.encoder_counts_per_rev = s.increments_per_rev * s.gear_ratio;
+  m.torque_lsb_Nm = s.torque_lsb_Nm();
+  m.velocity_lsb_rad_s = s.velocity_lsb_rad_s();
+  return m;
+}
+
 void SerialArmInertia::inertia(const JointVector& q_rad, JointMatrix& d_kgm2) const {
   const Eigen::Matrix2d d = model_.inertia(Eigen::Vector2d(q_rad(0), q_rad(1)));
   d_kgm2 = d;
@@ -43,7 +73,31 @@ std::string SerialStudy::configure(const SerialStudyConfig& cfg) {
   hal_.reset();
   sim_hal_.reset();
   io_.reset();
-  if (cfg.backend == Backend::kInProcess) {
+  cia_hal_.reset();
+  cia_bus_.reset();
+  if (cfg.backend == Backend::kCia402) {
+    // Synchronous PDOs: the delay of one period is the drives', not an option.
+    const auto& n = cfg.sensor;
+    if (cfg.actuation_delay_ticks > 1 || n.sigma_q_rad != 0.0 || n.sigma_qdot_rad_s != 0.0 ||
+        n.encoder_counts_per_rev != 0.0 || n.torque_lsb_Nm != 0.0 || n.velocity_lsb_rad_s != 0.0) {
+      return "the cia402 backend has its one-period delay and the drives' resolutions built in "
+             "(use the in-process backend for other delays and noise)";
+    }
+    cfg_.actuation_delay_ticks = 1;
+    cia402::CanBus* bus = cfg.cia402_bus;
+    if (bus == nullptr) {
+      cia_bus_ = std::make_unique<cia402::SocketCanBus>();
+      socketcan::OpenText text{};
+      if (cia_bus_->open(cfg.iface.c_str(), cia402::SocketCanBus::Side::kMaster, &text) !=
+          socketcan::Status::kOk) {
+        bus_unavailable_ = true;
+        return std::string("CAN: ") + text.c_str();
+      }
+      bus = cia_bus_.get();
+    }
+    cia_hal_ = std::make_unique<cia402::Cia402Hal>(*bus, cfg.cia402);
+    active_hal_ = cia_hal_.get();
+  } else if (cfg.backend == Backend::kInProcess) {
     plant_ = std::make_unique<sim::SerialArmPlant>(p, cfg.substeps);
     measured_ = std::make_unique<sim::MeasuredPlant>(*plant_, cfg.sensor);
     hal_ = std::make_unique<hal::InProcessHal>(*measured_, cfg.actuation_delay_ticks);
@@ -79,7 +133,7 @@ std::string SerialStudy::configure(const SerialStudyConfig& cfg) {
   // The bound is always computed (and printed); it is applied when robust.
   GainBoundConfig gb{};
   gb.period_s = period_s;
-  gb.delay_ticks = cfg.actuation_delay_ticks;
+  gb.delay_ticks = cfg_.actuation_delay_ticks;
   gb.safety_factor = cfg.bound_safety;
   const SerialArmInertia nominal(sim::SerialArmParams{});
   if (const Code c = compute_gain_bound(gb, cc.kd0, reference_, nominal, bound_); !ok(c)) {
@@ -94,7 +148,7 @@ std::string SerialStudy::configure(const SerialStudyConfig& cfg) {
       return std::string("gain bound: ") + to_string(c);
     }
     cap_ = cc.schedule.cap;
-    cc.learn_from_tick = cfg.actuation_delay_ticks > 0 ? cfg.actuation_delay_ticks + 1 : 0;
+    cc.learn_from_tick = cfg_.actuation_delay_ticks > 0 ? cfg_.actuation_delay_ticks + 1 : 0;
   }
   const auto ticks = static_cast<std::size_t>(std::llround(reference_.duration_s() * cfg.rate_hz));
   constexpr int kBanks = 2;
@@ -107,6 +161,12 @@ std::string SerialStudy::configure(const SerialStudyConfig& cfg) {
   ec.rate_hz = cfg.rate_hz;
   if (const Code c = executive_.configure(controller_, reference_, *active_hal_, nullptr, ec);
       !ok(c)) {
+    if (cfg.backend == Backend::kCia402) {
+      char text[256];
+      cia402::format_fault(cia_hal_->fault(), text, sizeof text);
+      bus_unavailable_ = c == Code::kHalTimeout;
+      return std::string("CiA 402 drives on ") + cfg.iface + ": " + text;
+    }
     bus_unavailable_ = cfg.backend == Backend::kSimCan &&
                        (c == Code::kHalTimeout || c == Code::kHalReadFailed ||
                         c == Code::kHalWriteFailed || c == Code::kHalDeviceFault);
@@ -116,7 +176,15 @@ std::string SerialStudy::configure(const SerialStudyConfig& cfg) {
            (c == Code::kHalTimeout ? " (is `aslpd plant --iface " + cfg.iface + "` running?)"
                                    : "");
   }
-  if (const Code c = active_hal_->activate(); !ok(c)) return std::string("hal: ") + to_string(c);
+  if (const Code c = active_hal_->activate(); !ok(c)) {
+    if (cia_hal_) {
+      char text[256];
+      cia402::format_fault(cia_hal_->fault(), text, sizeof text);
+      bus_unavailable_ = cia_hal_->fault().error == cia402::Error::kBootTimeout;
+      return std::string("CiA 402 bring-up on ") + cfg.iface + ": " + text;
+    }
+    return std::string("hal: ") + to_string(c);
+  }
   executive_.set_supervisor(nullptr);
   if (cfg.robust) {
     LearningConfig lc = cfg.learning;

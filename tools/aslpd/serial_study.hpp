@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "aslpd/executive.hpp"
+#include "aslpd/cia402/cia402_hal.hpp"
 #include "aslpd/gain_bound.hpp"
 #include "aslpd/hal/inprocess_hal.hpp"
 #include "aslpd/hal/sim_can_hal.hpp"
@@ -22,12 +23,17 @@ namespace aslpd::tools {
 enum class Backend : std::uint8_t {
   kInProcess,  // plant in this process (hal/inprocess)
   kSimCan,     // virtual plant process over CAN (hal/sim), e.g. on vcan0
+  kCia402,     // CiA 402 drives over CANopen (hal/cia402): real or `aslpd plant --protocol cia402`
 };
 
 struct SerialStudyConfig {
   Backend backend = Backend::kInProcess;
   std::string iface = "vcan0";   // sim-can only
   double reply_timeout_s = 0.5;  // sim-can only: the plant must answer within this
+  // cia402 only: the drives (node ids, scales, limits, timeouts); see paper_cia402_config().
+  // cia402_bus: use this bus instead of opening `iface` (tests connect drives in memory).
+  cia402::Cia402Config cia402{};
+  cia402::CanBus* cia402_bus = nullptr;
   int iterations = 9;          // numbered 0 .. iterations-1
   double rate_hz = 4000.0;     // see README: 4 -> 8 kHz moves no cell > 2 %
   double disturbance = 1.0;    // a in d1 = a 0.3 sin t, d2 = a 0.1 (1 - e^-t)
@@ -79,6 +85,8 @@ class SerialStudy final : private TickObserver {
   hal::InProcessHal* inprocess_hal() { return hal_.get(); }
   // The sim-can backend, or nullptr when running in-process.
   hal::SimCanHal* sim_can_hal() { return sim_hal_.get(); }
+  // The CiA 402 backend, or nullptr.
+  cia402::Cia402Hal* cia402_hal() { return cia_hal_.get(); }
   // The gain bound computed at configure (whether or not it was applied).
   const GainBound& gain_bound() const { return bound_; }
   bool beta_capped() const { return capped_; }
@@ -95,6 +103,8 @@ class SerialStudy final : private TickObserver {
   std::unique_ptr<hal::InProcessHal> hal_;
   std::unique_ptr<hal::SocketFrameIo> io_;
   std::unique_ptr<hal::SimCanHal> sim_hal_;
+  std::unique_ptr<cia402::SocketCanBus> cia_bus_;
+  std::unique_ptr<cia402::Cia402Hal> cia_hal_;
   hal::Hal* active_hal_ = nullptr;
   bool bus_unavailable_ = false;
   std::vector<double> supervisor_scratch_;
@@ -117,6 +127,14 @@ bool write_trace_csv(const std::string& path, const Trace& t);
 // Default controller configuration for the paper's arm: Kp0 = Kd0 = diag(20, 10),
 // beta(j) = 2j, guards wide enough never to bind on the paper's run.
 ControllerConfig paper_serial_controller(double period_s, bool feedforward);
+
+// The serial arm on two identical CiA 402 drives (node ids 1, 2): 200 N m rated torque
+// (0.2 N m steps), 2^20-increment encoders, 0x606C in increments/s, gear 1; limits and
+// watchdogs generous for the software-emulated VM.
+cia402::Cia402Config paper_cia402_config();
+// The in-process sensor model with the same torque, position and velocity quantisation
+// as those drives (joint 1's scale; paper_cia402_config() gives both joints the same).
+sim::SensorModel cia402_equivalent_sensor(const cia402::Cia402Config& c);
 
 // The loop's nominal inertia model of the serial arm (for the gain bound).
 class SerialArmInertia final : public InertiaModel {

@@ -2,7 +2,8 @@
 // decorator adding seeded, reproducible sensor and actuator imperfections.
 //  - Gaussian noise on position (sigma_q_rad) and velocity (sigma_qdot_rad_s);
 //  - encoder quantisation: position rounded to 2 pi / counts_per_rev;
-//  - torque quantisation: commands rounded to torque_lsb_Nm before the plant.
+//  - torque quantisation: commands rounded to torque_lsb_Nm before the plant;
+//  - velocity quantisation: velocity rounded to velocity_lsb_rad_s (a drive's 0x606C unit).
 // The feedback delay is the backend's (InProcessHal's actuation delay).
 // One measurement is drawn per step()/reset() and returned by every state()
 // call until the next step, like a drive's latched sample.
@@ -20,6 +21,7 @@ struct SensorModel {
   double sigma_qdot_rad_s = 0.0;
   double encoder_counts_per_rev = 0.0;  // 0: no quantisation
   double torque_lsb_Nm = 0.0;           // 0: no quantisation
+  double velocity_lsb_rad_s = 0.0;      // 0: no quantisation
   unsigned long long seed = 1;
 };
 

@@ -1,0 +1,298 @@
+// Cia402Hal: the HAL over CANopen (CiA 301) to CiA 402 servo drives in cyclic synchronous
+// torque mode (CST, mode 10), one drive per joint, all on one bus (one CanBus object per
+// interface: a second bus is a second Cia402Hal later).
+//
+// Lifecycle:
+//  configure(period): checks the configuration (node ids, scales, limits) and the bus load
+//    of the PDO layout at this rate (refused above max_bus_load); no bus traffic.
+//  activate(): bring-up: NMT reset communication, wait for every boot-up (boot_timeout_s per
+//    drive), then per drive over SDO (expedited, per-drive timeout and retries): device type,
+//    0x6502 (CST supported?), 0x6076/0x608F/0x6091 read for the record (the configuration
+//    rules), PDO configuration in the order CiA 301 requires (invalidate COB-ID, sub0 = 0,
+//    entries, sub0 = count, validate), RPDO1 = controlword + target torque (sync, event
+//    timer = rpdo_timeout), TPDO1 = position + velocity actual (sync, type 1), TPDO2 =
+//    statusword (event-driven, type 255, by default: it changes rarely, and sending it every
+//    SYNC costs 75 bits per drive per cycle), unused PDOs invalidated, 0x1006 / 0x60C2 = the
+//    period, 0x6072 / 0x6080 from the limits, 0x605A, 0x6007, 0x1016 (consume our
+//    heartbeat), 0x1017 (produce theirs); NMT start; then the power state machine over SDO:
+//    fault reset if needed, mode 10, shutdown -> switch on -> enable operation, each step
+//    checked through 0x6041 within state_timeout_s, and 0x6061 == 10 at the end.
+//  prepare_iteration(q0, q0'): for the virtual plant: writes the simulation-only object
+//    0x2F00 (initial state; reset) and sends SYNC 0. (A real arm needs a return move: not
+//    implemented, see docs/cia402.md.)
+//  read_state(k): waits (deadline tpdo_timeout_s) for TPDO1 of SYNC k from every drive;
+//    EMCY, a statusword leaving "operation enabled", a boot-up, a lost heartbeat -> fault.
+//  write_torque(k, T): scales T to per mille of rated torque (round to nearest), checks it
+//    against the configured limit (refuses, never clips silently), sends RPDO1 per drive,
+//    the master heartbeat when due, then SYNC k+1. A torque written after SYNC k acts from
+//    SYNC k+1: the one-period delay of synchronous PDOs.
+//  request_safe_stop(): RPDO1 with each drive's configured reaction (quick stop, whose
+//    behaviour the drive's 0x605A option code sets, or disable voltage: the drive's brake
+//    logic then holds the arm) and a SYNC at once, so it acts at the next SYNC (within one
+//    to two cycles of the fault); then waits (bounded) for each drive's statusword to
+//    confirm, and falls back to an SDO write of 0x6040. Never "zero torque": a vertical arm
+//    falls. Safe Torque Off is the drive hardware's job (wired STO input), not the bus's.
+//  deactivate(): orderly shutdown: the safe-stop reaction, disable voltage, NMT stop.
+//
+// Memory: sizeof(Cia402Hal) ~ 4 KB, all fixed arrays (kMaxDrives drives); no heap ever.
+// Per tick: read_state: n TPDO receives (+ ppoll while waiting) and a few compares;
+// write_torque: n + 1 sends (+1 heartbeat every master_heartbeat_period_s); O(n) arithmetic.
+// No exceptions, locks or string building on the tick path: faults are recorded as a
+// Cia402Fault (numbers) and turned into text by format_fault() after the run.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "aslpd/cia402/can_bus.hpp"
+#include "aslpd/cia402/canopen.hpp"
+#include "aslpd/hal/hal.hpp"
+
+namespace aslpd::cia402 {
+
+inline constexpr int kMaxDrives = kMaxJoints;
+
+// Our own detailed error numbers (mapped onto aslpd::Code for the executive), by kind.
+enum class Error : std::uint16_t {
+  kNone = 0,
+  // 1xx configuration
+  kConfigDriveCount = 100,
+  kConfigNodeId = 101,       // outside 1..127, duplicate, or equal to the master's
+  kConfigScale = 102,        // scale factor not positive/finite, sign not +-1
+  kConfigLimit = 103,        // limit not positive, or beyond what the PDO can carry
+  kConfigPeriod = 104,
+  kConfigBusLoad = 105,      // the cyclic frames need more than max_bus_load of the bus
+  kConfigTimeout = 106,
+  // 2xx bring-up
+  kBootTimeout = 200,        // no boot-up message within boot_timeout_s
+  kSdoTimeout = 201,         // no SDO reply after 1 + retries attempts
+  kSdoAbort = 202,           // the drive aborted the transfer (abort code in the fault)
+  kSdoBadReply = 203,        // a reply for another object, or a command we do not handle
+  kNotCia402 = 204,          // 0x1000 device profile is not 402
+  kCstNotSupported = 205,    // 0x6502 bit 9 clear
+  kModeNotReached = 206,     // 0x6061 != 10 after enabling
+  kStateTimeout = 207,       // the power state machine did not reach the next state
+  kDriveInFault = 208,       // fault reset did not clear the fault
+  // 3xx run time
+  kTpdoTimeout = 300,        // a drive's TPDO for this SYNC did not arrive in time
+  kEmcy = 301,               // emergency message (code in the fault)
+  kDriveFault = 302,         // statusword reports fault / fault reaction active
+  kLeftOperation = 303,      // statusword left "operation enabled" without a fault
+  kUnexpectedBootUp = 304,   // the drive rebooted during the run
+  kHeartbeatLost = 305,      // no heartbeat from the drive within heartbeat_timeout_s
+  kTorqueLimit = 306,        // commanded torque beyond the configured limit: not sent
+  kPositionLimit = 307,
+  kVelocityLimit = 308,
+  kSendFailed = 309,         // the bus refused a frame (queue full, interface down, bus-off)
+  kReceiveFailed = 310,
+  kBusOff = 311,
+  kOutOfOrder = 312,         // read/write for a tick the lockstep is not at
+  // 4xx safe stop
+  kSafeStopUnconfirmed = 400,  // a drive did not confirm its safe state in time
+};
+[[nodiscard]] const char* to_string(Error e) noexcept;
+[[nodiscard]] Code to_code(Error e) noexcept;
+
+// The per-axis safe-stop reaction (never "zero torque").
+enum class SafeStopReaction : std::uint8_t {
+  kQuickStop = 0,       // controlword quick stop: the drive ramps/brakes as 0x605A says
+  kDisableVoltage = 1,  // power stage off: the drive's holding brake must hold the axis
+};
+
+// Units. Joint position q = sign * counts * position_lsb_rad() + offset, with
+// position_lsb_rad = 2 pi / (increments_per_rev * gear_ratio) (0x6064 is in motor increments).
+// Velocity likewise with velocity_units_per_rev_s (0x606C units per motor rev/s:
+// increments/s -> = increments_per_rev; rpm -> 60; 0.1 rpm -> 600).
+// Torque: joint N m = per mille * rated_torque_mNm * 1e-6 * gear_ratio (0x6071/0x6076).
+struct JointScale {
+  double increments_per_rev = 1048576.0;      // motor encoder (0x608F:1 / 0x608F:2)
+  double velocity_units_per_rev_s = 1048576.0;
+  double gear_ratio = 1.0;                    // motor revs per joint rev (0x6091:1 / 0x6091:2)
+  double rated_torque_mNm = 200000.0;         // 0x6076
+  int sign = 1;                               // +1 or -1: joint direction vs drive direction
+  double position_offset_rad = 0.0;           // joint angle at drive position 0
+  [[nodiscard]] double position_lsb_rad() const noexcept;
+  [[nodiscard]] double velocity_lsb_rad_s() const noexcept;
+  [[nodiscard]] double torque_lsb_Nm() const noexcept;
+};
+
+struct DriveConfig {
+  std::uint8_t node_id = 1;
+  JointScale scale{};
+  double max_torque_Nm = 150.0;          // joint side; sets 0x6072 and refuses larger commands
+  double max_velocity_rad_s = 20.0;      // joint side; sets 0x6080 (rpm, motor side)
+  double min_position_rad = -1e9;
+  double max_position_rad = 1e9;
+  double sdo_timeout_s = 1.0;            // per attempt; generous: short ones fail bring-up
+  int sdo_retries = 2;                   // extra attempts after a timeout (never after an abort)
+  double boot_timeout_s = 5.0;
+  double heartbeat_timeout_s = 1.0;      // consumer: no heartbeat from this drive -> fault
+  double state_timeout_s = 1.0;          // per power-state transition
+  SafeStopReaction reaction = SafeStopReaction::kQuickStop;
+  std::int16_t quick_stop_option = 2;    // 0x605A: 2 = quick-stop ramp, then switch on disabled
+  std::int16_t abort_connection_option = 1;  // 0x6007: 1 = fault on heartbeat loss / RPDO timeout
+  bool velocity_from_position = false;   // derive q' from position differences (coarse 0x606C)
+};
+
+struct Cia402Config {
+  int drives = 2;
+  DriveConfig drive[kMaxDrives]{};
+  std::uint8_t master_node_id = 127;     // our heartbeat id (0x700 + id)
+  double master_heartbeat_period_s = 0.1;
+  double drive_heartbeat_period_s = 0.1;  // 0x1017
+  // Drive side watchdogs on the wall clock; generous for the software-emulated VM.
+  double master_heartbeat_timeout_s = 1.0;  // 0x1016: the drive's consumer of our heartbeat
+  double rpdo_timeout_s = 0.5;              // 0x1400:5 event timer (deadline monitor)
+  // We wait this long for a SYNC's TPDOs; must be shorter than rpdo_timeout_s, so the
+  // master notices a silent drive before the other drives' deadline monitors fire.
+  double tpdo_timeout_s = 0.25;
+  double safe_stop_confirm_s = 0.2;
+  bool statusword_cyclic = false;           // TPDO2 every SYNC instead of on change
+  double bitrate_bps = 1e6;
+  double max_bus_load = 0.6;                // share of the bus the cyclic frames may take
+  bool simulation_reset = true;             // prepare_iteration resets the virtual plant (0x2F00)
+};
+
+// What went wrong, as numbers (formatted after the run, never on the tick path).
+struct Cia402Fault {
+  Error error = Error::kNone;
+  int drive = -1;              // index in the configuration (= joint), -1: none
+  std::uint8_t node = 0;
+  std::int64_t tick = -1;
+  std::uint16_t index = 0;     // SDO object
+  std::uint8_t sub = 0;
+  bool write = false;
+  std::uint32_t abort_code = 0;
+  std::uint16_t emcy_code = 0;
+  std::uint8_t error_register = 0;
+  std::uint16_t statusword = 0;
+  PowerState state = PowerState::kUnknown;
+  PowerState wanted = PowerState::kUnknown;
+  double value = 0.0;          // offending value (torque N m, position rad, ...)
+  double limit = 0.0;
+};
+// "drive 2 (node 2): SDO abort 0x06010002 (attempt to write a read-only object) writing
+// 0x6041:00". Returns buf. Uses snprintf: call it off the tick path.
+const char* format_fault(const Cia402Fault& f, char* buf, std::size_t size) noexcept;
+
+struct Cia402Counters {
+  std::uint64_t frames_sent = 0;
+  std::uint64_t syncs_sent = 0;
+  std::uint64_t sdo_requests = 0;
+  std::uint64_t sdo_retries = 0;
+  std::uint64_t tpdos_received = 0;
+  std::uint64_t statuswords_received = 0;
+  std::uint64_t heartbeats_received = 0;
+  std::uint64_t emcys_received = 0;
+  std::uint64_t stale_or_duplicate = 0;  // TPDO1 of a drive that already reported this SYNC
+  std::uint64_t malformed = 0;           // known id, wrong length
+  std::uint64_t unexpected = 0;          // anything else
+  std::uint64_t safe_stops = 0;
+};
+
+// What a drive reported at bring-up (the configuration rules; these are for the record).
+struct DriveInfo {
+  std::uint32_t device_type = 0;
+  std::uint32_t supported_modes = 0;
+  std::uint32_t rated_torque_mNm = 0;     // 0 if absent
+  std::uint32_t encoder_increments = 0, encoder_revs = 0;
+  std::uint32_t gear_motor_revs = 0, gear_shaft_revs = 0;
+  std::int8_t mode_display = 0;
+  PowerState state = PowerState::kUnknown;
+  NmtState nmt = NmtState::kBootUp;
+  bool booted = false;
+};
+
+class Cia402Hal final : public hal::Hal {
+ public:
+  Cia402Hal(CanBus& bus, const Cia402Config& cfg) noexcept;
+
+  int joints() const override { return cfg_.drives; }
+  Code configure(double period_s) override;
+  Code activate() override;
+  Code prepare_iteration(const JointVector& q0_rad, const JointVector& qdot0_rad_s) override;
+  Code read_state(Tick k, hal::JointState& out) override;
+  Code write_torque(Tick k, const JointVector& torque_Nm) override;
+  Code request_safe_stop(const FaultDetail& why) override;
+  Code deactivate() override;
+
+  // Produce the master heartbeat and process what arrived, when the loop is idle
+  // (between iterations, while the tool prints). Bounded: returns by `for_s`.
+  Code service(double for_s);
+
+  const Cia402Fault& fault() const { return fault_; }
+  const Cia402Counters& counters() const { return counters_; }
+  const DriveInfo& info(int drive) const { return info_[drive]; }
+  const BusLoad& bus_load() const { return load_; }
+  bool safe_stopped() const { return safe_stopped_; }
+  // The SYNC count at which the safe stop was sent (-1: none) and the tick of the fault.
+  std::int64_t safe_stop_sync() const { return safe_stop_sync_; }
+  // Drives that confirmed their safe state (statusword) after the last safe stop.
+  int safe_confirmed() const { return safe_confirmed_; }
+  const Cia402Config& config() const { return cfg_; }
+
+  // Building blocks, public for the bring-up tests.
+  Error sdo_write(int drive, std::uint16_t index, std::uint8_t sub, std::uint32_t value,
+                  std::uint8_t size);
+  Error sdo_read(int drive, std::uint16_t index, std::uint8_t sub, std::uint32_t& value);
+
+ private:
+  Error bring_up();
+  Error configure_drive(int d);
+  Error configure_pdo(int d, std::uint16_t comm, std::uint16_t map, std::uint32_t cob_id,
+                      std::uint8_t type, const std::uint32_t* entries, int count);
+  Error enable_drive(int d);
+  Error wait_state(int d, PowerState wanted);
+  Error wait_boot_ups();
+  Error send(const Frame& f);
+  void send_sdo_abort(int drive, std::uint16_t index, std::uint8_t sub);
+  void dispatch(const Frame& f, std::int64_t now_ns);
+  void service_heartbeat(std::int64_t now_ns);
+  bool check_heartbeats(std::int64_t now_ns);
+  Code fail(Error e, int drive);
+  int drive_of(std::uint8_t node) const;
+  std::int64_t ns(double s) const { return static_cast<std::int64_t>(s * 1e9); }
+
+  CanBus& bus_;
+  Cia402Config cfg_;
+  double period_s_ = 0.0;
+  BusLoad load_{};
+  bool configured_ = false;
+  bool active_ = false;
+  bool prepared_ = false;
+  bool safe_stopped_ = false;
+  bool running_ = false;  // run-time supervision armed (EMCY/statusword -> fault)
+
+  // Lockstep
+  std::int64_t sync_sent_ = -1;   // tick index of the last SYNC sent this iteration
+  std::int64_t sync_total_ = 0;   // SYNCs since activate
+  std::int64_t have_tick_ = -1;   // tick whose TPDOs are all in
+  std::uint32_t got_mask_ = 0;    // drives whose TPDO1 for sync_sent_ arrived
+  std::int64_t safe_stop_sync_ = -1;
+  int safe_confirmed_ = 0;
+
+  // Per drive
+  Tpdo1 tpdo_[kMaxDrives]{};
+  std::int32_t prev_position_[kMaxDrives]{};
+  bool have_prev_[kMaxDrives]{};
+  double q_rad_[kMaxDrives]{};        // the converted sample of have_tick_
+  double qdot_rad_s_[kMaxDrives]{};
+  std::uint16_t statusword_[kMaxDrives]{};
+  std::int64_t last_heartbeat_ns_[kMaxDrives]{};
+  DriveInfo info_[kMaxDrives]{};
+  std::int16_t max_torque_pm_[kMaxDrives]{};
+
+  // SDO client: one transfer in flight at a time.
+  bool sdo_pending_ = false;
+  int sdo_drive_ = -1;
+  bool sdo_done_ = false;
+  SdoReply sdo_reply_{};
+  Parse sdo_parse_ = Parse::kOk;
+
+  std::int64_t next_heartbeat_ns_ = 0;
+  Frame rx_{};
+  Cia402Fault fault_{};
+  Cia402Counters counters_{};
+};
+
+}  // namespace aslpd::cia402

@@ -1,0 +1,972 @@
+#include "aslpd/cia402/cia402_hal.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <numbers>
+
+namespace aslpd::cia402 {
+
+namespace {
+
+constexpr std::uint16_t kSimResetIndex = 0x2F00;  // virtual plant only (sim/virtual_drives)
+
+std::uint32_t float_bits(double v) {
+  const float f = static_cast<float>(v);
+  std::uint32_t u = 0;
+  std::memcpy(&u, &f, sizeof u);
+  return u;
+}
+
+bool safe_state(PowerState s) {
+  return s == PowerState::kQuickStopActive || s == PowerState::kSwitchOnDisabled ||
+         s == PowerState::kFault || s == PowerState::kFaultReactionActive ||
+         s == PowerState::kReadyToSwitchOn || s == PowerState::kNotReadyToSwitchOn;
+}
+
+}  // namespace
+
+const char* to_string(Error e) noexcept {
+  switch (e) {
+    case Error::kNone: return "no error";
+    case Error::kConfigDriveCount: return "drive count outside 1..12";
+    case Error::kConfigNodeId: return "node id outside 1..127, duplicate, or the master's own";
+    case Error::kConfigScale: return "scale factor not positive and finite, or sign not +-1";
+    case Error::kConfigLimit: return "limit not positive, or beyond what the PDO can carry";
+    case Error::kConfigPeriod: return "SYNC period not positive (or not a whole microsecond count)";
+    case Error::kConfigBusLoad: return "cyclic PDOs exceed the allowed share of the bus";
+    case Error::kConfigTimeout: return "timeout or heartbeat period out of range";
+    case Error::kBootTimeout: return "no boot-up message";
+    case Error::kSdoTimeout: return "SDO timeout";
+    case Error::kSdoAbort: return "SDO abort";
+    case Error::kSdoBadReply: return "unexpected SDO reply";
+    case Error::kNotCia402: return "device is not a CiA 402 drive (0x1000)";
+    case Error::kCstNotSupported: return "cyclic synchronous torque not supported (0x6502 bit 9)";
+    case Error::kModeNotReached: return "mode of operation display (0x6061) is not 10 (CST)";
+    case Error::kStateTimeout: return "power state machine stuck";
+    case Error::kDriveInFault: return "fault reset did not clear the fault";
+    case Error::kTpdoTimeout: return "TPDO of this SYNC missing";
+    case Error::kEmcy: return "emergency message";
+    case Error::kDriveFault: return "drive reports fault";
+    case Error::kLeftOperation: return "drive left operation enabled";
+    case Error::kUnexpectedBootUp: return "drive rebooted during the run";
+    case Error::kHeartbeatLost: return "heartbeat lost";
+    case Error::kTorqueLimit: return "torque beyond the configured limit (not sent)";
+    case Error::kPositionLimit: return "position beyond the configured limit";
+    case Error::kVelocityLimit: return "velocity beyond the configured limit";
+    case Error::kSendFailed: return "send failed";
+    case Error::kReceiveFailed: return "receive failed";
+    case Error::kBusOff: return "CAN controller bus-off";
+    case Error::kOutOfOrder: return "call for a tick the lockstep is not at";
+    case Error::kSafeStopUnconfirmed: return "safe state not confirmed";
+  }
+  return "unknown error";
+}
+
+Code to_code(Error e) noexcept {
+  switch (e) {
+    case Error::kNone: return Code::kOk;
+    case Error::kConfigDriveCount: return Code::kConfigJointCount;
+    case Error::kConfigPeriod: return Code::kConfigRate;
+    case Error::kConfigNodeId:
+    case Error::kConfigScale:
+    case Error::kConfigLimit:
+    case Error::kConfigBusLoad:
+    case Error::kConfigTimeout: return Code::kConfigLimitInvalid;
+    case Error::kBootTimeout:
+    case Error::kSdoTimeout:
+    case Error::kStateTimeout:
+    case Error::kTpdoTimeout:
+    case Error::kHeartbeatLost:
+    case Error::kSafeStopUnconfirmed: return Code::kHalTimeout;
+    case Error::kPositionLimit: return Code::kPositionBound;
+    case Error::kVelocityLimit: return Code::kVelocityBound;
+    case Error::kSendFailed:
+    case Error::kTorqueLimit: return Code::kHalWriteFailed;
+    case Error::kReceiveFailed:
+    case Error::kOutOfOrder: return Code::kHalReadFailed;
+    default: return Code::kHalDeviceFault;
+  }
+}
+
+double JointScale::position_lsb_rad() const noexcept {
+  return 2.0 * std::numbers::pi / (increments_per_rev * gear_ratio);
+}
+double JointScale::velocity_lsb_rad_s() const noexcept {
+  return 2.0 * std::numbers::pi / (velocity_units_per_rev_s * gear_ratio);
+}
+double JointScale::torque_lsb_Nm() const noexcept { return rated_torque_mNm * 1e-6 * gear_ratio; }
+
+const char* format_fault(const Cia402Fault& f, char* buf, std::size_t size) noexcept {
+  if (size == 0) return buf;
+  int n = 0;
+  if (f.drive >= 0) {
+    n = std::snprintf(buf, size, "drive %d (node %u, joint %d): ", f.drive + 1,
+                      static_cast<unsigned>(f.node), f.drive + 1);
+  }
+  if (n < 0 || static_cast<std::size_t>(n) >= size) return buf;
+  char* p = buf + n;
+  const std::size_t left = size - static_cast<std::size_t>(n);
+  switch (f.error) {
+    case Error::kSdoAbort:
+      std::snprintf(p, left, "SDO abort 0x%08X (%s) %s 0x%04X:%02X", f.abort_code,
+                    abort_text(f.abort_code), f.write ? "writing" : "reading", f.index, f.sub);
+      break;
+    case Error::kSdoTimeout:
+    case Error::kSdoBadReply:
+      std::snprintf(p, left, "%s %s 0x%04X:%02X", to_string(f.error),
+                    f.write ? "writing" : "reading", f.index, f.sub);
+      break;
+    case Error::kEmcy:
+      std::snprintf(p, left, "EMCY 0x%04X (%s), error register 0x%02X, at tick %lld", f.emcy_code,
+                    emcy_text(f.emcy_code), f.error_register, static_cast<long long>(f.tick));
+      break;
+    case Error::kDriveFault:
+    case Error::kLeftOperation:
+      std::snprintf(p, left, "%s: statusword 0x%04X (%s) at tick %lld", to_string(f.error),
+                    f.statusword, to_string(f.state), static_cast<long long>(f.tick));
+      break;
+    case Error::kStateTimeout:
+      std::snprintf(p, left, "power state machine stuck in '%s' (statusword 0x%04X) waiting for '%s'",
+                    to_string(f.state), f.statusword, to_string(f.wanted));
+      break;
+    case Error::kTorqueLimit:
+    case Error::kPositionLimit:
+    case Error::kVelocityLimit:
+      std::snprintf(p, left, "%s: %g (limit %g) at tick %lld", to_string(f.error), f.value, f.limit,
+                    static_cast<long long>(f.tick));
+      break;
+    case Error::kModeNotReached:
+    case Error::kCstNotSupported:
+    case Error::kNotCia402:
+      std::snprintf(p, left, "%s (read 0x%X)", to_string(f.error), static_cast<unsigned>(f.value));
+      break;
+    default:
+      if (f.tick >= 0) {
+        std::snprintf(p, left, "%s at tick %lld", to_string(f.error), static_cast<long long>(f.tick));
+      } else {
+        std::snprintf(p, left, "%s", to_string(f.error));
+      }
+      break;
+  }
+  return buf;
+}
+
+Cia402Hal::Cia402Hal(CanBus& bus, const Cia402Config& cfg) noexcept : bus_(bus), cfg_(cfg) {}
+
+int Cia402Hal::drive_of(std::uint8_t node) const {
+  for (int d = 0; d < cfg_.drives; ++d) {
+    if (cfg_.drive[d].node_id == node) return d;
+  }
+  return -1;
+}
+
+Code Cia402Hal::fail(Error e, int drive) {
+  if (fault_.error == Error::kNone) {
+    fault_.error = e;
+    fault_.drive = drive;
+    fault_.node = drive >= 0 ? cfg_.drive[drive].node_id : 0;
+  }
+  return to_code(e);
+}
+
+Code Cia402Hal::configure(double period_s) {
+  configured_ = false;
+  fault_ = {};
+  const auto bad = [this](Error e) { fault_.error = e; return to_code(e); };
+  if (cfg_.drives < 1 || cfg_.drives > kMaxDrives) return bad(Error::kConfigDriveCount);
+  if (!(period_s > 0.0) || !std::isfinite(period_s)) return bad(Error::kConfigPeriod);
+  const double us = period_s * 1e6;
+  if (std::fabs(us - std::round(us)) > 1e-6 || us < 1.0) return bad(Error::kConfigPeriod);
+  if (cfg_.master_node_id < 1 || cfg_.master_node_id > kMaxNodeId) return bad(Error::kConfigNodeId);
+  const auto pos = [](double v) { return v > 0.0 && std::isfinite(v); };
+  if (!pos(cfg_.master_heartbeat_period_s) || !pos(cfg_.drive_heartbeat_period_s) ||
+      !pos(cfg_.master_heartbeat_timeout_s) || !pos(cfg_.rpdo_timeout_s) ||
+      !pos(cfg_.tpdo_timeout_s) || !pos(cfg_.safe_stop_confirm_s) ||
+      cfg_.master_heartbeat_timeout_s * 1e3 > 65535.0 || cfg_.rpdo_timeout_s * 1e3 > 65535.0 ||
+      cfg_.drive_heartbeat_period_s * 1e3 > 65535.0 ||
+      cfg_.master_heartbeat_timeout_s <= cfg_.master_heartbeat_period_s ||
+      cfg_.tpdo_timeout_s >= cfg_.rpdo_timeout_s) {
+    return bad(Error::kConfigTimeout);
+  }
+  if (!pos(cfg_.bitrate_bps) || !pos(cfg_.max_bus_load) || cfg_.max_bus_load > 1.0) {
+    return bad(Error::kConfigLimit);
+  }
+  for (int d = 0; d < cfg_.drives; ++d) {
+    const DriveConfig& dc = cfg_.drive[d];
+    fault_.drive = d;
+    fault_.node = dc.node_id;
+    if (dc.node_id < 1 || dc.node_id > kMaxNodeId || dc.node_id == cfg_.master_node_id) {
+      return bad(Error::kConfigNodeId);
+    }
+    for (int e = 0; e < d; ++e) {
+      if (cfg_.drive[e].node_id == dc.node_id) return bad(Error::kConfigNodeId);
+    }
+    const JointScale& s = dc.scale;
+    if (!pos(s.increments_per_rev) || !pos(s.velocity_units_per_rev_s) || !pos(s.gear_ratio) ||
+        !pos(s.rated_torque_mNm) || (s.sign != 1 && s.sign != -1) ||
+        !std::isfinite(s.position_offset_rad)) {
+      return bad(Error::kConfigScale);
+    }
+    if (!pos(dc.max_torque_Nm) || !pos(dc.max_velocity_rad_s) ||
+        !(dc.min_position_rad < dc.max_position_rad)) {
+      return bad(Error::kConfigLimit);
+    }
+    const double pm = std::ceil(dc.max_torque_Nm / s.torque_lsb_Nm());
+    if (pm > 32767.0) {
+      fault_.value = pm;
+      return bad(Error::kConfigLimit);
+    }
+    max_torque_pm_[d] = static_cast<std::int16_t>(pm);
+    if (!pos(dc.sdo_timeout_s) || dc.sdo_retries < 0 || dc.sdo_retries > 10 ||
+        !pos(dc.boot_timeout_s) || !pos(dc.heartbeat_timeout_s) || !pos(dc.state_timeout_s) ||
+        dc.heartbeat_timeout_s <= cfg_.drive_heartbeat_period_s) {
+      return bad(Error::kConfigTimeout);
+    }
+  }
+  fault_ = {};
+  load_ = cia402::bus_load(cfg_.drives, cfg_.statusword_cyclic, period_s, cfg_.bitrate_bps,
+                           cfg_.master_heartbeat_period_s);
+  if (load_.load > cfg_.max_bus_load) {
+    fault_.value = load_.load;
+    fault_.limit = cfg_.max_bus_load;
+    return bad(Error::kConfigBusLoad);
+  }
+  period_s_ = period_s;
+  configured_ = true;
+  return Code::kOk;
+}
+
+Error Cia402Hal::send(const Frame& f) {
+  const BusResult r = bus_.send(f, bus_.now_ns() + 100'000'000);
+  if (r != BusResult::kOk) return r == BusResult::kBusOff ? Error::kBusOff : Error::kSendFailed;
+  ++counters_.frames_sent;
+  return Error::kNone;
+}
+
+void Cia402Hal::service_heartbeat(std::int64_t now_ns) {
+  if (now_ns < next_heartbeat_ns_) return;
+  (void)send(heartbeat(cfg_.master_node_id, NmtState::kOperational));
+  next_heartbeat_ns_ += ns(cfg_.master_heartbeat_period_s);
+  if (next_heartbeat_ns_ <= now_ns) next_heartbeat_ns_ = now_ns + ns(cfg_.master_heartbeat_period_s);
+}
+
+bool Cia402Hal::check_heartbeats(std::int64_t now_ns) {
+  for (int d = 0; d < cfg_.drives; ++d) {
+    if (last_heartbeat_ns_[d] > 0 &&
+        now_ns - last_heartbeat_ns_[d] > ns(cfg_.drive[d].heartbeat_timeout_s)) {
+      fail(Error::kHeartbeatLost, d);
+      return false;
+    }
+  }
+  return true;
+}
+
+void Cia402Hal::dispatch(const Frame& f, std::int64_t now_ns) {
+  const std::uint32_t fn = f.id & 0x780u;
+  const auto node = static_cast<std::uint8_t>(f.id & 0x7Fu);
+  const int d = drive_of(node);
+  if (d < 0 || f.is_extended() || f.is_fd()) {
+    ++counters_.unexpected;
+    return;
+  }
+  const auto record = [&](Error e) {
+    if (fault_.error != Error::kNone) return false;
+    fail(e, d);
+    fault_.tick = sync_sent_;
+    return true;
+  };
+  switch (fn) {
+    case cob::kHeartbeat: {
+      std::uint8_t n = 0;
+      NmtState st{};
+      if (parse_heartbeat(f, n, st) != Parse::kOk) {
+        ++counters_.malformed;
+        return;
+      }
+      ++counters_.heartbeats_received;
+      last_heartbeat_ns_[d] = now_ns;
+      info_[d].nmt = st;
+      if (st == NmtState::kBootUp) {
+        info_[d].booted = true;
+        if (running_) record(Error::kUnexpectedBootUp);
+      } else if (running_ && st != NmtState::kOperational) {
+        record(Error::kLeftOperation);
+      }
+      return;
+    }
+    case cob::kEmcy: {
+      std::uint8_t n = 0;
+      Emcy e{};
+      if (parse_emcy(f, n, e) != Parse::kOk) {
+        ++counters_.malformed;
+        return;
+      }
+      ++counters_.emcys_received;
+      if (e.code != 0 && (running_ || active_) && record(Error::kEmcy)) {
+        fault_.emcy_code = e.code;
+        fault_.error_register = e.error_register;
+      }
+      return;
+    }
+    case cob::kTpdo1: {
+      Tpdo1 t{};
+      if (parse_tpdo1(f, node, t) != Parse::kOk) {
+        ++counters_.malformed;
+        return;
+      }
+      const std::uint32_t bit = 1u << d;
+      if ((got_mask_ & bit) != 0 || sync_sent_ < 0) {
+        ++counters_.stale_or_duplicate;
+        return;
+      }
+      tpdo_[d] = t;
+      got_mask_ |= bit;
+      ++counters_.tpdos_received;
+      return;
+    }
+    case cob::kTpdo2: {
+      std::uint16_t sw = 0;
+      if (parse_tpdo2(f, node, sw) != Parse::kOk) {
+        ++counters_.malformed;
+        return;
+      }
+      ++counters_.statuswords_received;
+      statusword_[d] = sw;
+      const PowerState st = decode_statusword(sw);
+      info_[d].state = st;
+      if (running_ && st != PowerState::kOperationEnabled) {
+        const bool faulted = st == PowerState::kFault || st == PowerState::kFaultReactionActive;
+        if (record(faulted ? Error::kDriveFault : Error::kLeftOperation)) {
+          fault_.statusword = sw;
+          fault_.state = st;
+        }
+      }
+      return;
+    }
+    case cob::kSdoTx: {
+      if (!sdo_pending_ || d != sdo_drive_) {
+        ++counters_.unexpected;
+        return;
+      }
+      sdo_parse_ = parse_sdo_reply(f, node, sdo_reply_);
+      sdo_done_ = true;
+      return;
+    }
+    default:
+      ++counters_.unexpected;
+      return;
+  }
+}
+
+// One SDO transfer with the drive's timeout and retries (never retried after an abort).
+namespace {
+struct SdoRequest {
+  std::uint16_t index;
+  std::uint8_t sub;
+  bool write;
+};
+}  // namespace
+
+// Tells the server we gave up (CiA 301: abort transfer with 0x05040000, SDO timed out).
+void Cia402Hal::send_sdo_abort(int d, std::uint16_t index, std::uint8_t sub) {
+  Frame ab = sdo_upload(cfg_.drive[d].node_id, index, sub);
+  ab.data[0] = 0x80;
+  ab.data[4] = 0x00;
+  ab.data[5] = 0x00;
+  ab.data[6] = 0x04;
+  ab.data[7] = 0x05;
+  (void)send(ab);
+}
+
+Error Cia402Hal::sdo_write(int d, std::uint16_t index, std::uint8_t sub, std::uint32_t value,
+                           std::uint8_t size) {
+  const DriveConfig& dc = cfg_.drive[d];
+  const Frame req = sdo_download(dc.node_id, index, sub, value, size);
+  const auto note = [&](Error e) {
+    if (fault_.error == Error::kNone) {
+      fail(e, d);
+      fault_.index = index;
+      fault_.sub = sub;
+      fault_.write = true;
+      fault_.abort_code = e == Error::kSdoAbort ? sdo_reply_.value : 0;
+    }
+    return e;
+  };
+  for (int attempt = 0; attempt <= dc.sdo_retries; ++attempt) {
+    if (attempt > 0) ++counters_.sdo_retries;
+    sdo_pending_ = true;
+    sdo_drive_ = d;
+    sdo_done_ = false;
+    if (const Error e = send(req); e != Error::kNone) {
+      sdo_pending_ = false;
+      return note(e);
+    }
+    ++counters_.sdo_requests;
+    const std::int64_t until = bus_.now_ns() + ns(dc.sdo_timeout_s);
+    for (;;) {
+      const std::int64_t now = bus_.now_ns();
+      service_heartbeat(now);
+      const std::int64_t wake = next_heartbeat_ns_ < until ? next_heartbeat_ns_ : until;
+      const BusResult r = bus_.receive(rx_, wake);
+      if (r == BusResult::kTimeout) {
+        if (bus_.now_ns() >= until) break;
+        continue;
+      }
+      if (r != BusResult::kOk) {
+        sdo_pending_ = false;
+        return note(r == BusResult::kBusOff ? Error::kBusOff : Error::kReceiveFailed);
+      }
+      dispatch(rx_, bus_.now_ns());
+      if (!sdo_done_) continue;
+      sdo_done_ = false;
+      if (sdo_parse_ != Parse::kOk || sdo_reply_.index != index || sdo_reply_.sub != sub) {
+        continue;  // late reply to an earlier attempt, or noise: keep waiting
+      }
+      sdo_pending_ = false;
+      if (sdo_reply_.kind == SdoReply::Kind::kAbort) return note(Error::kSdoAbort);
+      if (sdo_reply_.kind != SdoReply::Kind::kDownloadOk) return note(Error::kSdoBadReply);
+      return Error::kNone;
+    }
+  }
+  sdo_pending_ = false;
+  send_sdo_abort(d, index, sub);
+  return note(Error::kSdoTimeout);
+}
+
+Error Cia402Hal::sdo_read(int d, std::uint16_t index, std::uint8_t sub, std::uint32_t& value) {
+  const DriveConfig& dc = cfg_.drive[d];
+  const Frame req = sdo_upload(dc.node_id, index, sub);
+  const auto note = [&](Error e) {
+    if (fault_.error == Error::kNone) {
+      fail(e, d);
+      fault_.index = index;
+      fault_.sub = sub;
+      fault_.write = false;
+      fault_.abort_code = e == Error::kSdoAbort ? sdo_reply_.value : 0;
+    }
+    return e;
+  };
+  for (int attempt = 0; attempt <= dc.sdo_retries; ++attempt) {
+    if (attempt > 0) ++counters_.sdo_retries;
+    sdo_pending_ = true;
+    sdo_drive_ = d;
+    sdo_done_ = false;
+    if (const Error e = send(req); e != Error::kNone) {
+      sdo_pending_ = false;
+      return note(e);
+    }
+    ++counters_.sdo_requests;
+    const std::int64_t until = bus_.now_ns() + ns(dc.sdo_timeout_s);
+    for (;;) {
+      service_heartbeat(bus_.now_ns());
+      const std::int64_t wake = next_heartbeat_ns_ < until ? next_heartbeat_ns_ : until;
+      const BusResult r = bus_.receive(rx_, wake);
+      if (r == BusResult::kTimeout) {
+        if (bus_.now_ns() >= until) break;
+        continue;
+      }
+      if (r != BusResult::kOk) {
+        sdo_pending_ = false;
+        return note(r == BusResult::kBusOff ? Error::kBusOff : Error::kReceiveFailed);
+      }
+      dispatch(rx_, bus_.now_ns());
+      if (!sdo_done_) continue;
+      sdo_done_ = false;
+      if (sdo_parse_ != Parse::kOk || sdo_reply_.index != index || sdo_reply_.sub != sub) continue;
+      sdo_pending_ = false;
+      if (sdo_reply_.kind == SdoReply::Kind::kAbort) return note(Error::kSdoAbort);
+      if (sdo_reply_.kind != SdoReply::Kind::kUploadOk) return note(Error::kSdoBadReply);
+      value = sdo_reply_.value;
+      return Error::kNone;
+    }
+  }
+  sdo_pending_ = false;
+  send_sdo_abort(d, index, sub);
+  return note(Error::kSdoTimeout);
+}
+
+#define ASLPD_TRY(expr)                                     \
+  do {                                                      \
+    if (const Error e_ = (expr); e_ != Error::kNone) return e_; \
+  } while (0)
+
+Error Cia402Hal::wait_boot_ups() {
+  const std::int64_t start = bus_.now_ns();
+  // Boot-ups queued before our reset (a drive that powered up earlier) say nothing
+  // about the reset we are about to ask for: drain them first.
+  while (bus_.receive(rx_, bus_.now_ns()) == BusResult::kOk) dispatch(rx_, bus_.now_ns());
+  for (int d = 0; d < cfg_.drives; ++d) info_[d].booted = false;
+  ASLPD_TRY(send(nmt(NmtCommand::kResetCommunication, 0)));
+  for (;;) {
+    int missing = -1;
+    for (int d = 0; d < cfg_.drives; ++d) {
+      if (!info_[d].booted) {
+        missing = d;
+        break;
+      }
+    }
+    if (missing < 0) return Error::kNone;
+    const std::int64_t until = start + ns(cfg_.drive[missing].boot_timeout_s);
+    const std::int64_t now = bus_.now_ns();
+    if (now >= until) {
+      fail(Error::kBootTimeout, missing);
+      return Error::kBootTimeout;
+    }
+    service_heartbeat(now);
+    const std::int64_t wake = next_heartbeat_ns_ < until ? next_heartbeat_ns_ : until;
+    const BusResult r = bus_.receive(rx_, wake);
+    if (r == BusResult::kOk) dispatch(rx_, bus_.now_ns());
+    else if (r != BusResult::kTimeout) {
+      fail(r == BusResult::kBusOff ? Error::kBusOff : Error::kReceiveFailed, missing);
+      return fault_.error;
+    }
+  }
+}
+
+Error Cia402Hal::configure_pdo(int d, std::uint16_t comm, std::uint16_t map, std::uint32_t cob_id,
+                               std::uint8_t type, const std::uint32_t* entries, int count) {
+  // CiA 301 order: invalidate, (parameters), sub0 = 0, entries, sub0 = count, validate.
+  ASLPD_TRY(sdo_write(d, comm, 1, cob::kPdoInvalid | cob_id, 4));
+  ASLPD_TRY(sdo_write(d, comm, 2, type, 1));
+  if ((cob_id & 0x780u) == cob::kRpdo1) {
+    ASLPD_TRY(sdo_write(d, comm, 5, static_cast<std::uint32_t>(std::lround(cfg_.rpdo_timeout_s * 1e3)), 2));
+  }
+  ASLPD_TRY(sdo_write(d, map, 0, 0, 1));
+  for (int i = 0; i < count; ++i) {
+    ASLPD_TRY(sdo_write(d, map, static_cast<std::uint8_t>(i + 1), entries[i], 4));
+  }
+  ASLPD_TRY(sdo_write(d, map, 0, static_cast<std::uint32_t>(count), 1));
+  ASLPD_TRY(sdo_write(d, comm, 1, cob_id, 4));
+  return Error::kNone;
+}
+
+Error Cia402Hal::configure_drive(int d) {
+  const DriveConfig& dc = cfg_.drive[d];
+  const std::uint8_t n = dc.node_id;
+  DriveInfo& inf = info_[d];
+  ASLPD_TRY(sdo_read(d, 0x1000, 0, inf.device_type));
+  if ((inf.device_type & 0xFFFFu) != 402u) {
+    fail(Error::kNotCia402, d);
+    fault_.value = inf.device_type;
+    return Error::kNotCia402;
+  }
+  ASLPD_TRY(sdo_read(d, 0x6502, 0, inf.supported_modes));
+  if ((inf.supported_modes & kSupportsCstBit) == 0) {
+    fail(Error::kCstNotSupported, d);
+    fault_.value = inf.supported_modes;
+    return Error::kCstNotSupported;
+  }
+  // For the record only (the configuration rules); absent objects are fine.
+  const Cia402Fault keep = fault_;
+  (void)sdo_read(d, 0x6076, 0, inf.rated_torque_mNm);
+  (void)sdo_read(d, 0x608F, 1, inf.encoder_increments);
+  (void)sdo_read(d, 0x608F, 2, inf.encoder_revs);
+  (void)sdo_read(d, 0x6091, 1, inf.gear_motor_revs);
+  (void)sdo_read(d, 0x6091, 2, inf.gear_shaft_revs);
+  fault_ = keep;
+
+  const std::uint32_t rpdo[] = {map_entry(0x6040, 0, 16), map_entry(0x6071, 0, 16)};
+  const std::uint32_t tpdo1[] = {map_entry(0x6064, 0, 32), map_entry(0x606C, 0, 32)};
+  const std::uint32_t tpdo2[] = {map_entry(0x6041, 0, 16)};
+  ASLPD_TRY(configure_pdo(d, 0x1400, 0x1600, cob::kRpdo1 + n, 1, rpdo, 2));
+  ASLPD_TRY(configure_pdo(d, 0x1800, 0x1A00, cob::kTpdo1 + n, 1, tpdo1, 2));
+  ASLPD_TRY(configure_pdo(d, 0x1801, 0x1A01, cob::kTpdo2 + n,
+                          cfg_.statusword_cyclic ? 1 : 255, tpdo2, 1));
+  // The PDOs we do not use must not load the bus.
+  for (std::uint16_t k = 1; k < 4; ++k) {
+    ASLPD_TRY(sdo_write(d, static_cast<std::uint16_t>(0x1400 + k), 1,
+                        cob::kPdoInvalid | (cob::kRpdo1 + 0x100u * k + n), 4));
+  }
+  for (std::uint16_t k = 2; k < 4; ++k) {
+    ASLPD_TRY(sdo_write(d, static_cast<std::uint16_t>(0x1800 + k), 1,
+                        cob::kPdoInvalid | (cob::kTpdo1 + 0x100u * k + n), 4));
+  }
+  // Timing: cycle period (us) and interpolation period = mantissa * 10^exponent s.
+  const auto us = static_cast<std::uint32_t>(std::llround(period_s_ * 1e6));
+  ASLPD_TRY(sdo_write(d, 0x1006, 0, us, 4));
+  std::uint32_t mant = us;
+  int exp10 = -6;
+  while (mant > 255 && mant % 10 == 0) {
+    mant /= 10;
+    ++exp10;
+  }
+  ASLPD_TRY(sdo_write(d, 0x60C2, 1, mant > 255 ? 255 : mant, 1));
+  ASLPD_TRY(sdo_write(d, 0x60C2, 2, static_cast<std::uint8_t>(static_cast<std::int8_t>(exp10)), 1));
+  // Limits from the configuration.
+  ASLPD_TRY(sdo_write(d, 0x6072, 0, static_cast<std::uint32_t>(max_torque_pm_[d]), 2));
+  const double rpm = dc.max_velocity_rad_s * dc.scale.gear_ratio * 60.0 / (2.0 * std::numbers::pi);
+  ASLPD_TRY(sdo_write(d, 0x6080, 0, static_cast<std::uint32_t>(std::ceil(rpm)), 4));
+  ASLPD_TRY(sdo_write(d, 0x605A, 0, static_cast<std::uint16_t>(dc.quick_stop_option), 2));
+  ASLPD_TRY(sdo_write(d, 0x6007, 0, static_cast<std::uint16_t>(dc.abort_connection_option), 2));
+  // Watchdogs: the drive consumes our heartbeat, and produces its own.
+  const auto hb_ms = static_cast<std::uint32_t>(std::lround(cfg_.master_heartbeat_timeout_s * 1e3));
+  ASLPD_TRY(sdo_write(d, 0x1016, 1, (static_cast<std::uint32_t>(cfg_.master_node_id) << 16) | hb_ms, 4));
+  ASLPD_TRY(sdo_write(d, 0x1017, 0,
+                      static_cast<std::uint32_t>(std::lround(cfg_.drive_heartbeat_period_s * 1e3)), 2));
+  return Error::kNone;
+}
+
+Error Cia402Hal::wait_state(int d, PowerState wanted) {
+  const std::int64_t until = bus_.now_ns() + ns(cfg_.drive[d].state_timeout_s);
+  std::uint32_t sw = 0;
+  for (;;) {
+    ASLPD_TRY(sdo_read(d, 0x6041, 0, sw));
+    statusword_[d] = static_cast<std::uint16_t>(sw);
+    const PowerState st = decode_statusword(statusword_[d]);
+    info_[d].state = st;
+    if (st == wanted) return Error::kNone;
+    if (bus_.now_ns() >= until) {
+      fail(Error::kStateTimeout, d);
+      fault_.state = st;
+      fault_.wanted = wanted;
+      fault_.statusword = statusword_[d];
+      return Error::kStateTimeout;
+    }
+  }
+}
+
+Error Cia402Hal::enable_drive(int d) {
+  std::uint32_t sw = 0;
+  ASLPD_TRY(sdo_read(d, 0x6041, 0, sw));
+  PowerState st = decode_statusword(static_cast<std::uint16_t>(sw));
+  if (st == PowerState::kFault || st == PowerState::kFaultReactionActive) {
+    ASLPD_TRY(sdo_write(d, 0x6040, 0, controlword::kDisableVoltage, 2));
+    ASLPD_TRY(sdo_write(d, 0x6040, 0, controlword::kFaultReset, 2));  // rising edge of bit 7
+    if (wait_state(d, PowerState::kSwitchOnDisabled) != Error::kNone) {
+      fault_.error = Error::kDriveInFault;
+      return Error::kDriveInFault;
+    }
+    st = PowerState::kSwitchOnDisabled;
+  }
+  if (st != PowerState::kOperationEnabled) {
+    // Target torque zero before the power stage comes on. On a real vertical arm the
+    // holding torque must be preloaded here before the brake opens (docs/cia402.md).
+    ASLPD_TRY(sdo_write(d, 0x6071, 0, 0, 2));
+    ASLPD_TRY(sdo_write(d, 0x6060, 0, static_cast<std::uint8_t>(kModeCst), 1));
+    if (st == PowerState::kQuickStopActive) {
+      ASLPD_TRY(sdo_write(d, 0x6040, 0, controlword::kDisableVoltage, 2));
+      ASLPD_TRY(wait_state(d, PowerState::kSwitchOnDisabled));
+    }
+    ASLPD_TRY(sdo_write(d, 0x6040, 0, controlword::kShutdown, 2));
+    ASLPD_TRY(wait_state(d, PowerState::kReadyToSwitchOn));
+    ASLPD_TRY(sdo_write(d, 0x6040, 0, controlword::kSwitchOn, 2));
+    ASLPD_TRY(wait_state(d, PowerState::kSwitchedOn));
+    ASLPD_TRY(sdo_write(d, 0x6040, 0, controlword::kEnableOperation, 2));
+    ASLPD_TRY(wait_state(d, PowerState::kOperationEnabled));
+  }
+  std::uint32_t mode = 0;
+  ASLPD_TRY(sdo_read(d, 0x6061, 0, mode));
+  info_[d].mode_display = static_cast<std::int8_t>(mode & 0xFFu);
+  if (info_[d].mode_display != kModeCst) {
+    fail(Error::kModeNotReached, d);
+    fault_.value = static_cast<double>(info_[d].mode_display);
+    return Error::kModeNotReached;
+  }
+  return Error::kNone;
+}
+
+Error Cia402Hal::bring_up() {
+  next_heartbeat_ns_ = bus_.now_ns();
+  for (int d = 0; d < cfg_.drives; ++d) last_heartbeat_ns_[d] = 0;
+  ASLPD_TRY(wait_boot_ups());
+  for (int d = 0; d < cfg_.drives; ++d) ASLPD_TRY(configure_drive(d));
+  for (int d = 0; d < cfg_.drives; ++d) ASLPD_TRY(send(nmt(NmtCommand::kStart, cfg_.drive[d].node_id)));
+  for (int d = 0; d < cfg_.drives; ++d) ASLPD_TRY(enable_drive(d));
+  return Error::kNone;
+}
+
+Code Cia402Hal::activate() {
+  if (!configured_) return Code::kConfigNotConfigured;
+  fault_ = {};
+  running_ = false;
+  const Error e = bring_up();
+  if (e != Error::kNone) {
+    // Leave nothing half-enabled: the safe-stop reaction over SDO, best effort.
+    const Cia402Fault keep = fault_;
+    for (int d = 0; d < cfg_.drives; ++d) {
+      (void)sdo_write(d, 0x6040, 0,
+                      cfg_.drive[d].reaction == SafeStopReaction::kQuickStop
+                          ? controlword::kQuickStop
+                          : controlword::kDisableVoltage,
+                      2);
+    }
+    fault_ = keep;
+    return to_code(e);
+  }
+  active_ = true;
+  safe_stopped_ = false;
+  return Code::kOk;
+}
+
+Code Cia402Hal::prepare_iteration(const JointVector& q0_rad, const JointVector& qdot0_rad_s) {
+  if (!configured_) return Code::kConfigNotConfigured;
+  if (!active_) return Code::kConfigState;
+  const int n = cfg_.drives;
+  if (q0_rad.size() != n || qdot0_rad_s.size() != n) return Code::kConfigJointCount;
+  running_ = false;
+  prepared_ = false;
+  fault_ = {};
+  // Drain what the last SYNC left (its TPDOs), noting statuswords and EMCYs.
+  while (bus_.receive(rx_, bus_.now_ns()) == BusResult::kOk) dispatch(rx_, bus_.now_ns());
+  if (fault_.error != Error::kNone) return to_code(fault_.error);
+  for (int d = 0; d < n; ++d) {
+    if (info_[d].state != PowerState::kOperationEnabled || safe_stopped_) {
+      if (const Error e = enable_drive(d); e != Error::kNone) return to_code(e);
+    }
+  }
+  if (cfg_.simulation_reset) {
+    for (int d = 0; d < n; ++d) {
+      if (const Error e = sdo_write(d, kSimResetIndex, 1, float_bits(q0_rad(d)), 4); e != Error::kNone) {
+        return to_code(e);
+      }
+      if (const Error e = sdo_write(d, kSimResetIndex, 2, float_bits(qdot0_rad_s(d)), 4);
+          e != Error::kNone) {
+        return to_code(e);
+      }
+    }
+    if (const Error e = sdo_write(0, kSimResetIndex, 3, 1, 1); e != Error::kNone) return to_code(e);
+  }
+  for (int d = 0; d < n; ++d) have_prev_[d] = false;
+  safe_stopped_ = false;
+  safe_stop_sync_ = -1;
+  have_tick_ = -1;
+  got_mask_ = 0;
+  running_ = true;
+  if (const Error e = send(sync()); e != Error::kNone) return fail(e, -1);
+  ++counters_.syncs_sent;
+  ++sync_total_;
+  sync_sent_ = 0;
+  prepared_ = true;
+  return Code::kOk;
+}
+
+Code Cia402Hal::read_state(Tick k, hal::JointState& out) {
+  if (!prepared_) return Code::kConfigState;
+  if (safe_stopped_) return Code::kHalSafeStopped;
+  const int n = cfg_.drives;
+  if (k != have_tick_) {
+    if (k != sync_sent_) {
+      // Not the SYNC we are at: hand back what we have, labelled with its true tick.
+      out.sample_tick = have_tick_;
+      return Code::kOk;
+    }
+    const std::uint32_t all = (n >= 32) ? 0xFFFFFFFFu : ((1u << n) - 1u);
+    const std::int64_t until = bus_.now_ns() + ns(cfg_.tpdo_timeout_s);
+    while (got_mask_ != all) {
+      const BusResult r = bus_.receive(rx_, until);
+      if (r == BusResult::kTimeout) {
+        int missing = 0;
+        while (missing < n && (got_mask_ & (1u << missing)) != 0) ++missing;
+        const Code c = fail(Error::kTpdoTimeout, missing);
+        fault_.tick = k;
+        return c;
+      }
+      if (r != BusResult::kOk) {
+        const Code c = fail(r == BusResult::kBusOff ? Error::kBusOff : Error::kReceiveFailed, -1);
+        fault_.tick = k;
+        return c;
+      }
+      const std::int64_t now = bus_.now_ns();
+      dispatch(rx_, now);
+      if (fault_.error != Error::kNone) return to_code(fault_.error);
+    }
+    const std::int64_t now = bus_.now_ns();
+    if (!check_heartbeats(now)) {
+      fault_.tick = k;
+      return to_code(fault_.error);
+    }
+    if (fault_.error != Error::kNone) return to_code(fault_.error);
+    // Convert once per new sample (a second read of the same tick returns the same values).
+    for (int d = 0; d < n; ++d) {
+      const DriveConfig& dc = cfg_.drive[d];
+      const double sign = static_cast<double>(dc.scale.sign);
+      const double q = sign * static_cast<double>(tpdo_[d].position) * dc.scale.position_lsb_rad() +
+                       dc.scale.position_offset_rad;
+      double v = sign * static_cast<double>(tpdo_[d].velocity) * dc.scale.velocity_lsb_rad_s();
+      if (dc.velocity_from_position && have_prev_[d]) {
+        v = sign * static_cast<double>(tpdo_[d].position - prev_position_[d]) *
+            dc.scale.position_lsb_rad() / period_s_;
+      }
+      have_prev_[d] = true;
+      prev_position_[d] = tpdo_[d].position;
+      if (!(q >= dc.min_position_rad && q <= dc.max_position_rad)) {
+        const Code c = fail(Error::kPositionLimit, d);
+        fault_.tick = k;
+        fault_.value = q;
+        fault_.limit = q < dc.min_position_rad ? dc.min_position_rad : dc.max_position_rad;
+        return c;
+      }
+      if (!(std::fabs(v) <= dc.max_velocity_rad_s)) {
+        const Code c = fail(Error::kVelocityLimit, d);
+        fault_.tick = k;
+        fault_.value = v;
+        fault_.limit = dc.max_velocity_rad_s;
+        return c;
+      }
+      q_rad_[d] = q;
+      qdot_rad_s_[d] = v;
+    }
+    have_tick_ = k;
+  }
+  out.q_rad.resize(n);
+  out.qdot_rad_s.resize(n);
+  for (int d = 0; d < n; ++d) {
+    out.q_rad(d) = q_rad_[d];
+    out.qdot_rad_s(d) = qdot_rad_s_[d];
+  }
+  out.sample_tick = have_tick_;
+  return Code::kOk;
+}
+
+Code Cia402Hal::write_torque(Tick k, const JointVector& torque_Nm) {
+  if (!prepared_) return Code::kConfigState;
+  if (safe_stopped_) return Code::kHalSafeStopped;
+  const int n = cfg_.drives;
+  if (torque_Nm.size() != n) return Code::kConfigJointCount;
+  if (k != have_tick_) {
+    const Code c = fail(Error::kOutOfOrder, -1);
+    fault_.tick = k;
+    return c;
+  }
+  Frame frames[kMaxDrives];
+  for (int d = 0; d < n; ++d) {
+    const DriveConfig& dc = cfg_.drive[d];
+    const double t = torque_Nm(d);
+    if (!(std::fabs(t) <= dc.max_torque_Nm)) {
+      const Code c = fail(Error::kTorqueLimit, d);
+      fault_.tick = k;
+      fault_.value = t;
+      fault_.limit = dc.max_torque_Nm;
+      return c;  // nothing of this tick is sent: the drives keep last tick's command
+    }
+    // Round to nearest: truncation would bias every command towards zero by half a step.
+    const long long pm = std::llround(static_cast<double>(dc.scale.sign) * t / dc.scale.torque_lsb_Nm());
+    frames[d] = rpdo1(dc.node_id, controlword::kEnableOperation, static_cast<std::int16_t>(pm));
+  }
+  for (int d = 0; d < n; ++d) {
+    if (const Error e = send(frames[d]); e != Error::kNone) {
+      const Code c = fail(e, d);
+      fault_.tick = k;
+      return c;
+    }
+  }
+  service_heartbeat(bus_.now_ns());
+  got_mask_ = 0;
+  if (const Error e = send(sync()); e != Error::kNone) {
+    const Code c = fail(e, -1);
+    fault_.tick = k;
+    return c;
+  }
+  ++counters_.syncs_sent;
+  ++sync_total_;
+  sync_sent_ = k + 1;
+  return Code::kOk;
+}
+
+Code Cia402Hal::request_safe_stop(const FaultDetail& why) {
+  (void)why;
+  if (!active_ || safe_stopped_) return Code::kOk;
+  safe_stopped_ = true;
+  running_ = false;
+  ++counters_.safe_stops;
+  const int n = cfg_.drives;
+  for (int d = 0; d < n; ++d) {
+    const PowerState st = decode_statusword(statusword_[d]);
+    if (st == PowerState::kFault || st == PowerState::kFaultReactionActive) continue;
+    const std::uint16_t cw = cfg_.drive[d].reaction == SafeStopReaction::kQuickStop
+                                 ? controlword::kQuickStop
+                                 : controlword::kDisableVoltage;
+    (void)send(rpdo1(cfg_.drive[d].node_id, cw, 0));
+  }
+  // The SYNC makes the synchronous RPDO act now, not one period later than needed.
+  (void)send(sync());
+  ++counters_.syncs_sent;
+  ++sync_total_;
+  safe_stop_sync_ = sync_total_;
+  // Confirmation from the statusword events (TPDO2), bounded.
+  const std::int64_t until = bus_.now_ns() + ns(cfg_.safe_stop_confirm_s);
+  const auto confirmed = [&]() {
+    int c = 0;
+    for (int d = 0; d < n; ++d) c += safe_state(decode_statusword(statusword_[d])) ? 1 : 0;
+    return c;
+  };
+  while (confirmed() < n) {
+    const BusResult r = bus_.receive(rx_, until);
+    if (r != BusResult::kOk) break;
+    dispatch(rx_, bus_.now_ns());
+  }
+  Code result = Code::kOk;
+  if (confirmed() < n) {
+    // Fallback: the controlword over SDO (acts at once, asynchronous).
+    for (int d = 0; d < n; ++d) {
+      if (safe_state(decode_statusword(statusword_[d]))) continue;
+      const std::uint16_t cw = cfg_.drive[d].reaction == SafeStopReaction::kQuickStop
+                                   ? controlword::kQuickStop
+                                   : controlword::kDisableVoltage;
+      const Cia402Fault keep = fault_;
+      std::uint32_t sw = 0;
+      if (sdo_write(d, 0x6040, 0, cw, 2) == Error::kNone && sdo_read(d, 0x6041, 0, sw) == Error::kNone) {
+        statusword_[d] = static_cast<std::uint16_t>(sw);
+      }
+      fault_ = keep;
+      if (!safe_state(decode_statusword(statusword_[d]))) {
+        if (fault_.error == Error::kNone) fail(Error::kSafeStopUnconfirmed, d);
+        result = Code::kHalTimeout;
+      }
+    }
+  }
+  safe_confirmed_ = confirmed();
+  for (int d = 0; d < n; ++d) info_[d].state = decode_statusword(statusword_[d]);
+  return result;
+}
+
+Code Cia402Hal::service(double for_s) {
+  const std::int64_t until = bus_.now_ns() + ns(for_s);
+  for (;;) {
+    const std::int64_t now = bus_.now_ns();
+    if (now >= until) break;
+    service_heartbeat(now);
+    const std::int64_t wake = next_heartbeat_ns_ < until ? next_heartbeat_ns_ : until;
+    if (bus_.receive(rx_, wake) == BusResult::kOk) dispatch(rx_, bus_.now_ns());
+  }
+  if (active_ && !check_heartbeats(bus_.now_ns())) return to_code(fault_.error);
+  return fault_.error == Error::kNone ? Code::kOk : to_code(fault_.error);
+}
+
+Code Cia402Hal::deactivate() {
+  if (!active_) return Code::kOk;
+  running_ = false;
+  prepared_ = false;
+  const Cia402Fault keep = fault_;
+  Code result = Code::kOk;
+  for (int d = 0; d < cfg_.drives; ++d) {
+    std::uint32_t sw = 0;
+    if (sdo_read(d, 0x6041, 0, sw) != Error::kNone) {
+      result = Code::kHalTimeout;
+      continue;
+    }
+    PowerState st = decode_statusword(static_cast<std::uint16_t>(sw));
+    if (st == PowerState::kOperationEnabled) {
+      // Orderly: the configured stop reaction first, then the power stage off.
+      const std::uint16_t cw = cfg_.drive[d].reaction == SafeStopReaction::kQuickStop
+                                   ? controlword::kQuickStop
+                                   : controlword::kDisableVoltage;
+      (void)sdo_write(d, 0x6040, 0, cw, 2);
+    }
+    if (st != PowerState::kFault) {
+      if (sdo_write(d, 0x6040, 0, controlword::kDisableVoltage, 2) != Error::kNone ||
+          wait_state(d, PowerState::kSwitchOnDisabled) != Error::kNone) {
+        result = Code::kHalTimeout;
+      }
+    }
+  }
+  for (int d = 0; d < cfg_.drives; ++d) (void)send(nmt(NmtCommand::kStop, cfg_.drive[d].node_id));
+  if (result == Code::kOk) fault_ = keep;
+  active_ = false;
+  return result;
+}
+
+#undef ASLPD_TRY
+
+}  // namespace aslpd::cia402

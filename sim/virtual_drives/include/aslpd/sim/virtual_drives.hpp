@@ -1,0 +1,159 @@
+// Virtual CiA 402 drives: N CANopen nodes (one per joint of the serial arm) answering on a
+// CAN bus like servo drives in cyclic synchronous torque mode. Pure engine: frames in,
+// frames out, the wall clock passed in; `aslpd plant --protocol cia402` runs it on a socket
+// and the unit tests drive it in memory. It shares no code with the master (hal/cia402):
+// both are written from CiA 301 / CiA 402, so a test over the pair checks two readings of
+// the spec against each other.
+//
+// What a node does:
+//  - boot-up (0x700+n, 0x00), NMT start/stop/pre-operational/reset node/reset communication;
+//  - SDO server (expedited only) over an object dictionary: unknown object 0x06020000,
+//    unknown sub-index 0x06090011, read-only 0x06010002, wrong length 0x06070010, value out
+//    of range 0x06090030, segmented/block 0x05040001;
+//  - PDOs as the master maps them (4 RPDOs, 4 TPDOs; generic mapping). Mapping written in
+//    the wrong order is refused: a mapping entry or sub0 while the PDO is valid, or an entry
+//    while sub0 != 0 -> 0x06010000 (as CANopenNode); unmappable object 0x06040041; more
+//    than 64 bits 0x06040042. A synchronous RPDO acts at the next SYNC; synchronous TPDOs
+//    carry values sampled at the SYNC; event-driven TPDOs (254/255) go when their data change;
+//  - the CiA 402 power state machine (controlword from SDO at once, from RPDO at SYNC),
+//    quick stop per 0x605A, fault on injected faults with EMCY, fault reset;
+//  - heartbeat production (0x1017) and consumption of the master's (0x1016), and the RPDO
+//    event timer (0x1400+k sub5): both on the wall clock (now_ns), both starting with the
+//    first heartbeat / RPDO seen; on expiry EMCY 0x8130 / 0x8250 and the 0x6007 reaction.
+// Physics, slaved to SYNC: each SYNC first advances the arm one period with the torques
+// latched at the previous SYNC, samples, sends the TPDOs, then latches the RPDOs received
+// since the previous SYNC. So a torque received after SYNC k acts from SYNC k+1. The first
+// SYNC after a reset (object 0x2F00, simulation only) only samples. While any node is not
+// in "operation enabled" in mode 10 the arm is held (modelled brakes: position frozen,
+// velocity zero) - the simulation's rendering of every drive's safe stop.
+// Resolutions: torque 0.1 % of 0x6076 (round to nearest), position 1 increment of 0x608F,
+// velocity 1 unit of 0x606C (velocity_units_per_rev_s per motor rev/s), all configurable.
+//
+// Memory: fixed arrays (object dictionary ~90 entries per node), the plant made at
+// construction. Cost of a SYNC: one plant step (RK4 x substeps) + O(nodes x mapped objects).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+
+#include "aslpd/sim/serial_arm.hpp"
+#include "aslpd/sim/plant.hpp"
+#include "aslpd/socketcan/frame.hpp"
+
+namespace aslpd::sim {
+
+using CanFrame = socketcan::Frame;
+
+inline constexpr int kMaxVirtualDrives = 2;  // the serial arm's joints
+
+struct VirtualDriveParams {
+  std::uint8_t node_id = 1;
+  std::uint32_t rated_torque_mNm = 200000;     // 0x6076
+  std::uint32_t encoder_increments = 1048576;  // 0x608F:1 per 0x608F:2 motor revs
+  std::uint32_t encoder_revs = 1;
+  std::uint32_t gear_motor_revs = 1;           // 0x6091:1 : 0x6091:2
+  std::uint32_t gear_shaft_revs = 1;
+  double velocity_units_per_rev_s = 1048576.0; // 0x606C units per motor rev/s
+};
+
+enum class InjectedFault : std::uint8_t {
+  kNone = 0,
+  kFault = 1,            // at step K: EMCY (emcy_code) + fault state
+  kSilentTpdo = 2,       // from step K: no more TPDOs
+  kSilentHeartbeat = 3,  // from step K: no more heartbeats
+  kSdoAbort = 4,         // every SDO write to sdo_index is aborted with abort_code
+};
+
+struct FaultPlan {
+  InjectedFault kind = InjectedFault::kNone;
+  std::uint8_t node = 0;
+  std::uint64_t at_step = 0;           // plant steps since start (all iterations)
+  std::uint16_t sdo_index = 0;
+  std::uint32_t abort_code = 0x08000020u;
+  std::uint16_t emcy_code = 0x2310;    // continuous over-current
+};
+
+struct VirtualDrivesConfig {
+  int count = 2;
+  VirtualDriveParams drive[kMaxVirtualDrives]{};
+  double disturbance = 1.0;
+  int substeps = 1;
+  FaultPlan fault{};
+};
+
+struct VirtualDrivesCounters {
+  std::uint64_t syncs = 0;
+  std::uint64_t steps = 0;           // periods the arm advanced
+  std::uint64_t resets = 0;
+  std::uint64_t sdo_requests = 0;
+  std::uint64_t sdo_aborts = 0;
+  std::uint64_t rpdos = 0;
+  std::uint64_t rpdo_length_errors = 0;
+  std::uint64_t tpdos_sent = 0;
+  std::uint64_t emcys_sent = 0;
+  std::uint64_t heartbeats_sent = 0;
+  std::uint64_t nmt_commands = 0;
+  std::uint64_t malformed = 0;       // frames of a known service with a wrong length
+  std::uint64_t foreign = 0;         // ids no node uses
+  std::uint64_t heartbeat_timeouts = 0;
+  std::uint64_t rpdo_timeouts = 0;
+};
+
+// Power states, numbered as this file needs (the master has its own decoding).
+enum class DriveState : std::uint8_t {
+  kNotReady, kSwitchOnDisabled, kReady, kSwitchedOn, kOperationEnabled, kQuickStopActive, kFault,
+};
+const char* to_string(DriveState s);
+
+class VirtualDrives {
+ public:
+  static constexpr int kMaxOut = 32;
+  explicit VirtualDrives(const VirtualDrivesConfig& cfg);
+  ~VirtualDrives();
+  VirtualDrives(const VirtualDrives&) = delete;
+  VirtualDrives& operator=(const VirtualDrives&) = delete;
+
+  // Power-on: every node sends its boot-up. Returns the frame count.
+  int boot(std::int64_t now_ns, CanFrame* out);
+  // One received frame; the replies (in order) into out. Returns the count (<= kMaxOut).
+  int handle(const CanFrame& in, std::int64_t now_ns, CanFrame* out);
+  // Wall-clock duties: heartbeats, consumer heartbeat and RPDO timers.
+  int poll(std::int64_t now_ns, CanFrame* out);
+
+  const VirtualDrivesCounters& counters() const { return counters_; }
+  int count() const { return cfg_.count; }
+  DriveState state(int i) const;
+  std::uint8_t nmt_state(int i) const;  // 0x00 boot, 0x04 stopped, 0x05 operational, 0x7F pre-op
+  bool held() const { return held_; }
+  std::uint16_t last_emcy(int i) const;
+  // The arm's true state (for tests).
+  void plant_state(double* q_rad, double* qdot_rad_s) const;
+
+  struct Node;  // object dictionary + runtime state of one drive (in the .cpp)
+
+ private:
+  void on_sync(std::int64_t now_ns);
+  void on_nmt(const CanFrame& in, std::int64_t now_ns);
+  void on_sdo(int i, const CanFrame& in, std::int64_t now_ns);
+  void emit(const CanFrame& f);
+  void emit_events(int i);
+  void emcy(int i, std::uint16_t code);
+  void controlword(int i, std::uint16_t cw);
+  void set_state(int i, DriveState s);
+  void enter_fault(int i, std::uint16_t code);
+  void abort_connection(int i, std::uint16_t code);
+  void update_hold();
+  void reset_plant();
+  void boot_node(int i, bool whole_node, std::int64_t now_ns);
+
+  VirtualDrivesConfig cfg_;
+  std::unique_ptr<SerialArmPlant> plant_;
+  std::unique_ptr<Node[]> nodes_;
+  bool held_ = true;
+  bool sample_only_ = true;
+  CanFrame* out_ = nullptr;
+  int out_n_ = 0;
+  VirtualDrivesCounters counters_{};
+};
+
+}  // namespace aslpd::sim

@@ -1,0 +1,759 @@
+#include "aslpd/sim/virtual_drives.hpp"
+
+#include <cmath>
+#include <cstring>
+#include <numbers>
+
+namespace aslpd::sim {
+
+namespace {
+
+enum Access : std::uint8_t { kRO = 0, kRW = 1 };
+
+// CiA 301 / CiA 402 numbers, written out here on purpose (no code shared with the master).
+constexpr std::uint32_t kAbortBadCommand = 0x05040001u;
+constexpr std::uint32_t kAbortUnsupported = 0x06010000u;
+constexpr std::uint32_t kAbortReadOnly = 0x06010002u;
+constexpr std::uint32_t kAbortNoObject = 0x06020000u;
+constexpr std::uint32_t kAbortNotMappable = 0x06040041u;
+constexpr std::uint32_t kAbortMapTooLong = 0x06040042u;
+constexpr std::uint32_t kAbortLength = 0x06070010u;
+constexpr std::uint32_t kAbortNoSub = 0x06090011u;
+constexpr std::uint32_t kAbortRange = 0x06090030u;
+
+constexpr int kMaxEntries = 160;  // 9 + 4 x 26 communication + 28 application objects
+constexpr int kPdos = 4;
+
+struct Entry {
+  std::uint16_t index;
+  std::uint8_t sub;
+  std::uint8_t size;   // bytes
+  std::uint8_t access;
+  bool mappable;
+  std::uint32_t value;
+};
+
+std::int64_t ms_ns(std::uint32_t ms) { return static_cast<std::int64_t>(ms) * 1'000'000; }
+
+}  // namespace
+
+struct VirtualDrives::Node {
+  VirtualDriveParams p{};
+  Entry od[kMaxEntries]{};
+  int entries = 0;
+  std::uint8_t nmt = 0x00;
+  DriveState state = DriveState::kNotReady;
+  std::uint16_t last_cw = 0;
+  bool rpdo_pending[kPdos]{};
+  std::uint8_t rpdo_data[kPdos][8]{};
+  std::uint8_t tpdo_last[kPdos][8]{};
+  bool tpdo_sent[kPdos]{};
+  std::uint32_t tpdo_sync_count[kPdos]{};
+  std::int16_t active_torque_pm = 0;
+  std::int64_t next_heartbeat_ns = 0;
+  std::int64_t last_master_hb_ns = 0;   // 0: consumer not started
+  bool hb_expired = false;
+  std::int64_t last_rpdo_ns = 0;        // 0: RPDO monitor not started
+  bool rpdo_expired = false;
+  bool silent_tpdo = false;
+  bool silent_heartbeat = false;
+  std::uint16_t last_emcy = 0;
+  float q0 = 0.0f, qdot0 = 0.0f;
+
+  Entry* find(std::uint16_t index, std::uint8_t sub) {
+    for (int e = 0; e < entries; ++e) {
+      if (od[e].index == index && od[e].sub == sub) return &od[e];
+    }
+    return nullptr;
+  }
+  bool has_index(std::uint16_t index) const {
+    for (int e = 0; e < entries; ++e) {
+      if (od[e].index == index) return true;
+    }
+    return false;
+  }
+  std::uint32_t get(std::uint16_t index, std::uint8_t sub) {
+    const Entry* e = find(index, sub);
+    return e != nullptr ? e->value : 0;
+  }
+  void set(std::uint16_t index, std::uint8_t sub, std::uint32_t v) {
+    if (Entry* e = find(index, sub)) e->value = v;
+  }
+  void add(std::uint16_t index, std::uint8_t sub, std::uint8_t size, std::uint8_t access,
+           bool mappable, std::uint32_t value) {
+    if (Entry* e = find(index, sub)) {  // re-initialisation: keep the slot, reset the value
+      e->value = value;
+      return;
+    }
+    if (entries < kMaxEntries) od[entries++] = Entry{index, sub, size, access, mappable, value};
+  }
+  // Communication objects (0x1000-0x1FFF) to their defaults: reset communication.
+  void comm_defaults() {
+    const std::uint32_t n = p.node_id;
+    add(0x1000, 0, 4, kRO, false, 0x00020192u);  // CiA 402, servo drive
+    add(0x1001, 0, 1, kRO, true, 0);
+    add(0x1005, 0, 4, kRW, false, 0x80);
+    add(0x1006, 0, 4, kRW, false, 0);
+    add(0x1016, 0, 1, kRO, false, 1);
+    add(0x1016, 1, 4, kRW, false, 0);
+    add(0x1017, 0, 2, kRW, false, 0);
+    add(0x1018, 0, 1, kRO, false, 1);
+    add(0x1018, 1, 4, kRO, false, 0x00000A51u);  // vendor id (virtual)
+    for (std::uint16_t k = 0; k < kPdos; ++k) {
+      // Defaults as many drives ship: RPDO1 = controlword, TPDO1 = statusword (event).
+      add(static_cast<std::uint16_t>(0x1400 + k), 0, 1, kRO, false, 5);
+      add(static_cast<std::uint16_t>(0x1400 + k), 1, 4, kRW, false,
+          (k == 0 ? 0u : 0x80000000u) | (0x200u + 0x100u * k + n));
+      add(static_cast<std::uint16_t>(0x1400 + k), 2, 1, kRW, false, 255);
+      add(static_cast<std::uint16_t>(0x1400 + k), 5, 2, kRW, false, 0);
+      add(static_cast<std::uint16_t>(0x1600 + k), 0, 1, kRW, false, k == 0 ? 1u : 0u);
+      for (std::uint8_t s = 1; s <= 8; ++s) {
+        add(static_cast<std::uint16_t>(0x1600 + k), s, 4, kRW, false, (k == 0 && s == 1) ? 0x60400010u : 0u);
+      }
+      add(static_cast<std::uint16_t>(0x1800 + k), 0, 1, kRO, false, 5);
+      add(static_cast<std::uint16_t>(0x1800 + k), 1, 4, kRW, false,
+          (k == 0 ? 0u : 0x80000000u) | (0x180u + 0x100u * k + n));
+      add(static_cast<std::uint16_t>(0x1800 + k), 2, 1, kRW, false, 255);
+      add(static_cast<std::uint16_t>(0x1800 + k), 5, 2, kRW, false, 0);
+      add(static_cast<std::uint16_t>(0x1A00 + k), 0, 1, kRW, false, k == 0 ? 1u : 0u);
+      for (std::uint8_t s = 1; s <= 8; ++s) {
+        add(static_cast<std::uint16_t>(0x1A00 + k), s, 4, kRW, false, (k == 0 && s == 1) ? 0x60410010u : 0u);
+      }
+    }
+  }
+  void app_defaults() {
+    add(0x6007, 0, 2, kRW, false, 1);
+    add(0x603F, 0, 2, kRO, true, 0);
+    add(0x6040, 0, 2, kRW, true, 0);
+    add(0x6041, 0, 2, kRO, true, 0);
+    add(0x605A, 0, 2, kRW, false, 2);
+    add(0x6060, 0, 1, kRW, true, 0);
+    add(0x6061, 0, 1, kRO, true, 0);
+    add(0x6064, 0, 4, kRO, true, 0);
+    add(0x606C, 0, 4, kRO, true, 0);
+    add(0x6071, 0, 2, kRW, true, 0);
+    add(0x6072, 0, 2, kRW, true, 1000);
+    add(0x6076, 0, 4, kRO, false, p.rated_torque_mNm);
+    add(0x6077, 0, 2, kRO, true, 0);
+    add(0x6080, 0, 4, kRW, false, 3000);
+    add(0x608F, 0, 1, kRO, false, 2);
+    add(0x608F, 1, 4, kRO, false, p.encoder_increments);
+    add(0x608F, 2, 4, kRO, false, p.encoder_revs);
+    add(0x6091, 0, 1, kRO, false, 2);
+    add(0x6091, 1, 4, kRO, false, p.gear_motor_revs);
+    add(0x6091, 2, 4, kRO, false, p.gear_shaft_revs);
+    add(0x60C2, 0, 1, kRO, false, 2);
+    add(0x60C2, 1, 1, kRW, false, 1);
+    add(0x60C2, 2, 1, kRW, false, 0xFD);
+    add(0x6502, 0, 4, kRO, false, 0x00000380u);  // CSP, CSV, CST (bits 7, 8, 9)
+    // Simulation only: the initial state of the next iteration (REAL32) and the reset.
+    add(0x2F00, 0, 1, kRO, false, 3);
+    add(0x2F00, 1, 4, kRW, false, 0);
+    add(0x2F00, 2, 4, kRW, false, 0);
+    add(0x2F00, 3, 1, kRW, false, 0);
+  }
+  double gear() const { return static_cast<double>(p.gear_motor_revs) / static_cast<double>(p.gear_shaft_revs); }
+  double torque_lsb_Nm() const { return static_cast<double>(p.rated_torque_mNm) * 1e-6 * gear(); }
+  double position_lsb_rad() const {
+    return 2.0 * std::numbers::pi /
+           (static_cast<double>(p.encoder_increments) / static_cast<double>(p.encoder_revs) * gear());
+  }
+  double velocity_lsb_rad_s() const { return 2.0 * std::numbers::pi / (p.velocity_units_per_rev_s * gear()); }
+  bool pdo_valid(std::uint16_t comm) { return (get(comm, 1) & 0x80000000u) == 0; }
+  std::uint16_t statusword() const {
+    switch (state) {
+      case DriveState::kNotReady: return 0x0000;
+      case DriveState::kSwitchOnDisabled: return 0x0240;
+      case DriveState::kReady: return 0x0231;
+      case DriveState::kSwitchedOn: return 0x0233;
+      case DriveState::kOperationEnabled: return 0x1237;
+      case DriveState::kQuickStopActive: return 0x0217;
+      case DriveState::kFault: return 0x0208;
+    }
+    return 0;
+  }
+};
+
+const char* to_string(DriveState s) {
+  switch (s) {
+    case DriveState::kNotReady: return "not ready to switch on";
+    case DriveState::kSwitchOnDisabled: return "switch on disabled";
+    case DriveState::kReady: return "ready to switch on";
+    case DriveState::kSwitchedOn: return "switched on";
+    case DriveState::kOperationEnabled: return "operation enabled";
+    case DriveState::kQuickStopActive: return "quick stop active";
+    case DriveState::kFault: return "fault";
+  }
+  return "?";
+}
+
+VirtualDrives::VirtualDrives(const VirtualDrivesConfig& cfg) : cfg_(cfg) {
+  if (cfg_.count < 1) cfg_.count = 1;
+  if (cfg_.count > kMaxVirtualDrives) cfg_.count = kMaxVirtualDrives;
+  SerialArmParams p{};
+  p.disturbance_scale = cfg.disturbance;
+  plant_ = std::make_unique<SerialArmPlant>(p, cfg.substeps < 1 ? 1 : cfg.substeps);
+  nodes_ = std::make_unique<Node[]>(static_cast<std::size_t>(cfg_.count));
+  for (int i = 0; i < cfg_.count; ++i) {
+    nodes_[static_cast<std::size_t>(i)].p = cfg_.drive[i];
+    nodes_[static_cast<std::size_t>(i)].comm_defaults();
+    nodes_[static_cast<std::size_t>(i)].app_defaults();
+  }
+}
+
+VirtualDrives::~VirtualDrives() = default;
+
+DriveState VirtualDrives::state(int i) const { return nodes_[static_cast<std::size_t>(i)].state; }
+std::uint8_t VirtualDrives::nmt_state(int i) const { return nodes_[static_cast<std::size_t>(i)].nmt; }
+std::uint16_t VirtualDrives::last_emcy(int i) const { return nodes_[static_cast<std::size_t>(i)].last_emcy; }
+
+void VirtualDrives::plant_state(double* q, double* v) const {
+  plant_->state(std::span<double>(q, 2), std::span<double>(v, 2));
+}
+
+void VirtualDrives::emit(const CanFrame& f) {
+  if (out_ != nullptr && out_n_ < kMaxOut) out_[out_n_++] = f;
+}
+
+namespace {
+CanFrame frame(std::uint32_t id, std::uint8_t len) {
+  CanFrame f{};
+  f.id = id;
+  f.len = len;
+  return f;
+}
+}  // namespace
+
+void VirtualDrives::emcy(int i, std::uint16_t code) {
+  Node& n = nodes_[static_cast<std::size_t>(i)];
+  n.last_emcy = code;
+  const std::uint8_t reg = (code & 0xF000u) == 0x8000u ? 0x11 : (code & 0xF000u) == 0x2000u ? 0x03 : 0x01;
+  n.set(0x1001, 0, reg);
+  n.set(0x603F, 0, code);
+  if (n.nmt != 0x05 && n.nmt != 0x7F) return;  // EMCY only in pre-operational / operational
+  CanFrame f = frame(0x080u + n.p.node_id, 8);
+  f.data[0] = static_cast<std::uint8_t>(code & 0xFFu);
+  f.data[1] = static_cast<std::uint8_t>(code >> 8);
+  f.data[2] = reg;
+  emit(f);
+  ++counters_.emcys_sent;
+}
+
+void VirtualDrives::emit_events(int i) {
+  Node& n = nodes_[static_cast<std::size_t>(i)];
+  if (n.nmt != 0x05 || n.silent_tpdo) return;
+  for (int k = 0; k < kPdos; ++k) {
+    const auto comm = static_cast<std::uint16_t>(0x1800 + k);
+    const auto map = static_cast<std::uint16_t>(0x1A00 + k);
+    if (!n.pdo_valid(comm)) continue;
+    const std::uint32_t type = n.get(comm, 2);
+    if (type != 254 && type != 255) continue;
+    std::uint8_t buf[8]{};
+    int bytes = 0;
+    const std::uint32_t count = n.get(map, 0);
+    for (std::uint8_t s = 1; s <= count && s <= 8; ++s) {
+      const std::uint32_t e = n.get(map, s);
+      const Entry* obj = n.find(static_cast<std::uint16_t>(e >> 16), static_cast<std::uint8_t>((e >> 8) & 0xFFu));
+      const int len = static_cast<int>((e & 0xFFu) / 8u);
+      const std::uint32_t v = obj != nullptr ? obj->value : 0;
+      for (int b = 0; b < len && bytes < 8; ++b) buf[bytes++] = static_cast<std::uint8_t>((v >> (8 * b)) & 0xFFu);
+    }
+    if (n.tpdo_sent[k] && std::memcmp(buf, n.tpdo_last[k], 8) == 0) continue;
+    std::memcpy(n.tpdo_last[k], buf, 8);
+    n.tpdo_sent[k] = true;
+    CanFrame f = frame(n.get(comm, 1) & 0x7FFu, static_cast<std::uint8_t>(bytes));
+    std::memcpy(f.data.data(), buf, 8);
+    emit(f);
+    ++counters_.tpdos_sent;
+  }
+}
+
+void VirtualDrives::set_state(int i, DriveState s) {
+  Node& n = nodes_[static_cast<std::size_t>(i)];
+  n.state = s;
+  n.set(0x6041, 0, n.statusword());
+  if (s != DriveState::kOperationEnabled) n.active_torque_pm = 0;
+  update_hold();
+  emit_events(i);
+}
+
+void VirtualDrives::update_hold() {
+  bool run = true;
+  for (int i = 0; i < cfg_.count; ++i) {
+    Node& n = nodes_[static_cast<std::size_t>(i)];
+    run = run && n.state == DriveState::kOperationEnabled &&
+          nodes_[static_cast<std::size_t>(i)].get(0x6061, 0) == 10;
+  }
+  if (!run && !held_) {
+    // Modelled brakes: the arm stops where it is.
+    double q[2], v[2];
+    plant_->state(std::span<double>(q, 2), std::span<double>(v, 2));
+    v[0] = v[1] = 0.0;
+    plant_->reset(std::span<const double>(q, 2), std::span<const double>(v, 2), plant_->time_s());
+  }
+  held_ = !run;
+}
+
+void VirtualDrives::enter_fault(int i, std::uint16_t code) {
+  emcy(i, code);
+  set_state(i, DriveState::kFault);
+}
+
+void VirtualDrives::abort_connection(int i, std::uint16_t code) {
+  Node& n = nodes_[static_cast<std::size_t>(i)];
+  const auto option = static_cast<std::int16_t>(n.get(0x6007, 0));
+  if (option == 1) {
+    enter_fault(i, code);
+    return;
+  }
+  emcy(i, code);
+  if (n.state == DriveState::kNotReady || n.state == DriveState::kSwitchOnDisabled ||
+      n.state == DriveState::kFault) {
+    return;
+  }
+  if (option == 2) set_state(i, DriveState::kSwitchOnDisabled);
+  if (option == 3) controlword(i, 0x0002);
+}
+
+void VirtualDrives::controlword(int i, std::uint16_t cw) {
+  Node& n = nodes_[static_cast<std::size_t>(i)];
+  const bool reset_edge = (cw & 0x80u) != 0 && (n.last_cw & 0x80u) == 0;
+  n.last_cw = cw;
+  n.set(0x6040, 0, cw);
+  const DriveState s = n.state;
+  if (s == DriveState::kFault) {
+    if (reset_edge) {
+      n.set(0x603F, 0, 0);
+      n.set(0x1001, 0, 0);
+      set_state(i, DriveState::kSwitchOnDisabled);
+    }
+    return;
+  }
+  if ((cw & 0x80u) != 0) return;  // fault reset bit set outside fault: no transition
+  const bool disable_voltage = (cw & 0x02u) == 0;
+  const bool quick_stop = !disable_voltage && (cw & 0x04u) == 0;
+  const bool shutdown = (cw & 0x07u) == 0x06u;
+  const bool switch_on = (cw & 0x0Fu) == 0x07u;
+  const bool enable = (cw & 0x0Fu) == 0x0Fu;
+  switch (s) {
+    case DriveState::kSwitchOnDisabled:
+      if (shutdown) set_state(i, DriveState::kReady);
+      break;
+    case DriveState::kReady:
+      if (disable_voltage || quick_stop) set_state(i, DriveState::kSwitchOnDisabled);
+      else if (switch_on) set_state(i, DriveState::kSwitchedOn);
+      else if (enable) set_state(i, DriveState::kOperationEnabled);
+      break;
+    case DriveState::kSwitchedOn:
+      if (disable_voltage || quick_stop) set_state(i, DriveState::kSwitchOnDisabled);
+      else if (shutdown) set_state(i, DriveState::kReady);
+      else if (enable) set_state(i, DriveState::kOperationEnabled);
+      break;
+    case DriveState::kOperationEnabled:
+      if (disable_voltage) set_state(i, DriveState::kSwitchOnDisabled);
+      else if (quick_stop) {
+        // The stop itself is instantaneous here (the held arm); the option decides where
+        // the drive ends: 0..4 switch on disabled, 5..8 stay in quick stop active.
+        const auto option = static_cast<std::int16_t>(n.get(0x605A, 0));
+        set_state(i, option >= 5 && option <= 8 ? DriveState::kQuickStopActive
+                                                : DriveState::kSwitchOnDisabled);
+      } else if (shutdown) set_state(i, DriveState::kReady);
+      else if (switch_on) set_state(i, DriveState::kSwitchedOn);
+      break;
+    case DriveState::kQuickStopActive:
+      if (disable_voltage) set_state(i, DriveState::kSwitchOnDisabled);
+      else if (enable) set_state(i, DriveState::kOperationEnabled);
+      break;
+    default:
+      break;
+  }
+}
+
+void VirtualDrives::reset_plant() {
+  double q[2]{}, v[2]{};
+  for (int i = 0; i < cfg_.count; ++i) {
+    q[i] = static_cast<double>(nodes_[static_cast<std::size_t>(i)].q0);
+    v[i] = static_cast<double>(nodes_[static_cast<std::size_t>(i)].qdot0);
+  }
+  plant_->reset(std::span<const double>(q, 2), std::span<const double>(v, 2), 0.0);
+  for (int i = 0; i < cfg_.count; ++i) {
+    Node& n = nodes_[static_cast<std::size_t>(i)];
+    // The drive holds no torque from the last iteration (the in-process hold torque is
+    // zero too); otherwise 0x6071 would keep the last RPDO's value and act at SYNC 0.
+    n.active_torque_pm = 0;
+    n.set(0x6071, 0, 0);
+    for (int k = 0; k < kPdos; ++k) n.rpdo_pending[k] = false;
+  }
+  sample_only_ = true;
+  held_ = true;
+  update_hold();
+  ++counters_.resets;
+}
+
+void VirtualDrives::boot_node(int i, bool whole_node, std::int64_t now_ns) {
+  Node& n = nodes_[static_cast<std::size_t>(i)];
+  n.comm_defaults();
+  if (whole_node) {
+    n.app_defaults();
+    n.state = DriveState::kNotReady;
+  }
+  for (int k = 0; k < kPdos; ++k) {
+    n.rpdo_pending[k] = false;
+    n.tpdo_sent[k] = false;
+    n.tpdo_sync_count[k] = 0;
+  }
+  n.last_master_hb_ns = 0;
+  n.hb_expired = false;
+  n.last_rpdo_ns = 0;
+  n.rpdo_expired = false;
+  n.next_heartbeat_ns = now_ns;
+  n.nmt = 0x7F;
+  if (n.state == DriveState::kNotReady) set_state(i, DriveState::kSwitchOnDisabled);
+  else if (n.state == DriveState::kOperationEnabled || n.state == DriveState::kQuickStopActive) {
+    // Communication reset while the power stage is on: treat as the loss of the master.
+    abort_connection(i, 0x8130);
+  }
+  CanFrame f = frame(0x700u + n.p.node_id, 1);
+  f.data[0] = 0x00;
+  emit(f);
+  ++counters_.heartbeats_sent;
+}
+
+int VirtualDrives::boot(std::int64_t now_ns, CanFrame* out) {
+  out_ = out;
+  out_n_ = 0;
+  for (int i = 0; i < cfg_.count; ++i) boot_node(i, true, now_ns);
+  out_ = nullptr;
+  return out_n_;
+}
+
+void VirtualDrives::on_nmt(const CanFrame& in, std::int64_t now_ns) {
+  if (in.len != 2) {
+    ++counters_.malformed;
+    return;
+  }
+  ++counters_.nmt_commands;
+  const std::uint8_t cmd = in.data[0];
+  const std::uint8_t target = in.data[1];
+  for (int i = 0; i < cfg_.count; ++i) {
+    Node& n = nodes_[static_cast<std::size_t>(i)];
+    if (target != 0 && target != n.p.node_id) continue;
+    const bool was_operational = n.nmt == 0x05;
+    switch (cmd) {
+      case 0x01:
+        n.nmt = 0x05;
+        for (int k = 0; k < kPdos; ++k) n.tpdo_sent[k] = false;
+        emit_events(i);
+        break;
+      case 0x02:
+      case 0x80:
+        n.nmt = cmd == 0x02 ? 0x04 : 0x7F;
+        if (was_operational && n.state == DriveState::kOperationEnabled) abort_connection(i, 0x8130);
+        break;
+      case 0x81: boot_node(i, true, now_ns); break;
+      case 0x82: boot_node(i, false, now_ns); break;
+      default: ++counters_.malformed; break;
+    }
+  }
+}
+
+namespace {
+bool mappable_entry(VirtualDrives::Node& n, std::uint32_t e, bool receive) {
+  Entry* obj = n.find(static_cast<std::uint16_t>(e >> 16), static_cast<std::uint8_t>((e >> 8) & 0xFFu));
+  if (obj == nullptr || !obj->mappable) return false;
+  if (receive && obj->access != kRW) return false;
+  return (e & 0xFFu) == 8u * obj->size;
+}
+}  // namespace
+
+void VirtualDrives::on_sdo(int i, const CanFrame& in, std::int64_t now_ns) {
+  (void)now_ns;
+  Node& n = nodes_[static_cast<std::size_t>(i)];
+  if (n.nmt != 0x05 && n.nmt != 0x7F) return;  // no SDO in stopped
+  if (in.len != 8) {
+    ++counters_.malformed;
+    return;
+  }
+  ++counters_.sdo_requests;
+  const std::uint8_t cmd = in.data[0];
+  const auto index = static_cast<std::uint16_t>(in.data[1] | (in.data[2] << 8));
+  const std::uint8_t sub = in.data[3];
+  std::uint32_t value = 0;
+  for (int b = 0; b < 4; ++b) value |= static_cast<std::uint32_t>(in.data[static_cast<std::size_t>(4 + b)]) << (8 * b);
+  CanFrame r = frame(0x580u + n.p.node_id, 8);
+  r.data[1] = in.data[1];
+  r.data[2] = in.data[2];
+  r.data[3] = sub;
+  const auto abort = [&](std::uint32_t code) {
+    r.data[0] = 0x80;
+    for (int b = 0; b < 4; ++b) r.data[static_cast<std::size_t>(4 + b)] = static_cast<std::uint8_t>((code >> (8 * b)) & 0xFFu);
+    emit(r);
+    ++counters_.sdo_aborts;
+  };
+  const std::uint8_t ccs = cmd >> 5;
+  if (cmd == 0x80) return;  // abort from the client: nothing to answer
+  if (ccs == 2) {  // upload
+    Entry* e = n.find(index, sub);
+    if (e == nullptr) return abort(n.has_index(index) ? kAbortNoSub : kAbortNoObject);
+    r.data[0] = static_cast<std::uint8_t>(0x43u | ((4u - e->size) << 2));
+    for (int b = 0; b < 4; ++b) {
+      r.data[static_cast<std::size_t>(4 + b)] =
+          b < e->size ? static_cast<std::uint8_t>((e->value >> (8 * b)) & 0xFFu) : 0;
+    }
+    emit(r);
+    return;
+  }
+  if (ccs != 1 || (cmd & 0x02u) == 0) return abort(kAbortBadCommand);  // only expedited download
+  Entry* e = n.find(index, sub);
+  if (e == nullptr) return abort(n.has_index(index) ? kAbortNoSub : kAbortNoObject);
+  if (e->access != kRW) return abort(kAbortReadOnly);
+  const std::uint8_t size = (cmd & 0x01u) != 0 ? static_cast<std::uint8_t>(4u - ((cmd >> 2) & 0x03u)) : e->size;
+  if (size != e->size) return abort(kAbortLength);
+  if (size < 4) value &= (1u << (8u * size)) - 1u;
+  if (cfg_.fault.kind == InjectedFault::kSdoAbort && cfg_.fault.node == n.p.node_id &&
+      cfg_.fault.sdo_index == index) {
+    return abort(cfg_.fault.abort_code);
+  }
+  // Object-specific rules.
+  const bool rpdo_map = index >= 0x1600 && index < 0x1600 + kPdos;
+  const bool tpdo_map = index >= 0x1A00 && index < 0x1A00 + kPdos;
+  if (rpdo_map || tpdo_map) {
+    const auto comm = static_cast<std::uint16_t>(index - 0x200);
+    if (n.pdo_valid(comm)) return abort(kAbortUnsupported);
+    if (sub == 0) {
+      if (value > 8) return abort(kAbortRange);
+      std::uint32_t bits = 0;
+      for (std::uint8_t s = 1; s <= value; ++s) {
+        const std::uint32_t m = n.get(index, s);
+        if (!mappable_entry(n, m, rpdo_map)) return abort(kAbortNotMappable);
+        bits += m & 0xFFu;
+      }
+      if (bits > 64) return abort(kAbortMapTooLong);
+    } else {
+      if (n.get(index, 0) != 0) return abort(kAbortUnsupported);
+      if (!mappable_entry(n, value, rpdo_map)) return abort(kAbortNotMappable);
+    }
+  }
+  const bool comm_obj = (index >= 0x1400 && index < 0x1400 + kPdos) || (index >= 0x1800 && index < 0x1800 + kPdos);
+  if (comm_obj && sub == 1) {
+    const bool was_valid = (e->value & 0x80000000u) == 0;
+    const bool valid = (value & 0x80000000u) == 0;
+    if (was_valid && valid && (value & 0x7FFu) != (e->value & 0x7FFu)) return abort(kAbortRange);
+    if ((value & 0x7FFu) == 0 || (value & 0x20000000u) != 0) return abort(kAbortRange);
+  }
+  if (comm_obj && sub == 2 && !(value <= 240 || value >= 254)) return abort(kAbortRange);
+  if (index == 0x6060 && value != 8 && value != 9 && value != 10) return abort(kAbortRange);
+  if (index == 0x605A && static_cast<std::int16_t>(value) > 8) return abort(kAbortRange);
+  e->value = value;
+  r.data[0] = 0x60;
+  for (int b = 4; b < 8; ++b) r.data[static_cast<std::size_t>(b)] = 0;
+  // Side effects after the reply is decided (the reply goes first on the bus).
+  emit(r);
+  if (index == 0x6040) controlword(i, static_cast<std::uint16_t>(value));
+  if (index == 0x6060) {
+    n.set(0x6061, 0, value);
+    update_hold();
+    emit_events(i);
+  }
+  if (index == 0x2F00 && sub == 1) std::memcpy(&n.q0, &value, 4);
+  if (index == 0x2F00 && sub == 2) std::memcpy(&n.qdot0, &value, 4);
+  if (index == 0x2F00 && sub == 3 && value == 1) reset_plant();
+  if (index == 0x1017) n.next_heartbeat_ns = 0;
+}
+
+void VirtualDrives::on_sync(std::int64_t now_ns) {
+  (void)now_ns;
+  ++counters_.syncs;
+  // 1. The period that ends now, with the torques latched at the previous SYNC.
+  if (!sample_only_ && !held_) {
+    double tau[2]{};
+    for (int i = 0; i < cfg_.count; ++i) {
+      const Node& n = nodes_[static_cast<std::size_t>(i)];
+      tau[i] = static_cast<double>(n.active_torque_pm) * n.torque_lsb_Nm();
+    }
+    const std::uint32_t us = nodes_[0].get(0x1006, 0);
+    const double period_s = static_cast<double>(us) / 1e6;
+    if (us > 0) {
+      plant_->step(std::span<const double>(tau, 2), period_s);
+      ++counters_.steps;
+    }
+    const FaultPlan& f = cfg_.fault;
+    if (f.kind != InjectedFault::kNone && counters_.steps == f.at_step) {
+      for (int i = 0; i < cfg_.count; ++i) {
+        Node& n = nodes_[static_cast<std::size_t>(i)];
+        if (n.p.node_id != f.node) continue;
+        if (f.kind == InjectedFault::kFault) enter_fault(i, f.emcy_code);
+        if (f.kind == InjectedFault::kSilentTpdo) n.silent_tpdo = true;
+        if (f.kind == InjectedFault::kSilentHeartbeat) n.silent_heartbeat = true;
+      }
+    }
+  }
+  sample_only_ = false;
+  // 2. Sample at the SYNC.
+  double q[2]{}, v[2]{};
+  plant_->state(std::span<double>(q, 2), std::span<double>(v, 2));
+  for (int i = 0; i < cfg_.count; ++i) {
+    Node& n = nodes_[static_cast<std::size_t>(i)];
+    n.set(0x6064, 0, static_cast<std::uint32_t>(static_cast<std::int32_t>(std::llround(q[i] / n.position_lsb_rad()))));
+    n.set(0x606C, 0, static_cast<std::uint32_t>(static_cast<std::int32_t>(std::llround(v[i] / n.velocity_lsb_rad_s()))));
+    n.set(0x6077, 0, static_cast<std::uint16_t>(n.active_torque_pm));
+  }
+  // 3. Synchronous TPDOs.
+  for (int i = 0; i < cfg_.count; ++i) {
+    Node& n = nodes_[static_cast<std::size_t>(i)];
+    if (n.nmt != 0x05 || n.silent_tpdo) continue;
+    for (int k = 0; k < kPdos; ++k) {
+      const auto comm = static_cast<std::uint16_t>(0x1800 + k);
+      const auto map = static_cast<std::uint16_t>(0x1A00 + k);
+      if (!n.pdo_valid(comm)) continue;
+      const std::uint32_t type = n.get(comm, 2);
+      if (type < 1 || type > 240) continue;
+      if (++n.tpdo_sync_count[k] < type) continue;
+      n.tpdo_sync_count[k] = 0;
+      CanFrame fr = frame(n.get(comm, 1) & 0x7FFu, 0);
+      int bytes = 0;
+      const std::uint32_t count = n.get(map, 0);
+      for (std::uint8_t s = 1; s <= count && s <= 8; ++s) {
+        const std::uint32_t e = n.get(map, s);
+        const std::uint32_t val = n.get(static_cast<std::uint16_t>(e >> 16), static_cast<std::uint8_t>((e >> 8) & 0xFFu));
+        const int len = static_cast<int>((e & 0xFFu) / 8u);
+        for (int b = 0; b < len && bytes < 8; ++b) {
+          fr.data[static_cast<std::size_t>(bytes++)] = static_cast<std::uint8_t>((val >> (8 * b)) & 0xFFu);
+        }
+      }
+      fr.len = static_cast<std::uint8_t>(bytes);
+      emit(fr);
+      ++counters_.tpdos_sent;
+    }
+  }
+  // 4. Latch the synchronous RPDOs received since the previous SYNC.
+  for (int i = 0; i < cfg_.count; ++i) {
+    Node& n = nodes_[static_cast<std::size_t>(i)];
+    for (int k = 0; k < kPdos; ++k) {
+      if (!n.rpdo_pending[k]) continue;
+      n.rpdo_pending[k] = false;
+      const auto map = static_cast<std::uint16_t>(0x1600 + k);
+      int at = 0;
+      bool new_cw = false;
+      std::uint16_t cw = 0;
+      const std::uint32_t count = n.get(map, 0);
+      for (std::uint8_t s = 1; s <= count && s <= 8; ++s) {
+        const std::uint32_t e = n.get(map, s);
+        const int len = static_cast<int>((e & 0xFFu) / 8u);
+        std::uint32_t val = 0;
+        for (int b = 0; b < len; ++b) val |= static_cast<std::uint32_t>(n.rpdo_data[k][at + b]) << (8 * b);
+        at += len;
+        const auto idx = static_cast<std::uint16_t>(e >> 16);
+        n.set(idx, static_cast<std::uint8_t>((e >> 8) & 0xFFu), val);
+        if (idx == 0x6040) {
+          new_cw = true;
+          cw = static_cast<std::uint16_t>(val);
+        }
+      }
+      if (new_cw) controlword(i, cw);
+    }
+    if (n.state == DriveState::kOperationEnabled) {
+      auto pm = static_cast<std::int32_t>(static_cast<std::int16_t>(n.get(0x6071, 0)));
+      const auto max = static_cast<std::int32_t>(n.get(0x6072, 0));
+      if (pm > max) pm = max;
+      if (pm < -max) pm = -max;
+      n.active_torque_pm = static_cast<std::int16_t>(pm);
+    } else {
+      n.active_torque_pm = 0;
+    }
+  }
+}
+
+int VirtualDrives::handle(const CanFrame& in, std::int64_t now_ns, CanFrame* out) {
+  out_ = out;
+  out_n_ = 0;
+  if (in.is_error() || in.is_fd() || in.is_extended()) {
+    ++counters_.foreign;
+  } else if (in.id == 0x000) {
+    on_nmt(in, now_ns);
+  } else if (in.id == 0x080) {
+    if (in.len <= 1) on_sync(now_ns);
+    else ++counters_.malformed;
+  } else {
+    bool taken = false;
+    for (int i = 0; i < cfg_.count; ++i) {
+      Node& n = nodes_[static_cast<std::size_t>(i)];
+      if (in.id == 0x600u + n.p.node_id) {
+        on_sdo(i, in, now_ns);
+        taken = true;
+        break;
+      }
+      // Consumer heartbeat of the master (0x1016:1 = node << 16 | ms).
+      const std::uint32_t hb = n.get(0x1016, 1);
+      const std::uint32_t master = (hb >> 16) & 0x7Fu;
+      if (master != 0 && in.id == 0x700u + master && in.len == 1) {
+        n.last_master_hb_ns = now_ns;
+        n.hb_expired = false;
+        taken = true;  // every node consumes it: no break
+        continue;
+      }
+      if (n.nmt != 0x05) continue;
+      for (int k = 0; k < kPdos; ++k) {
+        const auto comm = static_cast<std::uint16_t>(0x1400 + k);
+        if (!n.pdo_valid(comm) || in.id != (n.get(comm, 1) & 0x7FFu)) continue;
+        taken = true;
+        std::uint32_t bits = 0;
+        const std::uint32_t count = n.get(static_cast<std::uint16_t>(0x1600 + k), 0);
+        for (std::uint8_t s = 1; s <= count; ++s) bits += n.get(static_cast<std::uint16_t>(0x1600 + k), s) & 0xFFu;
+        if (in.len * 8u != bits) {
+          ++counters_.rpdo_length_errors;
+          emcy(i, 0x8210);
+          break;
+        }
+        ++counters_.rpdos;
+        std::memcpy(n.rpdo_data[k], in.data.data(), 8);
+        n.rpdo_pending[k] = true;
+        n.last_rpdo_ns = now_ns;
+        n.rpdo_expired = false;
+        break;
+      }
+    }
+    // Heartbeats / TPDOs / EMCYs of other nodes, and our own frames, are simply not for us.
+    if (!taken) ++counters_.foreign;
+  }
+  out_ = nullptr;
+  return out_n_;
+}
+
+int VirtualDrives::poll(std::int64_t now_ns, CanFrame* out) {
+  out_ = out;
+  out_n_ = 0;
+  for (int i = 0; i < cfg_.count; ++i) {
+    Node& n = nodes_[static_cast<std::size_t>(i)];
+    const std::uint32_t period_ms = n.get(0x1017, 0);
+    if (period_ms > 0 && !n.silent_heartbeat && now_ns >= n.next_heartbeat_ns) {
+      CanFrame f = frame(0x700u + n.p.node_id, 1);
+      f.data[0] = n.nmt;
+      emit(f);
+      ++counters_.heartbeats_sent;
+      n.next_heartbeat_ns = now_ns + ms_ns(period_ms);
+    }
+    const std::uint32_t hb = n.get(0x1016, 1);
+    const std::uint32_t hb_ms = hb & 0xFFFFu;
+    if (hb_ms > 0 && n.last_master_hb_ns > 0 && !n.hb_expired && now_ns - n.last_master_hb_ns > ms_ns(hb_ms)) {
+      n.hb_expired = true;
+      ++counters_.heartbeat_timeouts;
+      abort_connection(i, 0x8130);
+    }
+    const std::uint32_t ev_ms = n.get(0x1400, 5);
+    if (n.nmt == 0x05 && ev_ms > 0 && n.last_rpdo_ns > 0 && !n.rpdo_expired &&
+        now_ns - n.last_rpdo_ns > ms_ns(ev_ms)) {
+      n.rpdo_expired = true;
+      ++counters_.rpdo_timeouts;
+      if (n.state == DriveState::kOperationEnabled || n.state == DriveState::kQuickStopActive) {
+        abort_connection(i, 0x8250);
+      } else {
+        emcy(i, 0x8250);
+      }
+    }
+  }
+  out_ = nullptr;
+  return out_n_;
+}
+
+}  // namespace aslpd::sim

@@ -1,0 +1,334 @@
+// HIL over a real vcan0 (natively or in the throwaway VM, via tools/vm/with-vcan.sh): the
+// CiA 402 master (this process, or `aslpd reproduce serial --backend cia402`) and two
+// virtual drives (`aslpd plant --protocol cia402 --nodes 1,2`, its own process).
+// A monitor socket records the bus; its checks decode the frames by hand.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <mutex>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "aslpd/cia402/cia402_hal.hpp"
+#include "aslpd/socketcan/socket.hpp"
+#include "paper_values.hpp"
+#include "serial_study.hpp"
+
+extern char** environ;
+
+namespace aslpd {
+namespace {
+
+const char* iface() {
+  const char* e = std::getenv("ASLPD_VCAN_IFACE");
+  return e != nullptr ? e : "vcan0";
+}
+
+pid_t spawn(const std::vector<std::string>& args, const char* stderr_file = nullptr) {
+  std::vector<char*> argv;
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  if (stderr_file != nullptr) posix_spawn_file_actions_addopen(&fa, 2, stderr_file, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  pid_t pid = -1;
+  const int rc = posix_spawnp(&pid, argv[0], &fa, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  return rc == 0 ? pid : -1;
+}
+
+int wait_exit(pid_t pid) {
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+class Plant {
+ public:
+  explicit Plant(std::vector<std::string> extra = {}) {
+    std::vector<std::string> a = {ASLPD_CLI, "plant", "--iface", iface(), "--protocol", "cia402", "--nodes", "1,2"};
+    a.insert(a.end(), extra.begin(), extra.end());
+    pid_ = spawn(a);
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  }
+  ~Plant() {
+    if (pid_ > 0) {
+      kill(pid_, SIGTERM);
+      wait_exit(pid_);
+    }
+  }
+  pid_t pid() const { return pid_; }
+
+ private:
+  pid_t pid_ = -1;
+};
+
+// Records every frame on the bus with its arrival time (steady clock, s).
+class Monitor {
+ public:
+  struct Rec {
+    double t_s;
+    socketcan::Frame f;
+  };
+  Monitor() {
+    socketcan::Options o{};
+    o.receive_buffer_bytes = 4 << 20;
+    ok_ = sock_.open(iface(), o) == socketcan::Status::kOk;
+    th_ = std::thread([this] {
+      socketcan::Frame f{};
+      while (!stop_) {
+        if (sock_.receive(f, sock_.ops().monotonic_ns() + 20'000'000) != socketcan::Status::kOk) continue;
+        const double t = std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+        std::lock_guard<std::mutex> l(m_);
+        recs_.push_back({t, f});
+      }
+    });
+  }
+  ~Monitor() {
+    stop_ = true;
+    th_.join();
+  }
+  bool ok() const { return ok_; }
+  std::vector<Rec> snapshot() {
+    std::lock_guard<std::mutex> l(m_);
+    return recs_;
+  }
+  // Waits until pred(frame) holds for some frame, up to timeout_s.
+  template <class P>
+  bool wait_for(P pred, double timeout_s) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    while (std::chrono::steady_clock::now() < until) {
+      {
+        std::lock_guard<std::mutex> l(m_);
+        for (const Rec& r : recs_) {
+          if (pred(r.f)) return true;
+        }
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return false;
+  }
+
+ private:
+  socketcan::Socket sock_;
+  bool ok_ = false;
+  std::atomic<bool> stop_{false};
+  std::mutex m_;
+  std::vector<Rec> recs_;
+  std::thread th_;
+};
+
+bool is(const socketcan::Frame& f, std::uint32_t id, std::initializer_list<int> bytes) {
+  if (f.id != id || f.len != bytes.size()) return false;
+  std::size_t i = 0;
+  for (int b : bytes) {
+    if (f.data[i++] != b) return false;
+  }
+  return true;
+}
+
+TEST(HilCia402, BringUpOfTwoDrivesToOperationEnabledAndOrderlyShutdown) {
+  Monitor mon;
+  ASSERT_TRUE(mon.ok()) << "no " << iface();
+  Plant plant;
+  ASSERT_GT(plant.pid(), 0);
+  cia402::SocketCanBus bus;
+  socketcan::OpenText text{};
+  ASSERT_EQ(bus.open(iface(), cia402::SocketCanBus::Side::kMaster, &text), socketcan::Status::kOk) << text.c_str();
+  cia402::Cia402Hal hal(bus, tools::paper_cia402_config());
+  ASSERT_EQ(hal.configure(1e-3), Code::kOk);
+  const auto t0 = std::chrono::steady_clock::now();
+  const Code c = hal.activate();
+  char msg[256];
+  ASSERT_EQ(c, Code::kOk) << cia402::format_fault(hal.fault(), msg, sizeof msg);
+  const double bring_up_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  for (int d = 0; d < 2; ++d) {
+    EXPECT_EQ(hal.info(d).mode_display, 10);
+    EXPECT_EQ(hal.info(d).state, cia402::PowerState::kOperationEnabled);
+  }
+  // On the wire, decoded by hand: boot-ups after our reset communication, NMT start, the
+  // statusword events 0x1237 (operation enabled, remote, follows command).
+  for (std::uint32_t n : {1u, 2u}) {
+    EXPECT_TRUE(mon.wait_for([&](const socketcan::Frame& f) { return is(f, 0x700 + n, {0x00}); }, 1.0)) << n;
+    EXPECT_TRUE(mon.wait_for([&](const socketcan::Frame& f) { return is(f, 0x000, {0x01, static_cast<int>(n)}); }, 1.0));
+    EXPECT_TRUE(mon.wait_for([&](const socketcan::Frame& f) { return is(f, 0x280 + n, {0x37, 0x12}); }, 1.0)) << n;
+  }
+  ASSERT_EQ(hal.deactivate(), Code::kOk);
+  for (std::uint32_t n : {1u, 2u}) {
+    // Switch on disabled (0x0240) by event, then heartbeats saying "stopped" (0x04).
+    EXPECT_TRUE(mon.wait_for([&](const socketcan::Frame& f) { return is(f, 0x280 + n, {0x40, 0x02}); }, 1.0)) << n;
+    EXPECT_TRUE(mon.wait_for([&](const socketcan::Frame& f) { return is(f, 0x700 + n, {0x04}); }, 1.0)) << n;
+  }
+  std::printf("bring-up of 2 drives over %s: %.3f s, %llu SDO transfers\n", iface(), bring_up_s,
+              static_cast<unsigned long long>(hal.counters().sdo_requests));
+}
+
+double cell(const IterationReport& r, int row) {
+  switch (row) {
+    case 0: return r.metrics.max_abs_e_rad[0];
+    case 1: return r.metrics.max_abs_e_rad[1];
+    case 2: return r.metrics.max_abs_edot_rad_s[0];
+    default: return r.metrics.max_abs_edot_rad_s[1];
+  }
+}
+
+TEST(HilCia402, NineIterationsAt1kHzEqualTheInProcessRunWithinTheResolution) {
+  tools::SerialStudyConfig cfg{};
+  cfg.rate_hz = 1000.0;
+  cfg.iterations = 9;
+  cfg.trace_iterations.clear();
+  tools::SerialStudyConfig inproc = cfg;
+  inproc.actuation_delay_ticks = 1;
+  inproc.sensor = tools::cia402_equivalent_sensor(tools::paper_cia402_config());
+  tools::SerialStudy ref;
+  ASSERT_EQ(ref.configure(inproc), "");
+  std::vector<IterationReport> b;
+  for (int j = 0; j < 9; ++j) b.push_back(ref.run_iteration(j));
+  tools::SerialStudyConfig ideal = cfg;  // the plain ZOH reference, no delay, no quantisation
+  tools::SerialStudy zoh;
+  ASSERT_EQ(zoh.configure(ideal), "");
+  std::vector<IterationReport> z;
+  for (int j = 0; j < 9; ++j) z.push_back(zoh.run_iteration(j));
+
+  Plant plant;
+  ASSERT_GT(plant.pid(), 0);
+  cfg.backend = tools::Backend::kCia402;
+  cfg.iface = iface();
+  cfg.cia402 = tools::paper_cia402_config();
+  tools::SerialStudy over;
+  std::string err;
+  for (int attempt = 0; attempt < 5; ++attempt) {
+    err = over.configure(cfg);
+    if (err.empty() || !over.bus_unavailable()) break;
+  }
+  ASSERT_EQ(err, "");
+  std::vector<IterationReport> a;
+  const auto t0 = std::chrono::steady_clock::now();
+  char msg[256];
+  std::string first_fault;
+  for (int j = 0; j < 9; ++j) {
+    a.push_back(over.run_iteration(j));
+    if (a.back().result != Code::kOk && first_fault.empty()) {
+      first_fault = cia402::format_fault(over.cia402_hal()->fault(), msg, sizeof msg);
+    }
+  }
+  const double run_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double lsb_q = tools::paper_cia402_config().drive[0].scale.position_lsb_rad();
+  const double lsb_v = tools::paper_cia402_config().drive[0].scale.velocity_lsb_rad_s();
+  std::printf("\nserial arm at 1 kHz: CiA 402 over %s vs in-process (1-tick delay, 0.2 N m, 2^20 "
+              "increments, increments/s) vs plain ZOH\n%4s %-15s %12s %12s %12s %8s\n",
+              iface(), "iter", "cell", "cia402", "in-process", "ZOH", "paper");
+  for (int j = 0; j < 9; ++j) {
+    ASSERT_EQ(a[static_cast<std::size_t>(j)].result, Code::kOk)
+        << "iteration " << j << ": " << first_fault;
+    for (int row = 0; row < 4; ++row) {
+      const double x = cell(a[static_cast<std::size_t>(j)], row);
+      const double y = cell(b[static_cast<std::size_t>(j)], row);
+      const double lsb = row < 2 ? lsb_q : lsb_v;
+      EXPECT_NEAR(x, y, 2.0 * lsb) << "iteration " << j << " " << paper::kTable1Rows[row];
+      double p = -1.0;
+      for (int c = 0; c < 5; ++c) {
+        if (paper::kTable1Iterations[c] == j) p = paper::kTable1[row][c];
+      }
+      std::printf("%4d %-15s %12.6g %12.6g %12.6g %8.4g\n", j, paper::kTable1Rows[row], x, y,
+                  cell(z[static_cast<std::size_t>(j)], row), p);
+    }
+  }
+  const auto& cnt = over.cia402_hal()->counters();
+  EXPECT_GE(cnt.tpdos_received, 9u * 5000u * 2u);  // + the SYNC-5000 samples drained at each reset
+  EXPECT_EQ(cnt.stale_or_duplicate + cnt.malformed, 0u);
+  std::printf("lockstep over %s: %.1f s for 45 000 SYNC periods (%.0f us per period); bus load "
+              "%d bits/cycle = %.1f %% of 1 Mbit/s at 1 kHz\n",
+              iface(), run_s, 1e6 * run_s / 45000.0, over.cia402_hal()->bus_load().bits_per_cycle,
+              100.0 * over.cia402_hal()->bus_load().load);
+  EXPECT_EQ(over.cia402_hal()->deactivate(), Code::kOk);
+}
+
+TEST(HilCia402, DriveFaultMidRunStopsEveryDriveAndTheCliFailsNamingIt) {
+  Monitor mon;
+  ASSERT_TRUE(mon.ok());
+  Plant plant({"--fault", "fault", "--fault-node", "1", "--fault-step", "7500"});
+  ASSERT_GT(plant.pid(), 0);
+  const std::string log = "/tmp/aslpd_hil_cia402_fault.log";
+  const pid_t cli = spawn({ASLPD_CLI, "reproduce", "serial", "--backend", "cia402", "--iface", iface(),
+                           "--rate-hz", "1000", "--iterations", "3", "--out", "/tmp/aslpd_hil_cia402_out"},
+                          log.c_str());
+  ASSERT_GT(cli, 0);
+  const int rc = wait_exit(cli);
+  std::ifstream in(log);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string err = ss.str();
+  EXPECT_EQ(rc, 3) << err;
+  EXPECT_NE(err.find("drive 1 (node 1, joint 1): EMCY 0x2310 (continuous over-current"), std::string::npos) << err;
+  EXPECT_NE(err.find("the feedforward of iteration 0 is kept"), std::string::npos) << err;
+  // On the wire: EMCY 0x2310 of node 1, node 1's statusword fault (0x0208), node 2's quick
+  // stop (RPDO 0x202, controlword 0x0002) with at most one SYNC between, then 0x0240.
+  const auto recs = mon.snapshot();
+  std::size_t emcy = recs.size(), stop = recs.size();
+  for (std::size_t i = 0; i < recs.size(); ++i) {
+    if (emcy == recs.size() && is(recs[i].f, 0x081, {0x10, 0x23, 0x03, 0, 0, 0, 0, 0})) emcy = i;
+    if (emcy < recs.size() && stop == recs.size() && is(recs[i].f, 0x202, {0x02, 0x00, 0x00, 0x00})) stop = i;
+  }
+  ASSERT_LT(emcy, recs.size()) << "no EMCY on the bus";
+  ASSERT_LT(stop, recs.size()) << "no quick stop for node 2";
+  int syncs = 0;
+  for (std::size_t i = emcy; i < stop; ++i) syncs += recs[i].f.id == 0x080 ? 1 : 0;
+  EXPECT_LE(syncs, 1);
+  bool sw_fault = false, sw_stopped = false;
+  for (std::size_t i = emcy; i < recs.size(); ++i) {
+    sw_fault = sw_fault || is(recs[i].f, 0x281, {0x08, 0x02});
+    sw_stopped = sw_stopped || is(recs[i].f, 0x282, {0x40, 0x02});
+  }
+  EXPECT_TRUE(sw_fault);
+  EXPECT_TRUE(sw_stopped);
+  std::printf("fault: EMCY -> quick stop of node 2 after %d SYNC(s), %.2f ms\n", syncs,
+              1e3 * (recs[stop].t_s - recs[emcy].t_s));
+}
+
+TEST(HilCia402, KillingTheMasterMakesTheDrivesStopByThemselves) {
+  Monitor mon;
+  ASSERT_TRUE(mon.ok());
+  Plant plant;
+  ASSERT_GT(plant.pid(), 0);
+  const pid_t cli = spawn({ASLPD_CLI, "reproduce", "serial", "--backend", "cia402", "--iface", iface(),
+                           "--rate-hz", "1000", "--iterations", "9", "--out", "/tmp/aslpd_hil_cia402_kill"},
+                          "/tmp/aslpd_hil_cia402_kill.log");
+  ASSERT_GT(cli, 0);
+  // Running: wait for a few hundred TPDO1s, then SIGKILL (no clean-up code runs).
+  int seen = 0;
+  ASSERT_TRUE(mon.wait_for([&](const socketcan::Frame& f) { seen += f.id == 0x181; return seen > 300; }, 30.0));
+  kill(cli, SIGKILL);
+  const double t_kill = std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+  wait_exit(cli);
+  // Each drive: EMCY (0x8250 RPDO timeout or 0x8130 heartbeat) and statusword fault.
+  for (std::uint32_t n : {1u, 2u}) {
+    EXPECT_TRUE(mon.wait_for([&](const socketcan::Frame& f) {
+      return f.id == 0x080 + n && f.len == 8 && ((f.data[0] == 0x50 && f.data[1] == 0x82) || (f.data[0] == 0x30 && f.data[1] == 0x81));
+    }, 10.0)) << "node " << n;
+    EXPECT_TRUE(mon.wait_for([&](const socketcan::Frame& f) { return is(f, 0x280 + n, {0x08, 0x02}); }, 10.0)) << n;
+  }
+  const auto recs = mon.snapshot();
+  double t_emcy = 0.0, t_last_sync = 0.0;
+  for (const auto& r : recs) {
+    if (r.f.id == 0x080 && r.f.len == 0 && r.t_s <= t_kill + 0.05) t_last_sync = r.t_s;
+    if (t_emcy == 0.0 && r.f.id == 0x081 && r.f.len == 8 && r.t_s > t_kill - 0.1) t_emcy = r.t_s;
+  }
+  std::printf("master killed: drive 1 EMCY %.3f s after the last SYNC (RPDO event timer %.1f s)\n",
+              t_emcy - t_last_sync, tools::paper_cia402_config().rpdo_timeout_s);
+  EXPECT_GT(t_emcy - t_last_sync, 0.9 * tools::paper_cia402_config().rpdo_timeout_s);
+}
+
+}  // namespace
+}  // namespace aslpd
