@@ -3,7 +3,7 @@
 # Idempotent: packages already present are left alone. Needs root (or sudo).
 set -euo pipefail
 pkgs=(build-essential cmake g++ libeigen3-dev libgtest-dev googletest libgmock-dev
-      libbenchmark-dev libcli11-dev libyaml-cpp-dev gnuplot-nox rt-tests)
+      libbenchmark-dev libcli11-dev libyaml-cpp-dev gnuplot-nox rt-tests clang-14 libclang-rt-14-dev)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

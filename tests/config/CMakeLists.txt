@@ -1,6 +1,11 @@
 # Configuration loading and validation (unit), and the example configuration
 # against `aslpd reproduce serial` (closedloop: runs the CLI).
-foreach(t test_config_validation test_trajectory)
+# test_trajectory interposes malloc: not for sanitizer builds (they own the allocator).
+set(config_unit_tests test_config_validation)
+if(NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
+  list(APPEND config_unit_tests test_trajectory)
+endif()
+foreach(t ${config_unit_tests})
   add_executable(${t} ${t}.cpp)
   target_link_libraries(${t} PRIVATE aslpd_config GTest::gtest_main aslpd_warnings)
   gtest_discover_tests(${t} PROPERTIES LABELS unit)
@@ -14,7 +19,7 @@ add_dependencies(test_example_config aslpd)
 gtest_discover_tests(test_example_config PROPERTIES LABELS unit)
 # GCC 12 false -Wrestrict inside std::string (PR 105651), as in tools/config.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
-  foreach(t test_config_validation test_trajectory test_example_config)
+  foreach(t ${config_unit_tests} test_example_config)
     target_compile_options(${t} PRIVATE -Wno-restrict)
   endforeach()
 endif()

@@ -126,6 +126,9 @@ TEST(HilSimCan, FloodOfMalformedAndForeignFramesChangesNothing) {
   tools::SerialStudyConfig cfg{};
   cfg.rate_hz = 1000.0;
   cfg.iterations = 4;
+  // The flood stalls a software-emulated VM for longer than the default 0.5 s
+  // now and then; this test is about what the frames do, not about deadlines.
+  cfg.reply_timeout_s = 5.0;
   tools::SerialStudy s;
   ASSERT_TRUE(configure_over_vcan(s, cfg));
 

@@ -1,6 +1,11 @@
 # Learned profiles: file format and load refusals (unit), the kill-during-save
 # test, and the system-call order recorded by an LD_PRELOAD interposer.
-foreach(t test_profile test_profile_kill)
+# test_profile interposes malloc: not for sanitizer builds (they own the allocator).
+set(profile_unit_tests test_profile_kill)
+if(NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
+  list(APPEND profile_unit_tests test_profile)
+endif()
+foreach(t ${profile_unit_tests})
   add_executable(${t} ${t}.cpp)
   target_link_libraries(${t} PRIVATE aslpd_profile GTest::gtest_main aslpd_warnings)
   gtest_discover_tests(${t} PROPERTIES LABELS unit)

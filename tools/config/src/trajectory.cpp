@@ -212,6 +212,9 @@ void check_raw(const Raw& raw, const TrajectoryFileConfig& cfg, Checker& chk) {
 // Onto a uniform grid: the data as it is when already uniform (to 1 ppm of
 // the step), else resampled at the median step with the same interpolation
 // SampledReference uses, and a warning.
+// A 5 s task at 100 kHz is 500 000 rows; ten million is far beyond any real task.
+constexpr std::size_t kMaxResampledRows = 10'000'000;
+
 void to_uniform(const Raw& raw, TrajectoryData& out, Checker& chk) {
   const std::size_t rows = raw.t.size();
   const auto n = static_cast<std::size_t>(raw.joints);
@@ -230,7 +233,18 @@ void to_uniform(const Raw& raw, TrajectoryData& out, Checker& chk) {
     out.qddot_rad_s2 = raw.a;
     return;
   }
-  const auto m = static_cast<std::size_t>(std::floor(raw.t.back() / dt + 1e-9)) + 1;
+  // Bound the grid before sizing anything: a file with one tiny step and a
+  // long duration (t = 0, 1e-9, 2e-9, 1000) would ask for terabytes, and a
+  // huge duration for more rows than a size_t holds (found by fuzzing).
+  const double rows_wanted = std::floor(raw.t.back() / dt + 1e-9) + 1.0;
+  if (!std::isfinite(rows_wanted) || rows_wanted > static_cast<double>(kMaxResampledRows)) {
+    chk.error(raw.lines[static_cast<std::size_t>(lo - steps.begin()) + 1], "t_s",
+              "non-uniform sampling: resampling at the median step " + g(dt) + " s would need " +
+                  g(rows_wanted) + " rows (at most " + std::to_string(kMaxResampledRows) +
+                  "); sample the file uniformly");
+    return;
+  }
+  const auto m = static_cast<std::size_t>(rows_wanted);
   chk.warning(raw.lines[static_cast<std::size_t>(lo - steps.begin()) + 1],
               "non-uniform sampling (step " + g(*lo) + " to " + g(*hi) + " s): resampled onto " +
                   std::to_string(m) + " samples " + g(dt) + " s apart");
@@ -269,7 +283,7 @@ bool parse_trajectory_csv(const std::string& text, const std::string& name,
   check_raw(raw, cfg, chk);
   if (chk.errors() > 0) return false;
   to_uniform(raw, out, chk);
-  return true;
+  return chk.errors() == 0;
 }
 
 bool load_trajectory_csv(const TrajectoryFileConfig& cfg, int expected_joints,
