@@ -12,7 +12,7 @@ endforeach()
 # Interposes malloc: not for sanitizer builds (they own the allocator).
 if(NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
   add_executable(test_recording_no_allocation test_recording_no_allocation.cpp)
-  target_link_libraries(test_recording_no_allocation PRIVATE aslpd_firmware aslpd_hal_posix
+  target_link_libraries(test_recording_no_allocation PRIVATE aslpd_test_alloc_counter aslpd_firmware aslpd_hal_posix
     GTest::gtest_main Threads::Threads aslpd_warnings)
   gtest_discover_tests(test_recording_no_allocation PROPERTIES LABELS unit)
 endif()

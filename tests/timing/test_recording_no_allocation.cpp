@@ -17,42 +17,10 @@
 #include "aslpd/executive.hpp"
 #include "aslpd/hal/rt_setup.hpp"
 #include "aslpd/telemetry.hpp"
+#include "alloc_counter.hpp"
 
-extern "C" void* __libc_malloc(std::size_t);
-extern "C" void* __libc_calloc(std::size_t, std::size_t);
-extern "C" void* __libc_realloc(void*, std::size_t);
-
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_allocations{0};
-void note() {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-}
-}  // namespace
-
-extern "C" void* malloc(std::size_t n) {
-  note();
-  return __libc_malloc(n);
-}
-extern "C" void* calloc(std::size_t a, std::size_t b) {
-  note();
-  return __libc_calloc(a, b);
-}
-extern "C" void* realloc(void* p, std::size_t n) {
-  note();
-  return __libc_realloc(p, n);
-}
-void* operator new(std::size_t n) {
-  note();
-  void* p = __libc_malloc(n == 0 ? 1 : n);
-  if (p == nullptr) throw std::bad_alloc();
-  return p;
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+using aslpd::test_support::g_allocations;
+using aslpd::test_support::g_counting;
 
 namespace {
 
@@ -101,7 +69,7 @@ TEST(RecordingNoAllocation, CountersAreLive) {
   // Both counters must be able to see what they guard, or zeros prove nothing.
   g_allocations = 0;
   g_counting = true;
-  int* p = new int(3);
+  int* volatile p = new int(3);  // volatile: the pair could be elided otherwise
   void* q = std::malloc(16);
   g_counting = false;
   delete p;

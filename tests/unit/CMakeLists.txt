@@ -21,6 +21,6 @@ endforeach()
 # Interposes malloc: not for sanitizer builds (they own the allocator).
 if(NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
   add_executable(test_no_allocation test_no_allocation.cpp)
-  target_link_libraries(test_no_allocation PRIVATE aslpd_studies GTest::gtest_main aslpd_warnings)
+  target_link_libraries(test_no_allocation PRIVATE aslpd_studies aslpd_test_alloc_counter GTest::gtest_main aslpd_warnings)
   gtest_discover_tests(test_no_allocation PROPERTIES LABELS unit)
 endif()
