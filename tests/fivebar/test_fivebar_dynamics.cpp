@@ -280,8 +280,9 @@ TEST(FiveBarDynamics, TermsSplitAsAdvertised) {
 }
 
 TEST(FiveBarDynamics, InertiaSymmetricPositiveDefiniteAlongThePath) {
-  for (aslpd::sim::ViaMode via : {aslpd::sim::ViaMode::pass_through, aslpd::sim::ViaMode::stop_at_b}) {
-    aslpd::sim::AbcTask task;
+  for (aslpd::sim::ViaMode via : {aslpd::sim::ViaMode::pass_through, aslpd::sim::ViaMode::stop_at_b,
+                                  aslpd::sim::ViaMode::pass_at_mean_velocity}) {
+    aslpd::sim::AbcTask task;  // the kept quintic profile
     task.via = via;
     aslpd::sim::SepticPath path;
     ASSERT_TRUE(aslpd::sim::make_abc_path(task, path));
@@ -409,6 +410,99 @@ TEST(FiveBarPlant, UnassemblableResetLatchesUnhealthy) {
   plant.state(qs, vs);
   EXPECT_EQ(qs[0], q[0]);
   EXPECT_EQ(plant.time_s(), 0.0);
+}
+
+}  // namespace
+
+// ---- Table 2 readings (docs/fivebar.md, "Readings of Table 2") --------------
+namespace {
+
+using aslpd::sim::BasePlacement;
+using aslpd::sim::ComOrigin;
+using aslpd::sim::InertiaReference;
+using aslpd::sim::LinkNumbering;
+using aslpd::sim::Table2Reading;
+
+// Table 2 as printed, written out here (not the library's copy): m, l, r, I.
+constexpr double kTab[5][4] = {
+    {0, 0, 0, 0}, {1.0, 0.4, 0.2, 0.5}, {1.25, 0.6, 0.3, 1.0}, {1.5, 0.8, 0.3, 1.0}, {1.0, 0.6, 0.2, 0.5}};
+
+TEST(FiveBarTable2, DefaultReadingIsTheModelDefault) {
+  const FiveBarParams a = aslpd::sim::table2_params({});
+  const FiveBarParams b{};
+  const double fa[] = {a.m1_kg, a.m2_kg, a.m3_kg, a.m4_kg, a.l1_m, a.l2_m, a.l3_m, a.l4_m, a.l5_m,
+                       a.r1_m, a.r2_m, a.r3_m, a.r4_m, a.I1_kgm2, a.I2_kgm2, a.I3_kgm2, a.I4_kgm2,
+                       a.theta1_rad, a.theta2_rad, a.theta3_rad, a.theta4_rad, a.base1_x_m,
+                       a.base1_y_m, a.base2_x_m, a.base2_y_m};
+  const double fb[] = {b.m1_kg, b.m2_kg, b.m3_kg, b.m4_kg, b.l1_m, b.l2_m, b.l3_m, b.l4_m, b.l5_m,
+                       b.r1_m, b.r2_m, b.r3_m, b.r4_m, b.I1_kgm2, b.I2_kgm2, b.I3_kgm2, b.I4_kgm2,
+                       b.theta1_rad, b.theta2_rad, b.theta3_rad, b.theta4_rad, b.base1_x_m,
+                       b.base1_y_m, b.base2_x_m, b.base2_y_m};
+  for (std::size_t i = 0; i < std::size(fa); ++i) EXPECT_EQ(fa[i], fb[i]) << "field " << i;
+  // And both are Table 2 with link i in slot i (numbering around the loop).
+  EXPECT_EQ(b.m3_kg, kTab[3][0]);
+  EXPECT_EQ(b.l3_m, kTab[3][1]);
+  EXPECT_EQ(b.r3_m, kTab[3][2]);
+  EXPECT_EQ(b.I3_kgm2, kTab[3][3]);
+}
+
+// Moment of inertia of link `slot` about a point at distance d from its
+// centre of mass, from the params (parallel-axis theorem).
+double inertia_about(const FiveBarParams& p, int slot, double d_m) {
+  const double m[] = {0, p.m1_kg, p.m2_kg, p.m3_kg, p.m4_kg};
+  const double i[] = {0, p.I1_kgm2, p.I2_kgm2, p.I3_kgm2, p.I4_kgm2};
+  return i[slot] + m[slot] * d_m * d_m;
+}
+
+TEST(FiveBarTable2, JointAxisReadingPutsTheTablesInertiaAboutTheJoint) {
+  Table2Reading r;
+  r.inertia = InertiaReference::joint_axis;
+  const FiveBarParams p = aslpd::sim::table2_params(r);
+  const double rr[] = {0, p.r1_m, p.r2_m, p.r3_m, p.r4_m};
+  for (int k = 1; k <= 4; ++k) {
+    // About the joint r_i is measured from: the table's I exactly.
+    EXPECT_NEAR(inertia_about(p, k, rr[k]), kTab[k][3], 1e-15) << "link " << k;
+  }
+  // The default reading has the table's I about the centre of mass instead.
+  const FiveBarParams c = aslpd::sim::table2_params({});
+  EXPECT_NEAR(inertia_about(c, 1, 0.0), kTab[1][3], 1e-15);
+  EXPECT_NEAR(inertia_about(c, 1, c.r1_m), kTab[1][3] + kTab[1][0] * 0.04, 1e-15);
+}
+
+TEST(FiveBarTable2, LoopOrderReadingMeasuresChainTwoFromTheEndEffectorSide) {
+  Table2Reading r;
+  r.com_origin = ComOrigin::loop_order;
+  const FiveBarParams p = aslpd::sim::table2_params(r);
+  FiveBarPose pose;
+  ASSERT_TRUE(aslpd::sim::FiveBarKinematics(p).inverse(Vec(0.6, 0.4), pose));
+  const Vec o2(p.base2_x_m, p.base2_y_m);
+  const Vec d = o2 + p.l4_m * Vec(std::cos(pose.q_rad(1)), std::sin(pose.q_rad(1)));
+  const Vec u3(std::cos(pose.passive_rad(1)), std::sin(pose.passive_rad(1)));
+  const Vec u4(std::cos(pose.q_rad(1)), std::sin(pose.q_rad(1)));
+  const Vec com3 = d + p.r3_m * u3, com4 = o2 + p.r4_m * u4;
+  EXPECT_NEAR((com3 - pose.x_m).norm(), kTab[3][2], 1e-12);  // 0.3 m from P
+  EXPECT_NEAR((com4 - d).norm(), kTab[4][2], 1e-12);         // 0.2 m from D
+  // Chain 1 unchanged (walked from O1 either way).
+  EXPECT_EQ(p.r1_m, kTab[1][2]);
+  EXPECT_EQ(p.r2_m, kTab[2][2]);
+}
+
+TEST(FiveBarTable2, CranksOneTwoNumberingAndChainTwoBaseMoveTheRows) {
+  Table2Reading r;
+  r.numbering = LinkNumbering::cranks_1_2;
+  const FiveBarParams p = aslpd::sim::table2_params(r);
+  // Chain 1: link 1 then link 3; chain 2: link 2 (on O2) then link 4.
+  EXPECT_EQ(p.l1_m, kTab[1][1]);
+  EXPECT_EQ(p.l2_m, kTab[3][1]);
+  EXPECT_EQ(p.m2_kg, kTab[3][0]);
+  EXPECT_EQ(p.l4_m, kTab[2][1]);
+  EXPECT_EQ(p.I4_kgm2, kTab[2][3]);
+  EXPECT_EQ(p.l3_m, kTab[4][1]);
+  r = {};
+  r.base = BasePlacement::chain2_at_origin;
+  const FiveBarParams q = aslpd::sim::table2_params(r);
+  EXPECT_EQ(q.base2_x_m, 0.0);
+  EXPECT_EQ(q.base1_x_m, 0.6);
 }
 
 }  // namespace

@@ -18,19 +18,36 @@ using aslpd::sim::FiveBarPose;
 using aslpd::sim::FiveBarSingularity;
 using aslpd::sim::FiveBarTrajectory;
 using aslpd::sim::PathKnot;
+using aslpd::sim::PathProfile;
 using aslpd::sim::SepticPath;
 using aslpd::sim::ViaMode;
 using Vec = Eigen::Vector2d;
 
 const Vec kA(0.7, 0.3), kB(0.6, 0.4), kC(0.5, 0.5);
 
-SepticPath abc(ViaMode via) {
+SepticPath abc(ViaMode via, PathProfile profile) {
   AbcTask task;
   task.via = via;
+  task.profile = profile;
   SepticPath path;
   EXPECT_TRUE(aslpd::sim::make_abc_path(task, path));
   return path;
 }
+
+// Every path make_abc_path builds for the paper's points, for the checks that
+// hold for all of them (C3, derivatives, joint references, conditioning).
+struct Variant {
+  ViaMode via;
+  PathProfile profile;
+  const char* name;
+};
+constexpr Variant kVariants[] = {
+    {ViaMode::stop_at_b, PathProfile::quintic, "quintic, stop at B (kept)"},
+    {ViaMode::pass_through, PathProfile::quintic, "quintic, pass through B"},
+    {ViaMode::pass_at_mean_velocity, PathProfile::quintic, "quintic, B at mean velocity"},
+    {ViaMode::pass_through, PathProfile::septic, "septic, pass through B"},
+    {ViaMode::stop_at_b, PathProfile::septic, "septic, stop at B"},
+};
 
 struct State {
   Vec x, v, a, j;
@@ -41,9 +58,15 @@ State at(const SepticPath& p, double t) {
   return s;
 }
 
+TEST(AbcPath, DefaultIsTheKeptReadingQuinticAtRestAtB) {
+  const AbcTask task;
+  EXPECT_EQ(task.via, ViaMode::stop_at_b);
+  EXPECT_EQ(task.profile, PathProfile::quintic);
+}
+
 TEST(AbcPath, PassesThroughThePointsWithTheStatedBoundaryConditions) {
-  const SepticPath pass = abc(ViaMode::pass_through);
-  const SepticPath stop = abc(ViaMode::stop_at_b);
+  const SepticPath pass = abc(ViaMode::pass_through, PathProfile::septic);
+  const SepticPath stop = abc(ViaMode::stop_at_b, PathProfile::septic);
   for (const SepticPath* p : {&pass, &stop}) {
     EXPECT_DOUBLE_EQ(p->start_s(), 0.0);
     EXPECT_DOUBLE_EQ(p->end_s(), 0.5);
@@ -69,9 +92,9 @@ TEST(AbcPath, PassesThroughThePointsWithTheStatedBoundaryConditions) {
 }
 
 TEST(AbcPath, PassThroughIsTheSingleRestToRestSepticFromAToC) {
-  // The documented main choice: x(t) = A + (C - A) s(t / tf),
+  // The septic alternative: x(t) = A + (C - A) s(t / tf),
   // s = 35 u^4 - 84 u^5 + 70 u^6 - 20 u^7, evaluated here on its own.
-  const SepticPath p = abc(ViaMode::pass_through);
+  const SepticPath p = abc(ViaMode::pass_through, PathProfile::septic);
   for (int i = 0; i <= 200; ++i) {
     const double t = 0.0025 * i, u = t / 0.5;
     const double s = u * u * u * u * (35.0 - 84.0 * u + 70.0 * u * u - 20.0 * u * u * u);
@@ -86,29 +109,117 @@ TEST(AbcPath, PassThroughIsTheSingleRestToRestSepticFromAToC) {
 }
 
 TEST(AbcPath, StaysOnTheLineAndHoldsOutsideTheTask) {
-  const SepticPath p = abc(ViaMode::pass_through);
-  for (int i = 0; i <= 100; ++i) {
-    const State s = at(p, 0.005 * i);
-    EXPECT_NEAR(s.x.sum(), 1.0, 1e-14);  // x + y = 1
+  for (const Variant& var : kVariants) {
+    const SepticPath p = abc(var.via, var.profile);
+    for (int i = 0; i <= 100; ++i) {
+      const State s = at(p, 0.005 * i);
+      EXPECT_NEAR(s.x.sum(), 1.0, 1e-13) << var.name;  // x + y = 1 (to rounding of the Hermite solve)
+    }
+    const State before = at(p, -0.1), after = at(p, 0.7);
+    EXPECT_LT((before.x - kA).norm(), 1e-14) << var.name;
+    EXPECT_LT((after.x - kC).norm(), 1e-14) << var.name;
+    EXPECT_EQ(after.v.norm(), 0.0) << var.name;
   }
-  const State before = at(p, -0.1), after = at(p, 0.7);
-  EXPECT_LT((before.x - kA).norm(), 1e-14);
-  EXPECT_LT((after.x - kC).norm(), 1e-14);
-  EXPECT_EQ(after.v.norm(), 0.0);
 }
 
-TEST(AbcPath, PassThroughRefusesBOffTheMidpoint) {
+// The rest-to-rest quintic 10u^3 - 15u^4 + 6u^5 and its derivatives, written
+// out here on its own (not the library's).
+struct Q5 {
+  double s, ds, d2s, d3s;
+};
+Q5 quintic(double u) {
+  return {u * u * u * (10.0 - 15.0 * u + 6.0 * u * u), 30.0 * u * u * (1.0 - u) * (1.0 - u),
+          60.0 * u * (1.0 - u) * (1.0 - 2.0 * u), 60.0 - 360.0 * u + 360.0 * u * u};
+}
+
+TEST(AbcPath, KeptPathIsOneRestToRestQuinticPerSegment) {
+  // Section 4.2: positions, velocities and accelerations met at A, B and C
+  // (rest at each), 0.25 s between points: x = P0 + (P1 - P0) s(tau) per
+  // segment. Checked at 101 points per segment, position to jerk.
+  const SepticPath p = abc(ViaMode::stop_at_b, PathProfile::quintic);
+  const double T = 0.25;
+  for (int seg = 0; seg < 2; ++seg) {
+    const Vec p0 = seg == 0 ? kA : kB, p1 = seg == 0 ? kB : kC;
+    for (int i = 0; i <= 100; ++i) {
+      const double u = 0.01 * i, t = seg * T + u * T;
+      const Q5 q = quintic(u);
+      const State st = at(p, t);
+      EXPECT_LT((st.x - (p0 + q.s * (p1 - p0))).norm(), 1e-13) << t;
+      EXPECT_LT((st.v - (q.ds / T) * (p1 - p0)).norm(), 1e-12) << t;
+      EXPECT_LT((st.a - (q.d2s / (T * T)) * (p1 - p0)).norm(), 1e-10) << t;
+      EXPECT_LT((st.j - (q.d3s / (T * T * T)) * (p1 - p0)).norm(), 1e-8) << t;
+    }
+  }
+  // At rest at all three points; the jerk 60 (B - A)/T^3 on both sides of B.
+  for (double t : {0.0, 0.25, 0.5}) {
+    const State st = at(p, t);
+    EXPECT_LT(st.v.norm(), 1e-12) << t;
+    EXPECT_LT(st.a.norm(), 1e-10) << t;
+  }
+  const Vec jerk_b = 60.0 / (T * T * T) * (kB - kA);
+  EXPECT_LT((at(p, 0.25 - 1e-12).j - jerk_b).norm(), 1e-6);
+  EXPECT_LT((at(p, 0.25 + 1e-12).j - jerk_b).norm(), 1e-6);
+}
+
+TEST(AbcPath, QuinticPassThroughIsTheSingleQuinticFromAToC) {
+  const SepticPath p = abc(ViaMode::pass_through, PathProfile::quintic);
+  for (int i = 0; i <= 200; ++i) {
+    const double t = 0.0025 * i;
+    const Q5 q = quintic(t / 0.5);
+    const State st = at(p, t);
+    EXPECT_LT((st.x - (kA + q.s * (kC - kA))).norm(), 1e-13) << t;
+    EXPECT_LT((st.v - (q.ds / 0.5) * (kC - kA)).norm(), 1e-12) << t;
+    EXPECT_LT((st.j - (q.d3s / 0.125) * (kC - kA)).norm(), 1e-8) << t;
+  }
+  // B passed at 1.875 |AC| / tf.
+  EXPECT_LT((at(p, 0.25).v - 1.875 / 0.5 * (kC - kA)).norm(), 1e-12);
+}
+
+TEST(AbcPath, MeanVelocityViaPassesBAtTheMeanVelocityWithNoAcceleration) {
+  const SepticPath p = abc(ViaMode::pass_at_mean_velocity, PathProfile::quintic);
+  const State b = at(p, 0.25);
+  EXPECT_LT((b.x - kB).norm(), 1e-13);
+  EXPECT_LT((b.v - (kC - kA) / 0.5).norm(), 1e-12);
+  EXPECT_LT(b.a.norm(), 1e-9);
+  for (double t : {0.0, 0.5}) {
+    const State st = at(p, t);
+    EXPECT_LT(st.v.norm() + st.a.norm(), 1e-10) << t;
+  }
+  // Only defined for the quintic.
+  AbcTask task;
+  task.via = ViaMode::pass_at_mean_velocity;
+  task.profile = PathProfile::septic;
+  SepticPath q;
+  EXPECT_FALSE(aslpd::sim::make_abc_path(task, q));
+}
+
+TEST(AbcPath, RefusesBOffTheMidpointWhereTheJerkWouldStepOrBBeMissed) {
   AbcTask task;
   task.b_m = Vec(0.62, 0.4);
   SepticPath p;
+  for (PathProfile profile : {PathProfile::septic, PathProfile::quintic}) {
+    task.profile = profile;
+    task.via = ViaMode::pass_through;  // B would not be on the A -> C motion at t_B
+    EXPECT_FALSE(aslpd::sim::make_abc_path(task, p));
+    EXPECT_TRUE(p.empty());
+  }
+  // Quintic segments end with jerk 60 (span)/T^3: unequal spans would make
+  // the jerk step at B (C2, not A1's C3), so those are refused too.
+  task.profile = PathProfile::quintic;
+  task.via = ViaMode::stop_at_b;
   EXPECT_FALSE(aslpd::sim::make_abc_path(task, p));
+  task.via = ViaMode::pass_at_mean_velocity;
+  EXPECT_FALSE(aslpd::sim::make_abc_path(task, p));
+  // The septic at rest at B has zero jerk there whatever the spans.
+  task.profile = PathProfile::septic;
   task.via = ViaMode::stop_at_b;
   EXPECT_TRUE(aslpd::sim::make_abc_path(task, p));
 }
 
 TEST(AbcPath, DerivativesMatchFiniteDifferencesAndJerkIsContinuous) {
-  for (ViaMode via : {ViaMode::pass_through, ViaMode::stop_at_b}) {
-    const SepticPath p = abc(via);
+  for (const Variant& var : kVariants) {
+    SCOPED_TRACE(var.name);
+    const SepticPath p = abc(var.via, var.profile);
     // Step 1e-5 s: central-difference truncation ~ h^2 |x^(5)| / 6 stays
     // below the tolerances; smaller steps lose to rounding on the jerk.
     const double h = 1e-5;
@@ -159,8 +270,9 @@ TEST(AbcPath, HermiteSegmentsBreakC3IfAKnotJerkIsWrong) {
 
 TEST(FiveBarReference, JointReferencesAreConsistentWithThePath) {
   const FiveBarParams prm;
-  for (ViaMode via : {ViaMode::pass_through, ViaMode::stop_at_b}) {
-    const SepticPath p = abc(via);
+  for (const Variant& var : kVariants) {
+    SCOPED_TRACE(var.name);
+    const SepticPath p = abc(var.via, var.profile);
     const FiveBarTrajectory traj(prm, p);
     EXPECT_DOUBLE_EQ(traj.duration_s(), 0.5);
     const double h = 1e-6;
@@ -186,7 +298,7 @@ TEST(FiveBarReference, JointReferencesAreConsistentWithThePath) {
     EXPECT_LT(worst_v, 1e-6);
     EXPECT_LT(worst_a, 1e-4);
     std::printf("[five-bar] joint reference (%s): |q' - FD| %.1e rad/s, |q'' - FD| %.1e rad/s^2\n",
-                via == ViaMode::pass_through ? "pass through B" : "stop at B", worst_v, worst_a);
+                var.name, worst_v, worst_a);
     // Rest at both ends in joint space too.
     Vec q, qd, qdd;
     ASSERT_TRUE(traj.sample(0.0, q, qd, qdd));
@@ -198,8 +310,9 @@ TEST(FiveBarReference, JointReferencesAreConsistentWithThePath) {
 
 TEST(FiveBarReference, JointJerkIsContinuousAtB) {
   const FiveBarParams prm;
-  for (ViaMode via : {ViaMode::pass_through, ViaMode::stop_at_b}) {
-    const FiveBarTrajectory traj(prm, abc(via));
+  for (const Variant& var : kVariants) {
+    SCOPED_TRACE(var.name);
+    const FiveBarTrajectory traj(prm, abc(var.via, var.profile));
     Vec q, qdd_l, qdd_0, qdd_r, qd;
     const double d = 1e-4;
     ASSERT_TRUE(traj.sample(0.25 - d, q, qd, qdd_l));
@@ -211,15 +324,16 @@ TEST(FiveBarReference, JointJerkIsContinuousAtB) {
     EXPECT_LT((jerk_left - jerk_right).norm(), 30.0)
         << "left " << jerk_left.transpose() << " right " << jerk_right.transpose();
     std::printf("[five-bar] joint jerk at B (%s): left (%.1f, %.1f) right (%.1f, %.1f) rad/s^3\n",
-                via == ViaMode::pass_through ? "pass" : "stop", jerk_left(0), jerk_left(1),
+                var.name, jerk_left(0), jerk_left(1),
                 jerk_right(0), jerk_right(1));
   }
 }
 
 TEST(FiveBarReference, AbcPathIsAcceptedWellClearOfSingularities) {
   const FiveBarParams prm;
-  for (ViaMode via : {ViaMode::pass_through, ViaMode::stop_at_b}) {
-    const FiveBarTrajectory traj(prm, abc(via));
+  for (const Variant& var : kVariants) {
+    SCOPED_TRACE(var.name);
+    const FiveBarTrajectory traj(prm, abc(var.via, var.profile));
     EXPECT_FALSE(traj.check_trajectory(20.0).has_value());
     const auto w = traj.worst_conditioning();
     std::printf("[five-bar] A-B-C worst condition: serial chain 1 %.2f, chain 2 %.2f, parallel %.2f\n",

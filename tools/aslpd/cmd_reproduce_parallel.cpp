@@ -107,10 +107,23 @@ int run_parallel(const ParallelOptions& opt) {
       "five-bar, in-process plant: %.0f Hz, via B: %s, gravity: %s, working mode: %s, "
       "%d iterations (0..%d)\nworst condition numbers along the reference: chain 1 %.2f, "
       "chain 2 %.2f, parallel %.2f (bound %.3g)\n",
-      cfg.rate_hz, cfg.via == aslpd::sim::ViaMode::pass_through ? "pass through" : "stop",
+      cfg.rate_hz, cfg.via == aslpd::sim::ViaMode::pass_through ? "pass through"
+      : cfg.via == aslpd::sim::ViaMode::stop_at_b  ? "stop"
+                                                    : "pass at mean velocity",
       cfg.gravity == aslpd::sim::FiveBarGravity::in_plane ? "in plane" : "normal to plane",
       opt.mode.c_str(), cfg.iterations, cfg.iterations - 1, w.serial1, w.serial2, w.parallel,
       cfg.singularity_bound);
+  const auto& rd = cfg.reading;
+  std::printf("path: %s; Table 2 read with I about the %s, r from the %s, links %s, %s\n",
+              cfg.profile == aslpd::sim::PathProfile::septic ? "septic" : "quintic",
+              rd.inertia == aslpd::sim::InertiaReference::centre_of_mass ? "centre of mass"
+                                                                          : "joint axis",
+              rd.com_origin == aslpd::sim::ComOrigin::chain_base ? "chain's base end"
+                                                                  : "loop-order end",
+              rd.numbering == aslpd::sim::LinkNumbering::around_loop ? "around the loop"
+                                                                      : "1 and 2 actuated",
+              rd.base == aslpd::sim::BasePlacement::chain1_at_origin ? "O1 at the origin"
+                                                                      : "O2 at the origin");
   std::vector<IterationReport> reports;
   reports.reserve(static_cast<std::size_t>(cfg.iterations));
   int rc = 0;
@@ -160,14 +173,44 @@ void register_reproduce_parallel(CLI::App& reproduce, Action& action) {
   par->add_option("--substeps", opt->cfg.substeps, "RK4 sub-steps per tick")
       ->check(CLI::Range(1, 64));
   const std::map<std::string, aslpd::sim::ViaMode> vias = {
-      {"pass", aslpd::sim::ViaMode::pass_through}, {"stop", aslpd::sim::ViaMode::stop_at_b}};
-  par->add_option("--via", opt->cfg.via, "at B: pass (without stopping) or stop (at rest)")
+      {"pass", aslpd::sim::ViaMode::pass_through},
+      {"stop", aslpd::sim::ViaMode::stop_at_b},
+      {"mean", aslpd::sim::ViaMode::pass_at_mean_velocity}};
+  par->add_option("--via", opt->cfg.via, "at B: pass (the single A->C motion), stop (at rest) or mean (passed at (C - A)/tf, quintic only)")
       ->transform(CLI::CheckedTransformer(vias, CLI::ignore_case));
   const std::map<std::string, aslpd::sim::FiveBarGravity> gravities = {
       {"in-plane", aslpd::sim::FiveBarGravity::in_plane},
       {"normal", aslpd::sim::FiveBarGravity::normal_to_plane}};
   par->add_option("--gravity", opt->cfg.gravity, "in-plane (vertical robot) or normal (horizontal)")
       ->transform(CLI::CheckedTransformer(gravities, CLI::ignore_case));
+  const std::map<std::string, aslpd::sim::PathProfile> profiles = {
+      {"septic", aslpd::sim::PathProfile::septic}, {"quintic", aslpd::sim::PathProfile::quintic}};
+  par->add_option("--profile", opt->cfg.profile,
+                  "rest-to-rest polynomial: septic (rest to 3rd order) or quintic (p, v, a)")
+      ->transform(CLI::CheckedTransformer(profiles, CLI::ignore_case));
+  const std::map<std::string, aslpd::sim::InertiaReference> inertias = {
+      {"com", aslpd::sim::InertiaReference::centre_of_mass},
+      {"joint", aslpd::sim::InertiaReference::joint_axis}};
+  par->add_option("--inertia", opt->cfg.reading.inertia,
+                  "Table 2 I_i about the centre of mass (com) or the joint axis (joint)")
+      ->transform(CLI::CheckedTransformer(inertias, CLI::ignore_case));
+  const std::map<std::string, aslpd::sim::ComOrigin> origins = {
+      {"chain", aslpd::sim::ComOrigin::chain_base}, {"loop", aslpd::sim::ComOrigin::loop_order}};
+  par->add_option("--com-from", opt->cfg.reading.com_origin,
+                  "Table 2 r_i from the joint nearer the chain's base (chain) or in loop order (loop)")
+      ->transform(CLI::CheckedTransformer(origins, CLI::ignore_case));
+  const std::map<std::string, aslpd::sim::LinkNumbering> numberings = {
+      {"loop", aslpd::sim::LinkNumbering::around_loop},
+      {"cranks12", aslpd::sim::LinkNumbering::cranks_1_2}};
+  par->add_option("--numbering", opt->cfg.reading.numbering,
+                  "links numbered around the loop (1, 4 actuated) or cranks12 (1, 2 actuated)")
+      ->transform(CLI::CheckedTransformer(numberings, CLI::ignore_case));
+  const std::map<std::string, aslpd::sim::BasePlacement> bases = {
+      {"chain1", aslpd::sim::BasePlacement::chain1_at_origin},
+      {"chain2", aslpd::sim::BasePlacement::chain2_at_origin}};
+  par->add_option("--base", opt->cfg.reading.base,
+                  "which chain's base joint is at the origin (the other at (l5, 0))")
+      ->transform(CLI::CheckedTransformer(bases, CLI::ignore_case));
   par->add_option("--mode", opt->mode, "working mode: out (elbows out), down, back, crossed")
       ->check(CLI::IsMember(kModes));
   par->add_option("--singularity-bound", opt->cfg.singularity_bound,

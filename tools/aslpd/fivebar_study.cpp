@@ -72,13 +72,14 @@ std::string FiveBarStudy::configure(const FiveBarStudyConfig& cfg) {
   if (!(cfg.singularity_bound > 1.0)) return "singularity bound must be > 1";
   if (std::abs(cfg.elbow1) != 1 || std::abs(cfg.elbow2) != 1) return "elbow signs must be +1 or -1";
   cfg_ = cfg;
-  params_ = sim::FiveBarParams{};
+  params_ = sim::table2_params(cfg.reading);
   params_.gravity = cfg.gravity;
   params_.elbow1 = cfg.elbow1;
   params_.elbow2 = cfg.elbow2;
 
   sim::AbcTask task{};
   task.via = cfg.via;
+  task.profile = cfg.profile;
   sim::SepticPath path;
   if (!sim::make_abc_path(task, path)) return "A->B->C path: malformed task";
   reference_ = std::make_unique<FiveBarReference>(params_, path);

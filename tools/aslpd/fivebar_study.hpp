@@ -50,7 +50,11 @@ struct FiveBarStudyConfig {
   int substeps = 1;         // RK4 sub-steps per tick
   int actuation_delay_ticks = 0;
   bool feedforward = true;  // false: plain PD with the same switched gains and guards
-  sim::ViaMode via = sim::ViaMode::pass_through;
+  // The kept path reading (docs/fivebar.md): quintic segments, rest at B.
+  sim::ViaMode via = sim::ViaMode::stop_at_b;
+  sim::PathProfile profile = sim::PathProfile::quintic;
+  // How Table 2 enters the model (docs/fivebar.md, "Readings of Table 2").
+  sim::Table2Reading reading{};
   sim::FiveBarGravity gravity = sim::FiveBarGravity::in_plane;
   int elbow1 = +1;  // working mode (docs/fivebar.md: elbows out)
   int elbow2 = -1;

@@ -105,6 +105,91 @@ OpenChain open_chain(const FiveBarKinematics& kin, const FiveBarPose& pose, cons
 
 }  // namespace
 
+FiveBarParams table2_params(const Table2Reading& reading) {
+  // Table 2 as printed, index = link number of the table.
+  struct Row {
+    double m_kg, l_m, r_m, I_kgm2, theta_rad;
+  };
+  constexpr Row kTable2[5] = {{0.0, 0.0, 0.0, 0.0, 0.0},  // unused (1-based)
+                              {1.0, 0.4, 0.2, 0.5, 0.0},
+                              {1.25, 0.6, 0.3, 1.0, 0.0},
+                              {1.5, 0.8, 0.3, 1.0, 0.0},
+                              {1.0, 0.6, 0.2, 0.5, 0.0}};
+  constexpr double kL5_m = 0.6;
+
+  // Which table row sits where in the model: (chain 1 proximal, chain 1
+  // distal, chain 2 distal, chain 2 proximal) = params slots 1, 2, 3, 4.
+  int row_of_slot[5] = {0, 1, 2, 3, 4};
+  if (reading.numbering == LinkNumbering::cranks_1_2) {
+    row_of_slot[1] = 1;  // chain 1: link 1 on O1, link 3 on it
+    row_of_slot[2] = 3;
+    row_of_slot[3] = 4;  // chain 2: link 2 on O2, link 4 on it
+    row_of_slot[4] = 2;
+  }
+  // Is the table's r of this slot measured from the slot's far end (the
+  // joint away from its chain's base)? Walking O1 -> P -> O2 (loop_order)
+  // meets chain 2's links from the P side: slots 3 and 4.
+  const bool far_end[5] = {false, false, false, reading.com_origin == ComOrigin::loop_order,
+                           reading.com_origin == ComOrigin::loop_order};
+
+  double m[5], l[5], r[5], inertia[5], theta[5];
+  for (int slot = 1; slot <= 4; ++slot) {
+    const Row& row = kTable2[row_of_slot[slot]];
+    m[slot] = row.m_kg;
+    l[slot] = row.l_m;
+    if (far_end[slot]) {
+      // Centre of mass at r (cos theta, sin theta) from the far joint, x
+      // pointing back along the link; seen from the near joint. (Table 2 has
+      // theta = 0 throughout, so the side convention of theta is moot here.)
+      const Eigen::Vector2d c(row.l_m - row.r_m * std::cos(row.theta_rad),
+                              row.r_m * std::sin(row.theta_rad));
+      r[slot] = c.norm();
+      theta[slot] = std::atan2(c.y(), c.x());
+    } else {
+      r[slot] = row.r_m;
+      theta[slot] = row.theta_rad;
+    }
+    // The model wants I about the centre of mass. Under the joint-axis
+    // reading the table's I is about the joint the table's r is measured
+    // from, so subtract m r_table^2 (parallel-axis theorem) once.
+    inertia[slot] = reading.inertia == InertiaReference::joint_axis
+                        ? row.I_kgm2 - row.m_kg * row.r_m * row.r_m
+                        : row.I_kgm2;
+  }
+  FiveBarParams p{};
+  p.m1_kg = m[1];
+  p.m2_kg = m[2];
+  p.m3_kg = m[3];
+  p.m4_kg = m[4];
+  p.l1_m = l[1];
+  p.l2_m = l[2];
+  p.l3_m = l[3];
+  p.l4_m = l[4];
+  p.l5_m = kL5_m;
+  p.r1_m = r[1];
+  p.r2_m = r[2];
+  p.r3_m = r[3];
+  p.r4_m = r[4];
+  p.I1_kgm2 = inertia[1];
+  p.I2_kgm2 = inertia[2];
+  p.I3_kgm2 = inertia[3];
+  p.I4_kgm2 = inertia[4];
+  p.theta1_rad = theta[1];
+  p.theta2_rad = theta[2];
+  p.theta3_rad = theta[3];
+  p.theta4_rad = theta[4];
+  if (reading.base == BasePlacement::chain2_at_origin) {
+    p.base1_x_m = kL5_m;
+    p.base2_x_m = 0.0;
+  } else {
+    p.base1_x_m = 0.0;
+    p.base2_x_m = kL5_m;
+  }
+  p.base1_y_m = 0.0;
+  p.base2_y_m = 0.0;
+  return p;
+}
+
 const char* to_string(FiveBarSingularity s) {
   switch (s) {
     case FiveBarSingularity::none:

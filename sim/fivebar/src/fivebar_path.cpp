@@ -28,6 +28,19 @@ Septic rest_to_rest(double tau) {
           840.0 * tau - 5040.0 * t2 + 8400.0 * t3 - 4200.0 * t4};
 }
 
+// Rest-to-rest quintic s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5: v = a = 0 at
+// both ends, jerk 60 there. Degree 5 <= 7, so the septic Hermite segment given
+// its value and first three derivatives at both ends reproduces it exactly.
+Septic rest_to_rest_quintic(double tau) {
+  const double t2 = tau * tau, t3 = t2 * tau, t4 = t3 * tau, t5 = t4 * tau;
+  return {10.0 * t3 - 15.0 * t4 + 6.0 * t5, 30.0 * t2 - 60.0 * t3 + 30.0 * t4,
+          60.0 * tau - 180.0 * t2 + 120.0 * t3, 60.0 - 360.0 * tau + 360.0 * t2};
+}
+
+Septic profile_at(PathProfile profile, double tau) {
+  return profile == PathProfile::quintic ? rest_to_rest_quintic(tau) : rest_to_rest(tau);
+}
+
 double unwrap_near(double angle, double reference) {
   constexpr double two_pi = 2.0 * std::numbers::pi;
   return angle + two_pi * std::round((reference - angle) / two_pi);
@@ -139,19 +152,59 @@ bool make_abc_path(const AbcTask& task, SepticPath& out) {
   k[1].x_m = task.b_m;
   k[2].t_s = 2.0 * task.segment_s;
   k[2].x_m = task.c_m;
+  // Knot derivatives of one rest-to-rest motion over `span` in time h, read
+  // off at tau (0, 0.5 or 1).
+  const auto set = [&task](PathKnot& knot, const Vec& span, double h, double tau) {
+    const Septic s = profile_at(task.profile, tau);
+    knot.v_m_s = span * (s.ds / h);
+    knot.a_m_s2 = span * (s.d2s / (h * h));
+    knot.j_m_s3 = span * (s.d3s / (h * h * h));
+  };
   if (task.via == ViaMode::pass_through) {
-    // The single rest-to-rest septic A -> C over tf, read off at t_B; the
+    // The single rest-to-rest motion A -> C over tf, read off at t_B; the
     // Hermite segments then reproduce it exactly (same 8 end conditions).
     const double tf = 2.0 * task.segment_s;
-    const Septic s = rest_to_rest(0.5);
     const Vec span = task.c_m - task.a_m;
-    if ((task.a_m + s.s * span - task.b_m).norm() > 1e-6) {
+    if ((task.a_m + profile_at(task.profile, 0.5).s * span - task.b_m).norm() > 1e-6) {
       out.configure({});
       return false;
     }
-    k[1].v_m_s = span * (s.ds / tf);
-    k[1].a_m_s2 = span * (s.d2s / (tf * tf));
-    k[1].j_m_s3 = span * (s.d3s / (tf * tf * tf));
+    set(k[0], span, tf, 0.0);
+    set(k[1], span, tf, 0.5);
+    set(k[2], span, tf, 1.0);
+  } else if (task.via == ViaMode::pass_at_mean_velocity) {
+    // Segment quintic from rest at A to (v, a = 0) at B, in units of the
+    // segment span d and time T, v = w d/T: p(tau) = c3 tau^3 + c4 tau^4 +
+    // c5 tau^5 with c3 = 10 - 4w, c4 = 7w - 15, c5 = 6 - 3w (p(1) = 1,
+    // p'(1) = w, p''(1) = 0), so jerk(0) = 60 - 24w, jerk(1) = 60 - 36w.
+    // B -> C is the point reflection of A -> B about B run backwards, so the
+    // velocity, acceleration (0) and jerk agree at B and C gets A's jerk;
+    // needs B - A = C - B.
+    const Vec d = task.b_m - task.a_m;
+    if (task.profile != PathProfile::quintic || (d - (task.c_m - task.b_m)).norm() > 1e-6) {
+      out.configure({});
+      return false;
+    }
+    const double h = task.segment_s;
+    constexpr double wb = 1.0;  // v_B = (C - A)/tf = 2d/(2T) = d/T
+    k[0].j_m_s3 = d * ((60.0 - 24.0 * wb) / (h * h * h));
+    k[1].v_m_s = d * (wb / h);
+    k[1].j_m_s3 = d * ((60.0 - 36.0 * wb) / (h * h * h));
+    k[2].j_m_s3 = k[0].j_m_s3;
+  } else {
+    // Each segment its own rest-to-rest motion. With the septic every knot
+    // derivative is zero; with the quintic the end jerks of both segments
+    // are 60 (segment span)/T^3 and agree at B only if B - A = C - B, which
+    // the paper's points satisfy (otherwise the jerk steps at B).
+    set(k[0], task.b_m - task.a_m, task.segment_s, 0.0);
+    set(k[1], task.b_m - task.a_m, task.segment_s, 1.0);
+    set(k[2], task.c_m - task.b_m, task.segment_s, 1.0);
+    if (task.profile == PathProfile::quintic &&
+        ((task.b_m - task.a_m) - (task.c_m - task.b_m)).norm() > 1e-6) {
+      // A jerk step at B would break A1; refuse rather than hand out a C2 path.
+      out.configure({});
+      return false;
+    }
   }
   return out.configure(k);
 }

@@ -76,6 +76,35 @@ struct FiveBarParams {
   double gravity_m_s2 = 9.81;
 };
 
+// How the rows of Table 2 enter FiveBarParams. The table gives m, l, r, I, theta
+// per link and nothing else; each field below is a reading of it that the
+// text and the table both allow. The defaults are the kept geometry
+// (docs/fivebar.md, "Readings of Table 2" has the reasons and the numbers).
+enum class InertiaReference {
+  centre_of_mass,  // I_i about the link's centre of mass (parallel axis m r^2 added once)
+  joint_axis,      // I_i about the link's proximal joint axis (m r^2 already in it)
+};
+enum class ComOrigin {
+  chain_base,  // r_i from the link's joint nearer its chain's base (link 3 from D, link 4 from O2)
+  loop_order,  // r_i from the joint met first walking the loop O1 -> P -> O2 (with
+               // the loop numbering: the joint link i shares with link i-1;
+               // link 1 from O1, 2 from B, 3 from P, 4 from D)
+};
+enum class LinkNumbering {
+  around_loop,  // O1 -1- B -2- P -3- D -4- O2 -5- O1: links 1 and 4 actuated
+  cranks_1_2,   // links 1 and 2 actuated (on O1 and O2), link 3 on link 1, link 4 on link 2
+};
+enum class BasePlacement {
+  chain1_at_origin,  // O1 = (0, 0), O2 = (l5, 0)
+  chain2_at_origin,  // O2 = (0, 0), O1 = (l5, 0)
+};
+struct Table2Reading {
+  InertiaReference inertia = InertiaReference::centre_of_mass;
+  ComOrigin com_origin = ComOrigin::chain_base;
+  LinkNumbering numbering = LinkNumbering::around_loop;
+  BasePlacement base = BasePlacement::chain1_at_origin;
+};
+
 // One closed configuration: actuated and passive angles plus the end point.
 struct FiveBarPose {
   Eigen::Vector2d q_rad{Eigen::Vector2d::Zero()};        // (phi1, phi4)
@@ -96,6 +125,11 @@ const char* to_string(FiveBarSingularity s);
 
 // Condition number of a 2x2 matrix (ratio of singular values), closed form.
 double condition_number(const Eigen::Matrix2d& m);
+
+// Table 2 entered under `reading` (working mode, gravity: the defaults of
+// FiveBarParams; the caller sets them). table2_params({}) == FiveBarParams{}
+// in every field.
+FiveBarParams table2_params(const Table2Reading& reading = {});
 
 class FiveBarKinematics {
  public:

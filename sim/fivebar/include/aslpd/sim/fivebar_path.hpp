@@ -54,13 +54,34 @@ class SepticPath {
 
 // What the path does at the middle point B.
 enum class ViaMode {
-  // Main choice: B is passed without stopping, with the velocity, acceleration
-  // (zero) and jerk that the single rest-to-rest septic from A to C has at
-  // t_B. Needs B at the midpoint of A and C reached at mid-time, as in the
+  // Alternative: B is passed without stopping, with the velocity, acceleration
+  // (zero) and jerk that the single rest-to-rest motion from A to C has at
+  // t_B (the main choice until the readings study of docs/fivebar.md). Needs B at the midpoint of A and C reached at mid-time, as in the
   // paper (A, B, C are equally spaced on the line x + y = 1).
   pass_through,
-  // Alternative: rest (v = a = j = 0) at B; each segment is a rest-to-rest septic.
+  // Main choice: rest (v = a = 0; with the septic also jerk = 0) at B, as at
+  // A and C; each segment is its own rest-to-rest motion.
   stop_at_b,
+  // Alternative (quintic profile only): B passed at the mean velocity
+  // (C - A)/tf with a = 0 (the textbook via-point heuristic), each segment a
+  // quintic in p, v, a; by the symmetry of the paper's points the jerk is
+  // continuous at B. Refused with the septic profile.
+  pass_at_mean_velocity,
+};
+
+// The polynomial each rest-to-rest motion (A -> C, or A -> B and B -> C when
+// stopping at B) follows. Both are C-infinity inside, so A1 (third-order
+// continuity of q_d on [0, tf]) holds with either; they differ at the ends.
+enum class PathProfile {
+  // Alternative: s(u) = 35u^4 - 84u^5 + 70u^6 - 20u^7, rest to third order
+  // (v = a = jerk = 0) at the ends; peak speed 2.19 x the mean.
+  septic,
+  // Main choice: s(u) = 10u^3 - 15u^4 + 6u^5, the classic quintic that meets
+  // exactly "positions, velocities, and accelerations" (the paper's words) at
+  // its ends, with v = a = 0 there and a jerk of 60 (span)/T^3 left over;
+  // peak speed 1.875 x the mean. When stopping at B the end jerks of the two
+  // segments agree (both 60 (B - A)/T^3), so that path is C3 at B as well.
+  quintic,
 };
 
 struct AbcTask {
@@ -68,12 +89,17 @@ struct AbcTask {
   Eigen::Vector2d b_m{0.6, 0.4};
   Eigen::Vector2d c_m{0.5, 0.5};
   double segment_s = 0.25;  // A->B and B->C each; tf = 2 segment_s
-  ViaMode via = ViaMode::pass_through;
+  // The kept reading (docs/fivebar.md, "Readings of the path"): a quintic in
+  // p, v, a per segment, at rest at A, B and C.
+  ViaMode via = ViaMode::stop_at_b;
+  PathProfile profile = PathProfile::quintic;
 };
 
-// Rest (v = a = j = 0) at A (t = 0) and C (t = tf). False if the task is
-// malformed (segment_s <= 0, or pass_through with B off the A-C midpoint by
-// more than 1 um).
+// Rest (v = a = 0; jerk = 0 too with the septic) at A (t = 0) and C (t = tf).
+// False if the task is malformed (segment_s <= 0; pass_through with B off the
+// A-C midpoint by more than 1 um; the quintic stopping at B, or passing it at
+// the mean velocity, with B - A != C - B, where the jerk would step at B;
+// pass_at_mean_velocity with the septic).
 bool make_abc_path(const AbcTask& task, SepticPath& out);
 
 // Why a trajectory was refused: where, what, and how badly.
