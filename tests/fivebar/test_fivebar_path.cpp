@@ -185,6 +185,19 @@ TEST(AbcPath, MeanVelocityViaPassesBAtTheMeanVelocityWithNoAcceleration) {
     const State st = at(p, t);
     EXPECT_LT(st.v.norm() + st.a.norm(), 1e-10) << t;
   }
+  // A -> B is the quintic with p(1) = 1, p'(1) = 1, p''(1) = 0 in units of
+  // (B - A) and T = 0.25 s: p = 6 tau^3 - 8 tau^4 + 3 tau^5 (solved by hand);
+  // B -> C its point reflection about B, run backwards.
+  const double T = 0.25;
+  for (int i = 0; i <= 100; ++i) {
+    const double u = 0.01 * i;
+    const double s1 = u * u * u * (6.0 - 8.0 * u + 3.0 * u * u);
+    const double j1 = (36.0 - 192.0 * u + 180.0 * u * u) / (T * T * T);
+    const State l = at(p, u * T), r = at(p, 2.0 * T - u * T);
+    EXPECT_LT((l.x - (kA + s1 * (kB - kA))).norm(), 1e-13) << u;
+    EXPECT_LT((l.j - j1 * (kB - kA)).norm(), 1e-8 * std::max(1.0, l.j.norm())) << u;
+    EXPECT_LT((r.x - (kC - s1 * (kB - kA))).norm(), 1e-13) << u;
+  }
   // Only defined for the quintic.
   AbcTask task;
   task.via = ViaMode::pass_at_mean_velocity;
