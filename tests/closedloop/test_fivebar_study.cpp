@@ -170,6 +170,10 @@ TEST_F(FiveBar, TorqueProfilesOfIterationsFiveToEightNearlyTheSame) {
     }
     EXPECT_GT(tools::torque_rms_difference_Nm(*t2, *t8, i), 3.0 * kNearlySame * scale)
         << "actuator " << i + 1;
+    // Converging, not merely close: the last two iterations keep the old,
+    // tighter 5 % bound (measured 1.9 % / 1.4 %).
+    EXPECT_LT(tools::torque_rms_difference_Nm(*study_->trace(7), *t8, i), 0.05 * scale)
+        << "actuator " << i + 1;
   }
 }
 
