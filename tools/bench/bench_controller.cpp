@@ -9,80 +9,31 @@
 #include <cmath>
 #include <vector>
 
-#include "aslpd/controller.hpp"
 #include "aslpd/q_filter.hpp"
 #include "serial_study.hpp"
+#include "step_rig.hpp"
 
 namespace {
 
 using namespace aslpd;
 
-constexpr std::size_t kTicks = 4096;  // a power of two: the tick index wraps cheaply
-
-struct StepRig {
-  std::vector<double> mem;
-  AslPdController ctl;
-  ReferenceSample ref;
-  hal::JointState state;
-  StepOutput out;
-
-  StepRig(int n, bool feedforward) {
-    ControllerConfig c{};
-    c.joints = n;
-    c.kp0.setConstant(n, 20.0);
-    c.kd0.setConstant(n, 10.0);
-    c.period_s = 2.5e-4;
-    c.feedforward_enabled = feedforward;
-    for (int i = 0; i < n; ++i) {
-      c.limits[i].max_torque_Nm = 500.0;
-      c.limits[i].max_slew_Nm_per_s = 1e6;
-      c.limits[i].max_abs_error_rad = 3.0;
-      c.limits[i].max_abs_velocity_rad_s = 50.0;
-    }
-    mem.assign(FeedforwardStore::required_doubles(kTicks, n, 2), 0.0);
-    if (!ok(ctl.configure(c, mem, kTicks))) std::abort();
-    ref.q_rad.setConstant(n, 0.3);
-    ref.qdot_rad_s.setConstant(n, 0.1);
-    ref.qddot_rad_s2.setZero(n);
-    state.q_rad.setConstant(n, 0.29);
-    state.qdot_rad_s.setConstant(n, 0.05);
-    // Commit one iteration so the ASL-PD step really reads a stored profile.
-    begin();
-    for (std::size_t k = 0; k < kTicks; ++k) step(static_cast<Tick>(k));
-    if (!ok(ctl.end_iteration())) std::abort();
-    begin();
-  }
-  void begin() {
-    if (!ok(ctl.begin_iteration(1, kTicks))) std::abort();
-  }
-  Code step(Tick k) {
-    state.sample_tick = k;
-    return ctl.step(k, ref, state, out);
-  }
-};
-
 void run_steps(benchmark::State& st, bool feedforward) {
-  const int n = static_cast<int>(st.range(0));
-  StepRig rig(n, feedforward);
-  Tick k = 0;
+  // The shared rig (step_rig.hpp): the same step aslpd_timing's compute suite times.
+  bench::StepRig rig(static_cast<int>(st.range(0)), feedforward, 2.5e-4);
   for (auto _ : st) {
-    if (k == static_cast<Tick>(kTicks)) {
-      // Iteration boundary outside the timed region's hot path cost model:
-      // commit + begin are O(1), included here once per 4096 steps.
-      if (feedforward && !ok(rig.ctl.end_iteration())) std::abort();
-      if (!feedforward) (void)rig.ctl.end_iteration();
-      rig.begin();
-      k = 0;
-    }
-    const Code c = rig.step(k++);
+    const Code c = rig.next();
     benchmark::DoNotOptimize(c);
-    benchmark::DoNotOptimize(rig.out.torque_Nm.data());
+    benchmark::DoNotOptimize(rig.out().torque_Nm.data());
   }
   st.SetItemsProcessed(st.iterations());
 }
 
-void BM_AslPdStep(benchmark::State& st) { run_steps(st, true); }
-void BM_PlainPdStep(benchmark::State& st) { run_steps(st, false); }
+void BM_AslPdStep(benchmark::State& st) {
+  run_steps(st, true);
+}
+void BM_PlainPdStep(benchmark::State& st) {
+  run_steps(st, false);
+}
 BENCHMARK(BM_AslPdStep)->Arg(2)->Arg(6)->Arg(12);
 BENCHMARK(BM_PlainPdStep)->Arg(2)->Arg(6)->Arg(12);
 
@@ -92,7 +43,8 @@ void BM_QFilterBetweenIterations(benchmark::State& st) {
   const int n = static_cast<int>(st.range(0));
   constexpr std::size_t kProfileTicks = 5000;
   std::vector<double> profile(kProfileTicks * static_cast<std::size_t>(n));
-  for (std::size_t i = 0; i < profile.size(); ++i) profile[i] = std::sin(0.001 * static_cast<double>(i));
+  for (std::size_t i = 0; i < profile.size(); ++i)
+    profile[i] = std::sin(0.001 * static_cast<double>(i));
   std::vector<double> scratch(QFilter::required_scratch(kProfileTicks));
   QFilter f;
   if (!ok(f.configure({20.0, 2}, 1000.0, scratch, kProfileTicks))) std::abort();

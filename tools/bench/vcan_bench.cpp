@@ -1,17 +1,12 @@
 // Lockstep over vcan next to the raw floor, in one run (not a test):
 //  raw:      two processes, bare sockets: send the same 16-byte FD frame a
 //            TORQUE is, the other side answers with the 24-byte frame a STATE
-//            is; one round trip per tick.
+//            is; one round trip per tick (vcan_floor.hpp, shared with aslpd_timing).
 //  lockstep: the production path: SimCanHal + TickExecutive + controller in
 //            this process, `aslpd plant` as its own process.
 // Both alternate for --repeats rounds of --ticks ticks; medians and the ratio
 // are printed. Run where vcan0 exists:
 //   tools/vm/with-vcan.sh -- build/release/tools/aslpd_vcan_bench
-#include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
@@ -20,85 +15,32 @@
 #include <thread>
 #include <vector>
 
-#include "aslpd/socketcan/socket.hpp"
 #include "serial_study.hpp"
-
-extern char** environ;
+#include "vcan_floor.hpp"
 
 namespace {
-
-namespace sc = aslpd::socketcan;
 
 double now_s() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-sc::Frame fd_frame(std::uint32_t id, std::uint8_t len) {
-  sc::Frame f{};
-  f.id = id;
-  f.len = len;
-  f.flags = sc::flag::kFd;
-  return f;
-}
-
-// The echo side of the raw floor, in a child process like the plant.
-[[noreturn]] void raw_echo(const char* iface, long ticks) {
-  sc::Socket s;
-  const sc::Filter only[] = {sc::Filter::exact(0x100)};
-  sc::Options o{};
-  o.fd = true;
-  o.filters = only;
-  if (s.open(iface, o) != sc::Status::kOk) _exit(3);
-  sc::Frame in{};
-  const sc::Frame reply = fd_frame(0x101, 24);
-  for (long i = 0; i < ticks; ++i) {
-    const std::int64_t dl = s.ops().monotonic_ns() + 2'000'000'000;
-    if (s.receive(in, dl) != sc::Status::kOk) _exit(4);
-    if (s.send(reply, dl) != sc::Status::kOk) _exit(5);
-  }
-  _exit(0);
-}
-
-// Seconds for `ticks` raw round trips.
+// Seconds for `ticks` raw round trips: the floor shared with aslpd_timing (vcan_floor.hpp).
 double raw_round(const char* iface, long ticks) {
-  sc::Socket s;
-  const sc::Filter only[] = {sc::Filter::exact(0x101)};
-  sc::Options o{};
-  o.fd = true;
-  o.filters = only;
-  sc::OpenText text{};
-  if (s.open(iface, o, &text) != sc::Status::kOk) {
-    std::fprintf(stderr, "aslpd_vcan_bench: %s\n", text.c_str());
+  std::vector<std::int64_t> cycle_ns(static_cast<std::size_t>(ticks));
+  const std::string err = aslpd::bench::sim_lockstep_floor(iface, 2, cycle_ns);
+  if (!err.empty()) {
+    std::fprintf(stderr, "aslpd_vcan_bench: raw floor: %s\n", err.c_str());
     return -1.0;
   }
-  const pid_t child = fork();
-  if (child == 0) raw_echo(iface, ticks);
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // let the echo side bind
-  const sc::Frame torque = fd_frame(0x100, 16);
-  sc::Frame in{};
-  const double t0 = now_s();
-  for (long i = 0; i < ticks; ++i) {
-    const std::int64_t dl = s.ops().monotonic_ns() + 2'000'000'000;
-    if (s.send(torque, dl) != sc::Status::kOk || s.receive(in, dl) != sc::Status::kOk) {
-      kill(child, SIGKILL);
-      waitpid(child, nullptr, 0);
-      return -1.0;
-    }
-  }
-  const double dt = now_s() - t0;
-  int st = 0;
-  waitpid(child, &st, 0);
-  return dt;
+  double sum_ns = 0.0;
+  for (const std::int64_t c : cycle_ns) sum_ns += static_cast<double>(c);
+  return sum_ns * 1e-9;
 }
 
 // Seconds for `ticks` lockstep ticks of the serial study over the plant process.
 double lockstep_round(const char* iface, const std::string& cli, long ticks) {
-  std::vector<std::string> args = {cli, "plant", "--iface", iface, "--quiet"};
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  pid_t plant = -1;
-  if (posix_spawn(&plant, cli.c_str(), nullptr, nullptr, argv.data(), environ) != 0) return -1.0;
+  const pid_t plant = aslpd::bench::spawn_plant(cli, iface, {});
+  if (plant < 0) return -1.0;
   aslpd::tools::SerialStudyConfig cfg{};
   cfg.backend = aslpd::tools::Backend::kSimCan;
   cfg.iface = iface;
@@ -120,8 +62,7 @@ double lockstep_round(const char* iface, const std::string& cli, long ticks) {
   } else {
     std::fprintf(stderr, "aslpd_vcan_bench: %s\n", err.c_str());
   }
-  kill(plant, SIGTERM);
-  waitpid(plant, nullptr, 0);
+  aslpd::bench::stop_child(plant);
   return dt;
 }
 
@@ -151,14 +92,14 @@ int main(int argc, char** argv) {
     const double a = raw_round(iface.c_str(), ticks);
     const double b = lockstep_round(iface.c_str(), cli, ticks);
     if (a <= 0.0 || b <= 0.0) {
-      std::fprintf(stderr, "aslpd_vcan_bench: round %d failed (raw %.3f s, lockstep %.3f s)\n", r, a, b);
+      std::fprintf(stderr, "aslpd_vcan_bench: round %d failed (raw %.3f s, lockstep %.3f s)\n", r,
+                   a, b);
       return 1;
     }
     raw_s.push_back(a);
     lock_s.push_back(b);
     const auto n = static_cast<double>(ticks);
-    std::printf("round %d: raw %.1f us/tick, lockstep %.1f us/tick\n", r, 1e6 * a / n,
-                1e6 * b / n);
+    std::printf("round %d: raw %.1f us/tick, lockstep %.1f us/tick\n", r, 1e6 * a / n, 1e6 * b / n);
   }
   const double raw_us = 1e6 * median(raw_s) / static_cast<double>(ticks);
   const double lock_us = 1e6 * median(lock_s) / static_cast<double>(ticks);

@@ -7,67 +7,18 @@
 #include <string>
 #include <vector>
 
-#include "aslpd/controller.hpp"
+#include "step_rig.hpp"
 
 namespace aslpd::timing {
 namespace {
 
-constexpr std::size_t kTicks = 4096;
-
-// A controller with one committed iteration, so the ASL-PD step really reads
-// a stored profile; the state is off the reference so every term is live.
-struct StepRig {
-  std::vector<double> mem;
-  AslPdController ctl;
-  ReferenceSample ref;
-  hal::JointState state;
-  StepOutput out;
-
-  StepRig(int n, bool feedforward) {
-    ControllerConfig c{};
-    c.joints = n;
-    c.kp0.setConstant(n, 20.0);
-    c.kd0.setConstant(n, 10.0);
-    c.period_s = 1e-3;
-    c.feedforward_enabled = feedforward;
-    for (int i = 0; i < n; ++i) {
-      c.limits[i].max_torque_Nm = 500.0;
-      c.limits[i].max_slew_Nm_per_s = 1e6;
-      c.limits[i].max_abs_error_rad = 3.0;
-      c.limits[i].max_abs_velocity_rad_s = 50.0;
-    }
-    mem.assign(FeedforwardStore::required_doubles(kTicks, n, 2), 0.0);
-    if (!ok(ctl.configure(c, mem, kTicks))) std::abort();
-    ref.q_rad.setConstant(n, 0.3);
-    ref.qdot_rad_s.setConstant(n, 0.1);
-    ref.qddot_rad_s2.setZero(n);
-    state.q_rad.setConstant(n, 0.29);
-    state.qdot_rad_s.setConstant(n, 0.05);
-    if (!ok(ctl.begin_iteration(0, kTicks))) std::abort();
-    for (std::size_t k = 0; k < kTicks; ++k) step(static_cast<Tick>(k));
-    if (!ok(ctl.end_iteration())) std::abort();
-    if (!ok(ctl.begin_iteration(1, kTicks))) std::abort();
-  }
-  Code step(Tick k) {
-    state.sample_tick = k;
-    return ctl.step(k, ref, state, out);
-  }
-};
-
 void run_steps(benchmark::State& st, bool feedforward) {
-  const int n = static_cast<int>(st.range(0));
-  StepRig rig(n, feedforward);
-  Tick k = 0;
+  // The rig aslpd_bench times too (tools/bench/step_rig.hpp).
+  bench::StepRig rig(static_cast<int>(st.range(0)), feedforward, 1e-3);
   for (auto _ : st) {
-    if (k == static_cast<Tick>(kTicks)) {
-      // Iteration boundary: O(1) commit + begin, once per 4096 steps.
-      (void)rig.ctl.end_iteration();
-      (void)rig.ctl.begin_iteration(1, kTicks);
-      k = 0;
-    }
-    const Code c = rig.step(k++);
+    const Code c = rig.next();
     benchmark::DoNotOptimize(c);
-    benchmark::DoNotOptimize(rig.out.torque_Nm.data());
+    benchmark::DoNotOptimize(rig.out().torque_Nm.data());
   }
 }
 

@@ -15,7 +15,8 @@ namespace aslpd::timing {
 
 std::string find_cyclictest() {
   const char* env = std::getenv("PATH");
-  std::istringstream in(std::string(env != nullptr ? env : "") + ":/usr/bin:/usr/sbin:/usr/local/bin");
+  std::istringstream in(std::string(env != nullptr ? env : "") +
+                        ":/usr/bin:/usr/sbin:/usr/local/bin");
   for (std::string dir; std::getline(in, dir, ':');) {
     const std::string p = dir + "/cyclictest";
     if (!dir.empty() && access(p.c_str(), X_OK) == 0) return p;
@@ -36,8 +37,8 @@ WakeRun run_cyclictest(const CyclicOptions& o, int repeat) {
   run.repeat = repeat;
   const long interval_us = std::lround(1e6 / o.rate_hz);
   const long loops = std::lround(o.duration_s * o.rate_hz);
-  const std::string stem = o.work_dir + "/cyclictest_" + std::to_string(std::lround(o.rate_hz)) + "hz_r" +
-                           std::to_string(repeat);
+  const std::string stem = o.work_dir + "/cyclictest_" + std::to_string(std::lround(o.rate_hz)) +
+                           "hz_r" + std::to_string(repeat);
   std::ostringstream cmd;
   cmd << "'" << o.path << "' -q -m -i " << interval_us << " -l " << loops << " -h " << o.hist_max_us
       << " --histfile='" << stem << ".hist'";
@@ -76,18 +77,21 @@ WakeRun run_cyclictest(const CyclicOptions& o, int repeat) {
     if (line.empty()) continue;
     if (line[0] == '#') {
       if (line.rfind("# Max Latencies:", 0) == 0) max_us = std::atoll(line.c_str() + 16);
-      if (line.rfind("# Histogram Overflows:", 0) == 0) overflows = std::strtoull(line.c_str() + 22, nullptr, 10);
+      if (line.rfind("# Histogram Overflows:", 0) == 0)
+        overflows = std::strtoull(line.c_str() + 22, nullptr, 10);
       continue;
     }
     std::istringstream ls(line);
     long long bin = -1;
     unsigned long long count = 0;
-    if (ls >> bin >> count && bin >= 0 && bin < o.hist_max_us) bins[static_cast<std::size_t>(bin)] = count;
+    if (ls >> bin >> count && bin >= 0 && bin < o.hist_max_us)
+      bins[static_cast<std::size_t>(bin)] = count;
   }
   std::vector<std::uint64_t> storage(bins.size(), 0);
   telemetry::LatencyHistogram h;
   (void)h.configure(storage, 1000);
-  for (std::size_t i = 0; i < bins.size(); ++i) h.record_n(static_cast<std::int64_t>(i) * 1000, bins[i]);
+  for (std::size_t i = 0; i < bins.size(); ++i)
+    h.record_n(static_cast<std::int64_t>(i) * 1000, bins[i]);
   if (max_us >= 0) {
     if (overflows > 0) h.record_n(max_us * 1000, overflows);
     h.set_max_ns(max_us * 1000);

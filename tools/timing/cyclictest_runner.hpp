@@ -11,14 +11,14 @@
 namespace aslpd::timing {
 
 struct CyclicOptions {
-  std::string path;          // the cyclictest binary
+  std::string path;  // the cyclictest binary
   double rate_hz = 1000.0;
   double duration_s = 5.0;
-  int priority = 80;         // 0: SCHED_OTHER
+  int priority = 80;  // 0: SCHED_OTHER
   int cpu = -1;
-  int dma_latency_us = 0;    // -1: leave /dev/cpu_dma_latency alone (--laptop)
+  int dma_latency_us = 0;  // -1: leave /dev/cpu_dma_latency alone (--laptop)
   int hist_max_us = 10000;
-  std::string work_dir;      // histogram and log files go here
+  std::string work_dir;  // histogram and log files go here
 };
 
 // "" when not installed.

@@ -47,7 +47,8 @@ std::string cpuinfo_field(const std::string& cpuinfo, const std::string& key) {
 // the default a boot parameter or debugfs can override.
 std::string config_preempt(const std::string& release) {
   std::string cfg = run_capture("zcat /proc/config.gz 2>/dev/null | grep -E '^CONFIG_PREEMPT'");
-  if (cfg.empty()) cfg = run_capture("grep -E '^CONFIG_PREEMPT' /boot/config-" + release + " 2>/dev/null");
+  if (cfg.empty())
+    cfg = run_capture("grep -E '^CONFIG_PREEMPT' /boot/config-" + release + " 2>/dev/null");
   if (cfg.empty()) return "";
   if (cfg.find("CONFIG_PREEMPT_RT=y") != std::string::npos) return "PREEMPT_RT";
   std::string model;
@@ -55,7 +56,8 @@ std::string config_preempt(const std::string& release) {
   if (cfg.find("CONFIG_PREEMPT_VOLUNTARY=y") != std::string::npos) model = "voluntary";
   if (cfg.find("CONFIG_PREEMPT=y") != std::string::npos) model = "full";
   if (cfg.find("CONFIG_PREEMPT_LAZY=y") != std::string::npos) model = "lazy";
-  if (cfg.find("CONFIG_PREEMPT_DYNAMIC=y") != std::string::npos) model += " (PREEMPT_DYNAMIC build default)";
+  if (cfg.find("CONFIG_PREEMPT_DYNAMIC=y") != std::string::npos)
+    model += " (PREEMPT_DYNAMIC build default)";
   return model;
 }
 
@@ -70,7 +72,8 @@ std::string preemption(const std::string& release, std::string& evidence) {
     evidence = "/sys/kernel/debug/sched/preempt: " + dbg;
     const auto a = dbg.find('(');
     const auto b = dbg.find(')');
-    if (a != std::string::npos && b != std::string::npos && b > a) return dbg.substr(a + 1, b - a - 1);
+    if (a != std::string::npos && b != std::string::npos && b > a)
+      return dbg.substr(a + 1, b - a - 1);
     return dbg;
   }
   const std::string cmdline = read_text("/proc/cmdline");
@@ -81,8 +84,9 @@ std::string preemption(const std::string& release, std::string& evidence) {
     return v;
   }
   const std::string c = config_preempt(release);
-  evidence = "no /sys/kernel/realtime, debugfs sched/preempt unreadable (not mounted?), no preempt= "
-             "on the command line";
+  evidence =
+      "no /sys/kernel/realtime, debugfs sched/preempt unreadable (not mounted?), no preempt= "
+      "on the command line";
   if (!c.empty()) {
     evidence += "; kernel config says " + c;
     return c;
@@ -119,7 +123,8 @@ std::vector<std::pair<std::string, std::string>> describe_machine() {
   m.emplace_back("preemption_model", preemption(u.release, evidence));
   m.emplace_back("preemption_evidence", evidence);
   m.emplace_back("virtualisation", virtualisation(cpuinfo));
-  m.emplace_back("clocksource", read_text("/sys/devices/system/clocksource/clocksource0/current_clocksource"));
+  m.emplace_back("clocksource",
+                 read_text("/sys/devices/system/clocksource/clocksource0/current_clocksource"));
   m.emplace_back("sched_rt_runtime_us", read_text("/proc/sys/kernel/sched_rt_runtime_us"));
   m.emplace_back("sched_rt_period_us", read_text("/proc/sys/kernel/sched_rt_period_us"));
   m.emplace_back("isolated_cpus", read_text("/sys/devices/system/cpu/isolated"));

@@ -24,10 +24,14 @@ LatencySummary summarize(const telemetry::LatencyHistogram& h) {
 
 std::int64_t stat_ns(const LatencySummary& s, int i) {
   switch (i) {
-    case 0: return s.p50_ns;
-    case 1: return s.p99_ns;
-    case 2: return s.p999_ns;
-    default: return s.max_ns;
+    case 0:
+      return s.p50_ns;
+    case 1:
+      return s.p99_ns;
+    case 2:
+      return s.p999_ns;
+    default:
+      return s.max_ns;
   }
 }
 
@@ -55,7 +59,8 @@ const WakeRun* find(const RateResult& r, const std::string& source, int repeat) 
 Spread stat_spread(const RateResult& r, const std::string& source, int stat) {
   std::vector<double> v;
   for (const WakeRun& w : r.runs) {
-    if (w.source == source && w.error.empty()) v.push_back(static_cast<double>(stat_ns(w.wake, stat)));
+    if (w.source == source && w.error.empty())
+      v.push_back(static_cast<double>(stat_ns(w.wake, stat)));
   }
   return spread_of(std::move(v));
 }
@@ -67,7 +72,8 @@ Spread ratio_spread(const RateResult& r, const std::string& source, int stat) {
     const WakeRun* ct = find(r, "cyclictest", w.repeat);
     // A 0 us cyclictest percentile (a fast native machine) has no ratio.
     if (ct == nullptr || stat_ns(ct->wake, stat) <= 0) continue;
-    v.push_back(static_cast<double>(stat_ns(w.wake, stat)) / static_cast<double>(stat_ns(ct->wake, stat)));
+    v.push_back(static_cast<double>(stat_ns(w.wake, stat)) /
+                static_cast<double>(stat_ns(ct->wake, stat)));
   }
   return spread_of(std::move(v));
 }
@@ -95,7 +101,8 @@ void print_table(const Report& rep) {
   for (const std::string& n : rep.notes) std::printf("  note: %s\n", n.c_str());
 
   if (!rep.compute.empty()) {
-    std::printf("\n== Compute: controller step (Google Benchmark, median of repetitions [min..max], ns)\n");
+    std::printf(
+        "\n== Compute: controller step (Google Benchmark, median of repetitions [min..max], ns)\n");
     std::printf("  %-7s %-24s %-24s %s\n", "joints", "ASL-PD", "plain PD", "ASL-PD / PD");
     for (const ComputeRow& a : rep.compute) {
       if (a.law != "ASL-PD") continue;
@@ -118,35 +125,44 @@ void print_table(const Report& rep) {
     if (st.dma_latency_us >= 0) std::snprintf(dma, sizeof(dma), "%d us", st.dma_latency_us);
     char cpu[16] = "any";
     if (st.cpu >= 0) std::snprintf(cpu, sizeof(cpu), "%d", st.cpu);
-    std::printf("\n== Wake latency at %.0f Hz: %.1f s x %d repeats, %s%s, cpu_dma_latency %s, cpu %s\n",
-                r.rate_hz, st.duration_s, st.repeats, st.policy.c_str(), prio, dma, cpu);
+    std::printf(
+        "\n== Wake latency at %.0f Hz: %.1f s x %d repeats, %s%s, cpu_dma_latency %s, cpu %s\n",
+        r.rate_hz, st.duration_s, st.repeats, st.policy.c_str(), prio, dma, cpu);
     std::printf("   us: median over repeats [min..max]; ratio: ours / cyclictest per repeat\n");
     std::printf("  %-16s %-18s %-18s %-18s %-18s\n", "source", "p50", "p99", "p99.9", "max");
     for (const char* src : {"cyclictest", "idle", "full"}) {
       std::printf("  %-16s", src);
-      for (int i = 0; i < kStats; ++i) std::printf(" %-18s", us_cell(stat_spread(r, src, i)).c_str());
+      for (int i = 0; i < kStats; ++i)
+        std::printf(" %-18s", us_cell(stat_spread(r, src, i)).c_str());
       std::printf("\n");
     }
     for (const char* src : {"idle", "full"}) {
       std::printf("  %-16s", (std::string(src) + "/cyclictest").c_str());
-      for (int i = 0; i < kStats; ++i) std::printf(" %-18s", ratio_cell(ratio_spread(r, src, i)).c_str());
+      for (int i = 0; i < kStats; ++i)
+        std::printf(" %-18s", ratio_cell(ratio_spread(r, src, i)).c_str());
       std::printf("\n");
     }
-    std::printf("  per run (ours): compute p50/p99 us, cycle p99 us, overruns, ring drops, loop-thread page faults minor/major during the run, duty\n");
+    std::printf(
+        "  per run (ours): compute p50/p99 us, cycle p99 us, overruns, ring drops, loop-thread "
+        "page faults minor/major during the run, duty\n");
     for (const WakeRun& w : r.runs) {
       if (!w.error.empty()) {
         std::printf("    %-5s r%d  FAILED: %s\n", w.source.c_str(), w.repeat, w.error.c_str());
         continue;
       }
       if (w.source == "cyclictest") continue;
-      std::printf("    %-5s r%d  %6.2f/%6.2f  %7.2f  %3llu  %3llu  %lld/%lld  %.4f\n", w.source.c_str(), w.repeat,
-                  static_cast<double>(w.compute.p50_ns) / 1e3, static_cast<double>(w.compute.p99_ns) / 1e3,
-                  static_cast<double>(w.cycle.p99_ns) / 1e3, static_cast<unsigned long long>(w.overruns),
+      std::printf("    %-5s r%d  %6.2f/%6.2f  %7.2f  %3llu  %3llu  %lld/%lld  %.4f\n",
+                  w.source.c_str(), w.repeat, static_cast<double>(w.compute.p50_ns) / 1e3,
+                  static_cast<double>(w.compute.p99_ns) / 1e3,
+                  static_cast<double>(w.cycle.p99_ns) / 1e3,
+                  static_cast<unsigned long long>(w.overruns),
                   static_cast<unsigned long long>(w.ring_dropped),
                   static_cast<long long>(w.faults_after.minor - w.faults_before.minor),
                   static_cast<long long>(w.faults_after.major - w.faults_before.major), w.duty);
     }
   }
+
+  print_can_table(rep.can);
 
   std::printf("\n== Suites\n");
   for (const SuiteStatus& s : rep.suites) {
@@ -154,9 +170,7 @@ void print_table(const Report& rep) {
   }
 }
 
-namespace {
-
-std::string esc(const std::string& s) {
+std::string json_str(const std::string& s) {
   std::string o = "\"";
   for (const char c : s) {
     if (c == '"' || c == '\\') {
@@ -173,11 +187,20 @@ std::string esc(const std::string& s) {
   return o + "\"";
 }
 
-std::string num(double v) {
+std::string json_num(double v) {
   if (!std::isfinite(v)) return "null";
   char b[40];
   std::snprintf(b, sizeof(b), "%.6g", v);
   return b;
+}
+
+namespace {
+
+std::string esc(const std::string& s) {
+  return json_str(s);
+}
+std::string num(double v) {
+  return json_num(v);
 }
 
 std::string summary_json(const LatencySummary& s) {
@@ -224,8 +247,8 @@ bool write_json(const Report& rep, const std::string& path) {
     bool first = true;
     for (const char* src : {"cyclictest", "idle", "full"}) {
       for (int s = 0; s < kStats; ++s) {
-        o << (first ? "" : ",") << "\n   " << esc(std::string(src) + "_" + kStatNames[s] + "_ns") << ":"
-          << spread_json(stat_spread(r, src, s));
+        o << (first ? "" : ",") << "\n   " << esc(std::string(src) + "_" + kStatNames[s] + "_ns")
+          << ":" << spread_json(stat_spread(r, src, s));
         first = false;
         if (std::string(src) != "cyclictest") {
           o << ",\n   " << esc(std::string(src) + "_over_cyclictest_" + kStatNames[s]) << ":"
@@ -241,20 +264,22 @@ bool write_json(const Report& rep, const std::string& path) {
       if (w.source != "cyclictest") {
         o << ",\"compute\":" << summary_json(w.compute) << ",\"cycle\":" << summary_json(w.cycle)
           << ",\"overruns\":" << w.overruns << ",\"ring_dropped\":" << w.ring_dropped
-          << ",\"records_written\":" << w.records_written << ",\"records_path\":" << esc(w.records_path)
+          << ",\"records_written\":" << w.records_written
+          << ",\"records_path\":" << esc(w.records_path)
           << ",\"page_faults_before\":{\"minor\":" << w.faults_before.minor
-          << ",\"major\":" << w.faults_before.major << "},\"page_faults_after\":{\"minor\":"
-          << w.faults_after.minor << ",\"major\":" << w.faults_after.major << "},\"duty\":" << num(w.duty);
+          << ",\"major\":" << w.faults_before.major
+          << "},\"page_faults_after\":{\"minor\":" << w.faults_after.minor
+          << ",\"major\":" << w.faults_after.major << "},\"duty\":" << num(w.duty);
       }
       o << "}";
     }
     o << "]}";
   }
-  o << "],\n\"suites\":[";
+  o << "],\n\"can\":" << can_json(rep.can) << ",\n\"suites\":[";
   for (std::size_t i = 0; i < rep.suites.size(); ++i) {
     const SuiteStatus& s = rep.suites[i];
-    o << (i ? "," : "") << "\n  {\"name\":" << esc(s.name) << ",\"ran\":" << (s.ran ? "true" : "false")
-      << ",\"note\":" << esc(s.note) << "}";
+    o << (i ? "," : "") << "\n  {\"name\":" << esc(s.name)
+      << ",\"ran\":" << (s.ran ? "true" : "false") << ",\"note\":" << esc(s.note) << "}";
   }
   o << "]\n}\n";
   std::ofstream f(path);
@@ -276,13 +301,15 @@ std::string write_plot(const Report& rep, const std::string& dir) {
       for (const WakeRun& w : r.runs) {
         if (w.source != srcs[s] || !w.error.empty()) continue;
         if (cols[s].size() < w.wake_bins.size()) cols[s].resize(w.wake_bins.size(), 0.0);
-        for (std::size_t i = 0; i < w.wake_bins.size(); ++i) cols[s][i] += static_cast<double>(w.wake_bins[i]);
+        for (std::size_t i = 0; i < w.wake_bins.size(); ++i)
+          cols[s][i] += static_cast<double>(w.wake_bins[i]);
         nb = std::max(nb, w.wake_bins.size());
         xmax_ns = std::max(xmax_ns, w.wake.max_ns);
       }
     }
     if (nb == 0) continue;
-    const std::string stem = dir + "/wake_hist_" + std::to_string(static_cast<long long>(r.rate_hz)) + "hz";
+    const std::string stem =
+        dir + "/wake_hist_" + std::to_string(static_cast<long long>(r.rate_hz)) + "hz";
     std::ofstream dat(stem + ".dat");
     dat << "# us cyclictest idle full (counts summed over repeats, 1 us bins)\n";
     const std::size_t last = std::min(nb, static_cast<std::size_t>(xmax_ns / 1000 + 2));
@@ -297,7 +324,8 @@ std::string write_plot(const Report& rep, const std::string& dir) {
        << "set title 'Wake latency at " << r.rate_hz << " Hz (" << rep.settings.policy << ")'\n"
        << "set xlabel 'wake latency, us (1 us bins)'\nset ylabel 'cycles'\nset logscale y\n"
        << "set logscale x\nset xrange [1:" << (last + 1) << "]\nset yrange [0.8:*]\nset grid\n"
-       << "plot '" << stem << ".dat' using ($1+0.5):($2>0?$2:1/0) with steps lw 2 title 'cyclictest', \\\n"
+       << "plot '" << stem
+       << ".dat' using ($1+0.5):($2>0?$2:1/0) with steps lw 2 title 'cyclictest', \\\n"
        << "  '' using ($1+0.5):($3>0?$3:1/0) with steps lw 2 title 'ours, idle', \\\n"
        << "  '' using ($1+0.5):($4>0?$4:1/0) with steps lw 2 title 'ours, full controller'\n";
     gp.close();

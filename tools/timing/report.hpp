@@ -1,7 +1,7 @@
 // The timing tool's results: every figure of one invocation, printed as a
 // table, written as JSON, and plotted (gnuplot, when installed).
-// A new suite (the CAN path: lockstep over vcan, CiA 402 cycle) adds its rows
-// here and a SuiteStatus entry; suites that cannot run say why in the output.
+// Every suite adds its rows here and a SuiteStatus entry; suites that cannot
+// run say why in the output. The CAN path's rows are CanSection below.
 #pragma once
 
 #include <cstdint>
@@ -36,7 +36,7 @@ std::int64_t stat_ns(const LatencySummary& s, int i);
 struct WakeRun {
   std::string source;  // "cyclictest", "idle", "full"
   int repeat = 0;
-  std::string error;   // non-empty: the run failed (and says why)
+  std::string error;  // non-empty: the run failed (and says why)
   LatencySummary wake{};
   // Ours only (cyclictest reports wake latency alone):
   LatencySummary compute{};
@@ -47,7 +47,7 @@ struct WakeRun {
   std::string records_path;
   hal::ThreadFaults faults_before{};
   hal::ThreadFaults faults_after{};
-  double duty = 0.0;  // sum of cycle time / run time (RT-throttling headroom)
+  double duty = 0.0;                     // sum of cycle time / run time (RT-throttling headroom)
   std::vector<std::uint64_t> wake_bins;  // 1 us bins, for the plot
 };
 
@@ -74,37 +74,102 @@ struct SuiteStatus {
 struct Settings {
   double duration_s = 0.0;
   int repeats = 0;
-  int priority = 0;          // SCHED_FIFO priority used for both (0: SCHED_OTHER)
-  std::string policy;        // "SCHED_FIFO" or "SCHED_OTHER"
+  int priority = 0;    // SCHED_FIFO priority used for both (0: SCHED_OTHER)
+  std::string policy;  // "SCHED_FIFO" or "SCHED_OTHER"
   int cpu = -1;
   int dma_latency_us = -1;
-  std::string cyclictest;    // path, or empty
+  std::string cyclictest;  // path, or empty
   std::string cyclictest_version;
 };
 
-struct Report {
-  std::vector<std::pair<std::string, std::string>> machine;  // key, value
-  Settings settings{};
-  std::vector<std::string> rt_setup;   // what the loop's set-up applied (first run)
-  std::vector<ComputeRow> compute;
-  std::vector<RateResult> wake;
-  std::vector<SuiteStatus> suites;
-  std::vector<std::string> notes;      // said once: refusals, fallbacks, throttling
-};
-
-// Median (and spread) over the repeats of one source at one rate; the ratio
-// ours / cyclictest is taken per repeat (runs interleaved) and then summarised.
+// Median [min..max] over repeats (ratios: taken per repeat, then summarised).
 struct Spread {
   double median = 0.0;
   double min = 0.0;
   double max = 0.0;
   int n = 0;
 };
+
+// Per-cycle times of one CAN-path run (exact order statistics of the cycles).
+struct CycleStats {
+  std::uint64_t cycles = 0;
+  std::int64_t p50_ns = 0;
+  std::int64_t p99_ns = 0;
+  std::int64_t max_ns = 0;
+  double mean_ns = 0.0;
+  double per_s = 0.0;  // cycles per second = 1e9 / mean
+};
+// Sorts `cycle_ns` (nearest-rank percentiles: p = v[ceil(p n) - 1]).
+CycleStats cycle_stats(std::vector<std::int64_t> cycle_ns);
+inline constexpr int kCanStats = 4;
+inline constexpr const char* kCanStatNames[kCanStats] = {"p50", "p99", "max", "mean"};
+double can_stat_ns(const CycleStats& s, int i);
+
+// Bus load of the CiA 402 cyclic frames on classic CAN, worst-case stuffing,
+// from cia402::bus_load (hal/cia402) for the PDO layout the run used.
+struct BusFigures {
+  int drives = 0;
+  bool statusword_cyclic = false;
+  double bitrate_bps = 0.0;
+  int bits_per_cycle = 0;         // SYNC + every drive's cyclic PDOs
+  double cycle_bus_time_s = 0.0;  // bits_per_cycle / bitrate
+  double max_rate_hz = 0.0;       // the rate at which those frames alone fill the bus
+  double rate_hz = 0.0;           // the rate the load below is for
+  double load = 0.0;              // share of the bus at rate_hz, heartbeats included
+};
+
+struct CanRun {
+  int repeat = 0;
+  std::string error;  // non-empty: this repeat failed (says which side)
+  CycleStats ours{};
+  CycleStats floor{};
+};
+
+struct CanCase {
+  std::string name;            // "lockstep" or "cia402"
+  int drives = 0;              // joints (lockstep) or drives (cia402)
+  std::string frames;          // what one cycle sends and receives
+  double plant_rate_hz = 0.0;  // the period the plant / drives step by (the loop runs free)
+  bool has_bus = false;        // cia402: bus figures below
+  BusFigures bus{};
+  std::vector<CanRun> runs;
+};
+
+struct CanSection {
+  bool available = false;  // a CAN interface was there to measure on
+  std::string why;         // "not available: no vcan0 (...)" when not
+  std::string iface;
+  std::string ran_in;  // "vm" (tools/vm/with-vcan.sh), "native", or "" (not said)
+  int cycles = 0;
+  int repeats = 0;
+  std::vector<CanCase> cases;
+};
+// Over the repeats of one case: ours or floor ("ours" / "floor") of one stat, and
+// the ratio ours / floor taken per repeat.
+Spread can_spread(const CanCase& c, bool ours, int stat);
+Spread can_ratio_spread(const CanCase& c, int stat);
+void print_can_table(const CanSection& can);
+std::string can_json(const CanSection& can);
+
+struct Report {
+  std::vector<std::pair<std::string, std::string>> machine;  // key, value
+  Settings settings{};
+  std::vector<std::string> rt_setup;  // what the loop's set-up applied (first run)
+  std::vector<ComputeRow> compute;
+  std::vector<RateResult> wake;
+  CanSection can{};
+  std::vector<SuiteStatus> suites;
+  std::vector<std::string> notes;  // said once: refusals, fallbacks, throttling
+};
+
 Spread spread_of(std::vector<double> values);
 Spread stat_spread(const RateResult& r, const std::string& source, int stat);
 Spread ratio_spread(const RateResult& r, const std::string& source, int stat);
 
 void print_table(const Report& report);
+// JSON text of a string (quoted, escaped) and of a number (null when not finite).
+std::string json_str(const std::string& s);
+std::string json_num(double v);
 bool write_json(const Report& report, const std::string& path);
 // Returns "" on success, else why there is no plot.
 std::string write_plot(const Report& report, const std::string& dir);

@@ -86,7 +86,8 @@ std::string build(const LoopOptions& o, Rig& rig) {
   if (const Code e = rig.idle_ctl.configure(c, rig.idle_store, ticks); !ok(e)) {
     return std::string("idle controller: ") + to_string(e);
   }
-  if (const Code e = rig.exec.configure(rig.idle_ctl, rig.reference, rig.null_hal, &rig.clock, ec); !ok(e)) {
+  if (const Code e = rig.exec.configure(rig.idle_ctl, rig.reference, rig.null_hal, &rig.clock, ec);
+      !ok(e)) {
     return std::string("executive: ") + to_string(e);
   }
   return "";
@@ -98,7 +99,8 @@ void drain_to(telemetry::SpscRing<CycleTiming>& ring, std::FILE* f, std::uint64_
     if (f != nullptr) {
       std::fprintf(f, "%lld,%lld,%lld,%lld,%lld,%d\n", static_cast<long long>(t.k),
                    static_cast<long long>(t.deadline_ns), static_cast<long long>(t.wake_late_ns),
-                   static_cast<long long>(t.compute_ns), static_cast<long long>(t.cycle_ns), t.overrun ? 1 : 0);
+                   static_cast<long long>(t.compute_ns), static_cast<long long>(t.cycle_ns),
+                   t.overrun ? 1 : 0);
     }
     ++written;
   }
@@ -172,7 +174,8 @@ WakeRun run_loop(const LoopOptions& o, int repeat, std::vector<std::string>* rt_
       const hal::RtStepReport& r = rt_report.steps[s];
       if (r.outcome == hal::RtOutcome::kNotRequested) continue;
       rt_lines->push_back(std::string(hal::to_string(static_cast<hal::RtStep>(s))) + ": " +
-                          hal::to_string(r.outcome) + (r.detail[0] ? std::string(" (") + r.detail + ")" : ""));
+                          hal::to_string(r.outcome) +
+                          (r.detail[0] ? std::string(" (") + r.detail + ")" : ""));
     }
   }
   if (rt_report.refused) {
@@ -186,7 +189,9 @@ WakeRun run_loop(const LoopOptions& o, int repeat, std::vector<std::string>* rt_
   run.overruns = rec.overruns();
   run.ring_dropped = rec.ring().dropped();
   run.wake_bins = wake;
-  if (elapsed_ns > 0) run.duty = rec.cycle().mean_ns() * static_cast<double>(rec.cycles()) / static_cast<double>(elapsed_ns);
+  if (elapsed_ns > 0)
+    run.duty =
+        rec.cycle().mean_ns() * static_cast<double>(rec.cycles()) / static_cast<double>(elapsed_ns);
   return run;
 }
 

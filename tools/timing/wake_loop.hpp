@@ -23,9 +23,9 @@ struct LoopOptions {
   double rate_hz = 1000.0;
   double duration_s = 5.0;
   hal::RtRequest rt{};
-  int hist_max_us = 10000;        // 1 us bins up to here, then overflow
+  int hist_max_us = 10000;           // 1 us bins up to here, then overflow
   std::size_t ring_capacity = 8192;  // records; a power of two
-  std::string records_csv;        // "" : drain and count, write nothing
+  std::string records_csv;           // "" : drain and count, write nothing
 };
 
 // rt_lines receives the set-up report, one line per requested step.

@@ -1,0 +1,167 @@
+#include "vcan_floor.hpp"
+
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <thread>
+
+#include "aslpd/cia402/can_bus.hpp"
+#include "aslpd/cia402/canopen.hpp"
+#include "aslpd/hal/socket_frame_io.hpp"
+#include "aslpd/sim/sim_protocol.hpp"
+
+extern char** environ;
+
+namespace aslpd::bench {
+namespace {
+
+namespace sp = simproto;
+constexpr std::int64_t kFrameDeadlineNs = 2'000'000'000;  // generous: the VM stalls under load
+
+// The echo side of the sim-protocol floor (child process): announce, then
+// answer every TORQUE-sized frame with a STATE-sized one until told to stop
+// or idle for the deadline.
+[[noreturn]] void sim_echo(const char* iface, int joints, std::size_t cycles) {
+  hal::SocketFrameIo io;
+  if (io.open(iface, hal::SocketFrameIo::Side::kPlant, nullptr) != socketcan::Status::kOk) _exit(3);
+  sp::Frame reply{};
+  reply.id = sp::kIdState;
+  reply.len = sp::state_len(joints);
+  // Ready: the parent starts timing only once this side is bound.
+  if (io.send(reply, io.now_ns() + kFrameDeadlineNs) != hal::IoResult::kOk) _exit(4);
+  sp::Frame in{};
+  for (std::size_t i = 0; i < cycles; ++i) {
+    const std::int64_t dl = io.now_ns() + kFrameDeadlineNs;
+    if (io.receive(in, dl) != hal::IoResult::kOk) _exit(5);
+    if (io.send(reply, dl) != hal::IoResult::kOk) _exit(6);
+  }
+  _exit(0);
+}
+
+}  // namespace
+
+std::int64_t monotonic_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+std::string sim_lockstep_floor(const char* iface, int joints, std::span<std::int64_t> cycle_ns) {
+  hal::SocketFrameIo io;
+  socketcan::OpenText text{};
+  if (io.open(iface, hal::SocketFrameIo::Side::kController, &text) != socketcan::Status::kOk) {
+    return std::string("open ") + iface + ": " + text.c_str();
+  }
+  const pid_t child = fork();
+  if (child < 0) return "fork failed";
+  if (child == 0) sim_echo(iface, joints, cycle_ns.size());
+  sp::Frame torque{};
+  torque.id = sp::kIdTorque;
+  torque.len = sp::torque_len(joints);
+  sp::Frame in{};
+  std::string err;
+  if (io.receive(in, io.now_ns() + 10 * kFrameDeadlineNs) != hal::IoResult::kOk) {
+    err = "the echo process did not come up";
+  }
+  std::int64_t last = monotonic_ns();
+  for (std::size_t i = 0; i < cycle_ns.size() && err.empty(); ++i) {
+    const std::int64_t dl = io.now_ns() + kFrameDeadlineNs;
+    if (io.send(torque, dl) != hal::IoResult::kOk || io.receive(in, dl) != hal::IoResult::kOk) {
+      err = "round trip " + std::to_string(i) + " failed";
+      break;
+    }
+    const std::int64_t now = monotonic_ns();
+    cycle_ns[i] = now - last;
+    last = now;
+  }
+  if (!err.empty()) kill(child, SIGKILL);
+  int st = 0;
+  waitpid(child, &st, 0);
+  if (err.empty() && !(WIFEXITED(st) && WEXITSTATUS(st) == 0)) err = "the echo process failed";
+  return err;
+}
+
+std::string cia402_floor(const char* iface, int drives, std::span<std::int64_t> cycle_ns) {
+  if (drives < 1 || drives > cia402::kMaxNodeId - 1) return "drive count out of range";
+  cia402::SocketCanBus master;
+  cia402::SocketCanBus echo;
+  socketcan::OpenText text{};
+  if (master.open(iface, cia402::SocketCanBus::Side::kMaster, &text) != socketcan::Status::kOk ||
+      echo.open(iface, cia402::SocketCanBus::Side::kAll, &text) != socketcan::Status::kOk) {
+    return std::string("open ") + iface + ": " + text.c_str();
+  }
+  // Both sockets are bound before the first frame: nothing to wait for.
+  std::atomic<bool> echo_failed{false};
+  std::thread responder([&] {
+    socketcan::Frame in{};
+    socketcan::Frame tpdo{};
+    tpdo.len = 8;
+    std::size_t syncs = 0;
+    while (syncs < cycle_ns.size()) {
+      const std::int64_t dl = echo.now_ns() + kFrameDeadlineNs;
+      if (echo.receive(in, dl) != cia402::BusResult::kOk) {
+        echo_failed.store(true);
+        return;
+      }
+      if (in.id != cia402::cob::kSync) continue;  // the RPDOs: read, nothing to do
+      ++syncs;
+      for (int d = 0; d < drives; ++d) {
+        tpdo.id = cia402::cob::kTpdo1 + static_cast<std::uint32_t>(d + 1);
+        if (echo.send(tpdo, dl) != cia402::BusResult::kOk) {
+          echo_failed.store(true);
+          return;
+        }
+      }
+    }
+  });
+  socketcan::Frame rpdo[cia402::kMaxNodeId]{};
+  for (int d = 0; d < drives; ++d)
+    rpdo[d] = cia402::rpdo1(static_cast<std::uint8_t>(d + 1), 0x000F, 0);
+  const socketcan::Frame sync = cia402::sync();
+  socketcan::Frame in{};
+  std::string err;
+  std::int64_t last = monotonic_ns();
+  for (std::size_t i = 0; i < cycle_ns.size(); ++i) {
+    const std::int64_t dl = master.now_ns() + kFrameDeadlineNs;
+    bool good = true;
+    for (int d = 0; d < drives && good; ++d)
+      good = master.send(rpdo[d], dl) == cia402::BusResult::kOk;
+    good = good && master.send(sync, dl) == cia402::BusResult::kOk;
+    for (int d = 0; d < drives && good; ++d)
+      good = master.receive(in, dl) == cia402::BusResult::kOk;
+    if (!good) {
+      err = "cycle " + std::to_string(i) + " failed";
+      break;
+    }
+    const std::int64_t now = monotonic_ns();
+    cycle_ns[i] = now - last;
+    last = now;
+  }
+  responder.join();  // ends after its last SYNC, or on its receive deadline
+  if (err.empty() && echo_failed.load()) err = "the echo thread failed";
+  return err;
+}
+
+pid_t spawn_plant(const std::string& cli, const char* iface,
+                  const std::vector<std::string>& extra) {
+  std::vector<std::string> args = {cli, "plant", "--iface", iface, "--quiet"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = -1;
+  if (posix_spawn(&pid, cli.c_str(), nullptr, nullptr, argv.data(), environ) != 0) return -1;
+  return pid;
+}
+
+void stop_child(pid_t pid) {
+  if (pid <= 0) return;
+  kill(pid, SIGTERM);
+  waitpid(pid, nullptr, 0);
+}
+
+}  // namespace aslpd::bench

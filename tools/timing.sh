@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# The CAN path of aslpd_timing where the host has no vcan0: runs the tool
+# through tools/vm/with-vcan.sh (natively if vcan0 exists, else in the qemu VM
+# of docs/vcan-vm.md), by default the CAN suites only (--no-wake --no-compute:
+# wake latency and compute inside a software-emulated VM measure the emulator),
+# writing out/timing/vcan/timing.json with "ran_in" set. Arguments go to
+# aslpd_timing and replace those defaults (e.g. `tools/timing.sh --can-repeats 5
+# --no-wake --no-compute`). Build first: cmake --build --preset release
+# --target aslpd_timing.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$(pwd)
+bin=$root/build/release/tools/timing/aslpd_timing
+[ -x "$bin" ] || { echo "timing.sh: $bin not built (cmake --build --preset release --target aslpd_timing)" >&2; exit 2; }
+out=${ASLPD_TIMING_OUT:-$root/out/timing/vcan}
+mkdir -p "$out"
+if [ $# -eq 0 ]; then set -- --no-wake --no-compute; fi
+export ASLPD_VM_RW=${ASLPD_VM_RW:+$ASLPD_VM_RW:}$out
+exec "$root/tools/vm/with-vcan.sh" -- "$bin" --out "$out" --no-plot "$@"
