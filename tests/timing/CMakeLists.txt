@@ -16,3 +16,11 @@ if(NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
     GTest::gtest_main Threads::Threads aslpd_warnings)
   gtest_discover_tests(test_recording_no_allocation PROPERTIES LABELS unit)
 endif()
+
+# The timing tool's CAN-path figures (bus load, max rate, order statistics) and
+# its JSON. Built with the benchmarks (the tool is a benchmark program).
+if(TARGET aslpd_timing_core)
+  add_executable(test_can_figures test_can_figures.cpp)
+  target_link_libraries(test_can_figures PRIVATE aslpd_timing_core GTest::gtest_main aslpd_warnings)
+  gtest_discover_tests(test_can_figures PROPERTIES LABELS unit)
+endif()
