@@ -15,3 +15,5 @@ add_executable(aslpd_vcan_bench vcan_bench.cpp)
 target_link_libraries(aslpd_vcan_bench PRIVATE aslpd_studies aslpd_bench_common CLI11::CLI11 aslpd_warnings)
 target_compile_definitions(aslpd_vcan_bench PRIVATE ASLPD_CLI="$<TARGET_FILE:aslpd>")
 add_dependencies(aslpd_vcan_bench aslpd)
+# Where they were before this folder had its own CMakeLists (README commands).
+set_target_properties(aslpd_bench aslpd_vcan_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/..)

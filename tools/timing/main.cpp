@@ -176,9 +176,16 @@ int main(int argc, char** argv) {
     const char* order[3] = {"cyclictest", "idle", "full"};
     for (int r = 0; r < o.repeats && !refused; ++r) {
       // Rotate the order per repeat so a drift in machine load is not
-      // always charged to the same source.
+      // always charged to the same source, and reverse it every other three
+      // repeats (C I F, I F C, F C I, then C F I, I C F, F I C): over six
+      // repeats every source follows every other equally often. Rotation
+      // alone has the idle loop run right after cyclictest two times in
+      // three, so whatever cyclictest leaves behind (its exit, its
+      // cpu_dma_latency release) would be charged to the idle loop.
+      const int rot = r % 3;
+      const bool reversed = (r / 3) % 2 == 1;
       for (int i = 0; i < 3; ++i) {
-        const std::string src = order[(i + r) % 3];
+        const std::string src = order[reversed ? (rot - i + 3) % 3 : (i + rot) % 3];
         std::fprintf(stderr, "wake: %.0f Hz, repeat %d/%d, %s (%.1f s)\n", rate, r + 1, o.repeats,
                      src.c_str(), o.duration_s);
         if (src == "cyclictest") {
