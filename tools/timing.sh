@@ -15,5 +15,9 @@ bin=$root/build/release/tools/timing/aslpd_timing
 out=${ASLPD_TIMING_OUT:-$root/out/timing/vcan}
 mkdir -p "$out"
 if [ $# -eq 0 ]; then set -- --no-wake --no-compute; fi
+# One vCPU: the echo and the loop hand frames over on one CPU. With the runner's
+# default of two, measured here, cross-vCPU wake-ups of the emulated guest waited
+# for its 4 ms timer tick (p50 4.0 ms per cycle for ours and floor alike).
+export ASLPD_VM_CPUS=${ASLPD_VM_CPUS:-1}
 export ASLPD_VM_RW=${ASLPD_VM_RW:+$ASLPD_VM_RW:}$out
 exec "$root/tools/vm/with-vcan.sh" -- "$bin" --out "$out" --no-plot "$@"
