@@ -257,7 +257,11 @@ void run_can_path(const CanOptions& o, CanSection& out) {
     socketcan::OpenText text{};
     if (probe.open(o.iface.c_str(), cia402::SocketCanBus::Side::kMaster, &text) !=
         socketcan::Status::kOk) {
-      out.why = "not available: no " + o.iface + " (" + text.c_str() + ")";
+      // The socket's text says what to do, but may be cut at its buffer: keep the reason.
+      std::string reason = text.c_str();
+      if (const auto cut = reason.find("; "); cut != std::string::npos) reason.resize(cut);
+      out.why =
+          "not available: no " + o.iface + " (" + reason + "; tools/timing.sh runs it in the VM)";
       return;
     }
   }
