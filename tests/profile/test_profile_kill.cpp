@@ -34,8 +34,15 @@ TEST(ProfileKill, FileIsAlwaysACompleteOldOrNewProfile) {
   std::int64_t last_seen = -1;
   int kills = 0;
   int mid_save = 0;
-  const auto t_end = std::chrono::steady_clock::now() + std::chrono::seconds(12);
-  while (std::chrono::steady_clock::now() < t_end && kills < 300) {
+  // 12 s as a rule; on a loaded machine the saver gets little CPU, so the run
+  // is extended (up to 90 s) until the counts asserted below are reached.
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto enough = [&] { return kills >= 100 && mid_save >= 10 && last_seen >= 10; };
+  const auto more = [&] {
+    const auto dt = std::chrono::steady_clock::now() - t0;
+    return dt < std::chrono::seconds(12) || (!enough() && dt < std::chrono::seconds(90));
+  };
+  while (more() && (kills < 300 || !enough())) {
     // The child continues the sequence of generations from what is on disk.
     const std::int64_t start = last_seen + 1;
     const pid_t pid = fork();
