@@ -33,3 +33,18 @@ add_dependencies(test_hil_cia402 aslpd)
 add_test(NAME hil.cia402 COMMAND ${ASLPD_WITH_VCAN} -- $<TARGET_FILE:test_hil_cia402>)
 set_tests_properties(hil.cia402 PROPERTIES LABELS hil TIMEOUT 1800 RUN_SERIAL TRUE
   ENVIRONMENT "ASLPD_VM_TIMEOUT=1500")
+
+# The fault matrix (issue 9, docs/reliability.md): one row per injected fault during
+# iteration 3 of a 250 Hz serial-arm run of `aslpd reproduce serial --backend cia402`
+# against `aslpd plant --protocol cia402`; a monitor socket decodes the bus by hand.
+# The rows vcan cannot produce (ENOBUFS, error-passive, bus-off) are tests/cia402/test_fault_seam.
+if(TARGET aslpd_profile)
+  add_executable(test_fault_matrix test_fault_matrix.cpp)
+  target_link_libraries(test_fault_matrix PRIVATE aslpd_socketcan aslpd_profile GTest::gtest_main
+    Threads::Threads aslpd_warnings)
+  target_compile_definitions(test_fault_matrix PRIVATE ASLPD_CLI="$<TARGET_FILE:aslpd>")
+  add_dependencies(test_fault_matrix aslpd)
+  add_test(NAME hil.fault_matrix COMMAND ${ASLPD_WITH_VCAN} -- $<TARGET_FILE:test_fault_matrix>)
+  set_tests_properties(hil.fault_matrix PROPERTIES LABELS hil TIMEOUT 1800 RUN_SERIAL TRUE
+    ENVIRONMENT "ASLPD_VM_TIMEOUT=1500")
+endif()

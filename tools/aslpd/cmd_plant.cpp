@@ -3,10 +3,13 @@
 // (docs/cia402.md), on a CAN interface until SIGINT/SIGTERM, stepping the
 // selected sim/ model exactly one period per torque command (lockstep), and
 // logs what it rejected. Exit: 0 after a signal, 4 when the interface cannot
-// be opened, 1 on an I/O error.
+// be opened, 1 on an I/O error (sim protocol). The virtual drives outlive their bus
+// going away (`ip link set vcan0 down`), as real drives do: frames they cannot send
+// are dropped and counted, and their wall-clock watchdogs keep running.
 #include <CLI/CLI.hpp>
 #include <csignal>
 #include <cstdio>
+#include <ctime>
 #include <memory>
 #include <map>
 #include <string>
@@ -42,6 +45,8 @@ struct PlantArgs {
   std::uint64_t fault_step = 0;
   int fault_sdo_index = 0;
   int fault_emcy = 0x2310;
+  double fault_sdo_delay_ms = 800.0;
+  std::int32_t fault_jump_increments = 1 << 19;
 };
 
 // Virtual CiA 402 drives on `iface` (classic frames). Physics slaved to SYNC; watchdogs
@@ -77,12 +82,15 @@ int run_cia402(const PlantArgs& a) {
   const std::map<std::string, sim::InjectedFault> kinds{
       {"none", sim::InjectedFault::kNone},           {"fault", sim::InjectedFault::kFault},
       {"silent-tpdo", sim::InjectedFault::kSilentTpdo}, {"silent-heartbeat", sim::InjectedFault::kSilentHeartbeat},
-      {"sdo-abort", sim::InjectedFault::kSdoAbort}};
+      {"sdo-abort", sim::InjectedFault::kSdoAbort},     {"slow-sdo", sim::InjectedFault::kSlowSdo},
+      {"absurd-tpdo", sim::InjectedFault::kAbsurdTpdo}};
   vc.fault.kind = kinds.at(a.fault);
   vc.fault.node = static_cast<std::uint8_t>(a.fault_node);
   vc.fault.at_step = a.fault_step;
   vc.fault.sdo_index = static_cast<std::uint16_t>(a.fault_sdo_index);
   vc.fault.emcy_code = static_cast<std::uint16_t>(a.fault_emcy);
+  vc.fault.sdo_delay_ns = static_cast<std::int64_t>(a.fault_sdo_delay_ms * 1e6);
+  vc.fault.position_jump = a.fault_jump_increments;
   sim::VirtualDrives drives(vc);
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
@@ -92,15 +100,28 @@ int run_cia402(const PlantArgs& a) {
   }
   socketcan::Frame in{};
   sim::CanFrame out[sim::VirtualDrives::kMaxOut];
+  // Frames that could not go (interface down, queue full) are dropped and counted, the
+  // first of each outage logged: a drive does not die with its bus.
+  std::uint64_t dropped = 0;
+  bool outage = false;
   const auto send_all = [&](int n) {
     for (int i = 0; i < n; ++i) {
-      if (sock.send(out[i], sock.ops().monotonic_ns() + 100'000'000) != socketcan::Status::kOk) {
-        return false;
+      const socketcan::Status st = sock.send(out[i], sock.ops().monotonic_ns() + 100'000'000);
+      if (st == socketcan::Status::kOk) {
+        if (outage && !a.quiet) std::fprintf(stderr, "aslpd plant: %s: sending again\n", a.iface.c_str());
+        outage = false;
+        continue;
       }
+      ++dropped;
+      if (!outage && !a.quiet) {
+        std::fprintf(stderr, "aslpd plant: %s: send failed (%s): frames dropped until it works\n",
+                     a.iface.c_str(), socketcan::to_string(st));
+      }
+      outage = true;
     }
     return true;
   };
-  if (!send_all(drives.boot(sock.ops().monotonic_ns(), out))) {
+  if (!send_all(drives.boot(sock.ops().monotonic_ns(), out)) || dropped > 0) {
     std::fprintf(stderr, "aslpd plant: error: send failed on %s\n", a.iface.c_str());
     return 1;
   }
@@ -110,15 +131,17 @@ int run_cia402(const PlantArgs& a) {
     const socketcan::Status r = sock.receive(in, sock.ops().monotonic_ns() + 2'000'000);
     const std::int64_t now = sock.ops().monotonic_ns();
     if (r == socketcan::Status::kOk && !in.is_error()) {
-      if (!send_all(drives.handle(in, now, out))) {
-        std::fprintf(stderr, "aslpd plant: error: send failed on %s\n", a.iface.c_str());
-        return 1;
-      }
+      send_all(drives.handle(in, now, out));
     } else if (r != socketcan::Status::kOk && r != socketcan::Status::kTimeout) {
-      std::fprintf(stderr, "aslpd plant: error: receive failed on %s\n", a.iface.c_str());
-      return 1;
+      // Interface down (ENETDOWN) or another receive error: the watchdogs keep running.
+      if (!outage && !a.quiet) {
+        std::fprintf(stderr, "aslpd plant: %s: receive failed (%s)\n", a.iface.c_str(), socketcan::to_string(r));
+      }
+      outage = true;
+      struct timespec ts {0, 2'000'000};
+      nanosleep(&ts, nullptr);
     }
-    if (!send_all(drives.poll(now, out))) return 1;
+    send_all(drives.poll(now, out));
     for (int i = 0; i < vc.count; ++i) {
       if (drives.state(i) != last[i]) {
         last[i] = drives.state(i);
@@ -135,14 +158,15 @@ int run_cia402(const PlantArgs& a) {
   std::fprintf(stderr,
                "aslpd plant: stopped: %llu SYNCs, %llu steps, %llu resets, %llu RPDOs (%llu wrong "
                "length), %llu TPDOs, %llu SDO (%llu aborted), %llu EMCY, %llu heartbeat and %llu "
-               "RPDO timeouts, %llu malformed\n",
+               "RPDO timeouts, %llu malformed, %llu SDO replies delayed, %llu frames not sent\n",
                static_cast<unsigned long long>(c.syncs), static_cast<unsigned long long>(c.steps),
                static_cast<unsigned long long>(c.resets), static_cast<unsigned long long>(c.rpdos),
                static_cast<unsigned long long>(c.rpdo_length_errors),
                static_cast<unsigned long long>(c.tpdos_sent), static_cast<unsigned long long>(c.sdo_requests),
                static_cast<unsigned long long>(c.sdo_aborts), static_cast<unsigned long long>(c.emcys_sent),
                static_cast<unsigned long long>(c.heartbeat_timeouts),
-               static_cast<unsigned long long>(c.rpdo_timeouts), static_cast<unsigned long long>(c.malformed));
+               static_cast<unsigned long long>(c.rpdo_timeouts), static_cast<unsigned long long>(c.malformed),
+               static_cast<unsigned long long>(c.sdo_delayed), static_cast<unsigned long long>(dropped));
   return 0;
 }
 
@@ -231,11 +255,17 @@ void register_plant(CLI::App& app, Action& action) {
   plant->add_option("--velocity-units-per-rev-s", a->velocity_units_per_rev_s,
                     "cia402: 0x606C units per motor rev/s (increments/s: = encoder; rpm: 60)");
   plant->add_option("--fault", a->fault, "cia402: inject a fault")
-      ->check(CLI::IsMember({"none", "fault", "silent-tpdo", "silent-heartbeat", "sdo-abort"}));
+      ->check(CLI::IsMember({"none", "fault", "silent-tpdo", "silent-heartbeat", "sdo-abort",
+                             "slow-sdo", "absurd-tpdo"}));
   plant->add_option("--fault-node", a->fault_node, "cia402: node the fault hits");
   plant->add_option("--fault-step", a->fault_step, "cia402: plant steps (all iterations) before the fault");
-  plant->add_option("--fault-sdo-index", a->fault_sdo_index, "cia402 sdo-abort: object whose writes abort");
+  plant->add_option("--fault-sdo-index", a->fault_sdo_index, "cia402 sdo-abort / slow-sdo: the object (sdo-abort: whose writes abort)");
   plant->add_option("--fault-emcy", a->fault_emcy, "cia402 fault: EMCY error code (default 0x2310)");
+  plant->add_option("--fault-sdo-delay-ms", a->fault_sdo_delay_ms,
+                    "cia402 slow-sdo: delay of each SDO reply to --fault-sdo-index (0: every object)")
+      ->check(CLI::Range(0.0, 60000.0));
+  plant->add_option("--fault-jump-increments", a->fault_jump_increments,
+                    "cia402 absurd-tpdo: added to 0x6064 in one TPDO at --fault-step (default 2^19)");
   plant->callback([&action, a, dist] {
     a->pin_disturbance = dist->count() > 0;
     action = [a] { return run_plant(*a); };

@@ -8,6 +8,7 @@
 #include <memory>
 #include <string>
 
+#include "aslpd/profile/profile.hpp"
 #include "cli_validators.hpp"
 #include "commands.hpp"
 #include "paper_values.hpp"
@@ -72,9 +73,32 @@ bool write_torque_csv(const std::filesystem::path& path,
   return std::fclose(f) == 0;
 }
 
-// One study into one folder. Returns the exit code.
+// The header of the serial study's learned profile (docs/config.md, format version 1).
+aslpd::profile::ProfileHeader serial_profile_header(SerialStudy& study, const SerialStudyConfig& cfg) {
+  aslpd::profile::ProfileHeader h{};
+  const auto ticks = study.controller().store().previous_profile().size() / 2;
+  h.joints = 2;
+  h.samples = ticks;
+  h.rate_hz = cfg.rate_hz;
+  h.duration_s = static_cast<double>(ticks) / cfg.rate_hz;
+  const aslpd::ControllerConfig cc = aslpd::tools::paper_serial_controller(1.0 / cfg.rate_hz, cfg.feedforward);
+  for (int i = 0; i < 2; ++i) {
+    h.kp0_Nm_per_rad[i] = cc.kp0(i);
+    h.kd0_Nm_s_per_rad[i] = cc.kd0(i);
+  }
+  h.schedule_kind = static_cast<std::uint32_t>(cc.schedule.kind);
+  h.schedule_cap = study.beta_cap();
+  h.feedback_delay_ticks = study.config().actuation_delay_ticks;
+  h.backend_kind = static_cast<std::uint32_t>(cfg.backend);  // same order as config::BackendKind
+  return h;
+}
+
+// One study into one folder. Returns the exit code. `profile_path` (may be empty): the
+// learned profile of every complete iteration is saved there (atomically, PATH.prev keeps
+// the one before) before the next iteration starts, so a fault, a kill or a power cut
+// leaves the last complete iteration on disk.
 int run_serial_variant(const SerialStudyConfig& cfg, const std::string& out_dir,
-                       const char* label) {
+                       const char* label, const std::string& profile_path = {}) {
   std::error_code ec;
   std::filesystem::create_directories(out_dir, ec);
   if (ec) {
@@ -131,6 +155,19 @@ int run_serial_variant(const SerialStudyConfig& cfg, const std::string& out_dir,
       break;
     }
     reports.push_back(r);
+    if (!profile_path.empty()) {
+      aslpd::profile::ProfileHeader h = serial_profile_header(study, cfg);
+      h.iteration = j;
+      std::vector<unsigned char> scratch;
+      std::string err;
+      if (!aslpd::profile::save_profile(profile_path, h, study.controller().store().previous_profile(),
+                                        scratch, err)) {
+        std::fprintf(stderr, "aslpd: error: saving the profile to %s failed: %s\n",
+                     profile_path.c_str(), err.c_str());
+        rc = 1;
+        break;
+      }
+    }
     const auto& m = r.metrics;
     const char* event = r.learning.rolled_back      ? "rollback"
                         : r.learning.learning_stopped ? "stop"
@@ -198,8 +235,11 @@ int run_serial_variant(const SerialStudyConfig& cfg, const std::string& out_dir,
 // --compare: the paper's law and the robust variant side by side, each in its
 // own folder. The exit code is the robust variant's (the paper's law is
 // expected to diverge in the hard scenarios; that is the point of comparing).
-int run_serial(const SerialStudyConfig& cfg, const std::string& out_dir, bool compare) {
-  if (!compare) return run_serial_variant(cfg, out_dir, cfg.robust ? "robust" : "paper's law");
+int run_serial(const SerialStudyConfig& cfg, const std::string& out_dir, bool compare,
+               const std::string& profile_path) {
+  if (!compare) {
+    return run_serial_variant(cfg, out_dir, cfg.robust ? "robust" : "paper's law", profile_path);
+  }
   SerialStudyConfig paper = cfg;
   paper.robust = false;
   SerialStudyConfig robust = cfg;
@@ -274,16 +314,26 @@ void register_reproduce(CLI::App& app, Action& action) {
       ->check(CLI::Range(1.0, 1e6));
   auto no_filter = std::make_shared<bool>(false);
   serial->add_flag("--no-q-filter", *no_filter, "robust variant without the Q-filter (cap only)");
+  auto profile_path = std::make_shared<std::string>();
+  serial->add_option("--profile", *profile_path,
+                     "save the learned profile of every complete iteration to this file (not with "
+                     "--compare)");
   auto compare = std::make_shared<bool>(false);
   serial->add_flag("--compare", *compare,
                    "run the paper's law and the robust variant into OUT/paper-law and OUT/robust");
-  serial->callback([&action, cfg, out_dir, compare, no_filter, cia_res] {
+  serial->callback([&action, cfg, out_dir, compare, no_filter, cia_res, profile_path] {
     cfg->q_filter = !*no_filter;
     if (*cia_res) {
       cfg->actuation_delay_ticks = 1;
       cfg->sensor = aslpd::tools::cia402_equivalent_sensor(cfg->cia402);
     }
-    action = [cfg, out_dir, compare] { return run_serial(*cfg, *out_dir, *compare); };
+    action = [cfg, out_dir, compare, profile_path] {
+      if (*compare && !profile_path->empty()) {
+        std::fprintf(stderr, "aslpd: error: --profile takes one variant, not --compare\n");
+        return 2;
+      }
+      return run_serial(*cfg, *out_dir, *compare, *profile_path);
+    };
   });
   register_reproduce_parallel(*reproduce, action);
 }

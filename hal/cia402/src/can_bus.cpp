@@ -21,16 +21,21 @@ BusResult SocketCanBus::send(const sc::Frame& frame, std::int64_t deadline_ns) {
   const sc::Status s = socket_.send(frame, deadline_ns);
   if (s == sc::Status::kOk) return BusResult::kOk;
   if (s == sc::Status::kTimeout) return BusResult::kTimeout;
-  return socket_.bus_state() == sc::BusState::kBusOff ? BusResult::kBusOff : BusResult::kError;
+  if (socket_.bus_state() == sc::BusState::kBusOff) return BusResult::kBusOff;
+  if (s == sc::Status::kTxQueueFull) return BusResult::kTxQueueFull;
+  if (s == sc::Status::kNetworkDown) return BusResult::kNetworkDown;
+  return BusResult::kError;
 }
 
 BusResult SocketCanBus::receive(sc::Frame& frame, std::int64_t deadline_ns) {
   for (;;) {
     const sc::Status s = socket_.receive(frame, deadline_ns);
     if (s == sc::Status::kTimeout) return BusResult::kTimeout;
+    if (s == sc::Status::kNetworkDown) return BusResult::kNetworkDown;
     if (s != sc::Status::kOk) return BusResult::kError;
     if (frame.is_error()) {
       if (socket_.bus_state() == sc::BusState::kBusOff) return BusResult::kBusOff;
+      if (socket_.bus_state() == sc::BusState::kErrorPassive) return BusResult::kErrorPassive;
       continue;
     }
     return BusResult::kOk;

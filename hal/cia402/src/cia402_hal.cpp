@@ -49,7 +49,8 @@ const char* to_string(Error e) noexcept {
     case Error::kEmcy: return "emergency message";
     case Error::kDriveFault: return "drive reports fault";
     case Error::kLeftOperation: return "drive left operation enabled";
-    case Error::kUnexpectedBootUp: return "drive rebooted during the run";
+    case Error::kUnexpectedBootUp:
+      return "boot-up during the run (the drive rebooted, or a second node answers on its id)";
     case Error::kHeartbeatLost: return "heartbeat lost";
     case Error::kTorqueLimit: return "torque beyond the configured limit (not sent)";
     case Error::kPositionLimit: return "position beyond the configured limit";
@@ -58,6 +59,12 @@ const char* to_string(Error e) noexcept {
     case Error::kReceiveFailed: return "receive failed";
     case Error::kBusOff: return "CAN controller bus-off";
     case Error::kOutOfOrder: return "call for a tick the lockstep is not at";
+    case Error::kTxQueueFull: return "CAN TX queue full (ENOBUFS): frame not sent";
+    case Error::kNetworkDown: return "CAN interface down (ENETDOWN)";
+    case Error::kErrorPassive: return "CAN controller error-passive (the bus is failing)";
+    case Error::kImplausibleFeedback: return "implausible feedback: position step beyond one period's motion";
+    case Error::kLoopStalled: return "control loop stalled longer than the drives' RPDO deadline (s)";
+    case Error::kMalformedFrames: return "frames of a wrong length on the drive's own ids";
     case Error::kSafeStopUnconfirmed: return "safe state not confirmed";
   }
   return "unknown error";
@@ -82,7 +89,9 @@ Code to_code(Error e) noexcept {
     case Error::kPositionLimit: return Code::kPositionBound;
     case Error::kVelocityLimit: return Code::kVelocityBound;
     case Error::kSendFailed:
+    case Error::kTxQueueFull:
     case Error::kTorqueLimit: return Code::kHalWriteFailed;
+    case Error::kLoopStalled: return Code::kHalTimeout;
     case Error::kReceiveFailed:
     case Error::kOutOfOrder: return Code::kHalReadFailed;
     default: return Code::kHalDeviceFault;
@@ -103,6 +112,9 @@ const char* format_fault(const Cia402Fault& f, char* buf, std::size_t size) noex
   if (f.drive >= 0) {
     n = std::snprintf(buf, size, "drive %d (node %u, joint %d): ", f.drive + 1,
                       static_cast<unsigned>(f.node), f.drive + 1);
+  } else if (f.error >= Error::kTpdoTimeout) {
+    // A fault of the bus or of our own loop concerns every drive.
+    n = std::snprintf(buf, size, "every drive: ");
   }
   if (n < 0 || static_cast<std::size_t>(n) >= size) return buf;
   char* p = buf + n;
@@ -133,7 +145,14 @@ const char* format_fault(const Cia402Fault& f, char* buf, std::size_t size) noex
     case Error::kTorqueLimit:
     case Error::kPositionLimit:
     case Error::kVelocityLimit:
+    case Error::kImplausibleFeedback:
+    case Error::kLoopStalled:
       std::snprintf(p, left, "%s: %g (limit %g) at tick %lld", to_string(f.error), f.value, f.limit,
+                    static_cast<long long>(f.tick));
+      break;
+    case Error::kMalformedFrames:
+      std::snprintf(p, left, "%s (id 0x%03X, %u bytes) at tick %lld", to_string(f.error),
+                    static_cast<unsigned>(f.value), static_cast<unsigned>(f.limit),
                     static_cast<long long>(f.tick));
       break;
     case Error::kModeNotReached:
@@ -218,6 +237,13 @@ Code Cia402Hal::configure(double period_s) {
       return bad(Error::kConfigLimit);
     }
     max_torque_pm_[d] = static_cast<std::int16_t>(pm);
+    if (!(dc.max_position_step_rad >= 0.0) || !std::isfinite(dc.max_position_step_rad) ||
+        dc.malformed_frames_allowed < 0) {
+      return bad(Error::kConfigLimit);
+    }
+    max_step_rad_[d] = dc.max_position_step_rad > 0.0
+                           ? dc.max_position_step_rad
+                           : 1.5 * dc.max_velocity_rad_s * period_s + 2.0 * s.position_lsb_rad();
     if (!pos(dc.sdo_timeout_s) || dc.sdo_retries < 0 || dc.sdo_retries > 10 ||
         !pos(dc.boot_timeout_s) || !pos(dc.heartbeat_timeout_s) || !pos(dc.state_timeout_s) ||
         dc.heartbeat_timeout_s <= cfg_.drive_heartbeat_period_s) {
@@ -237,11 +263,47 @@ Code Cia402Hal::configure(double period_s) {
   return Code::kOk;
 }
 
+namespace {
+// What a bus result means to us; `other` for a plain I/O error.
+Error bus_error(BusResult r, Error other) {
+  switch (r) {
+    case BusResult::kOk: return Error::kNone;
+    case BusResult::kBusOff: return Error::kBusOff;
+    case BusResult::kTxQueueFull: return Error::kTxQueueFull;
+    case BusResult::kNetworkDown: return Error::kNetworkDown;
+    case BusResult::kErrorPassive: return Error::kErrorPassive;
+    default: return other;
+  }
+}
+}  // namespace
+
 Error Cia402Hal::send(const Frame& f) {
   const BusResult r = bus_.send(f, bus_.now_ns() + 100'000'000);
-  if (r != BusResult::kOk) return r == BusResult::kBusOff ? Error::kBusOff : Error::kSendFailed;
+  if (r != BusResult::kOk) return bus_error(r, Error::kSendFailed);
   ++counters_.frames_sent;
   return Error::kNone;
+}
+
+Error Cia402Hal::send_until(const Frame& f, std::int64_t deadline_ns) {
+  for (;;) {
+    const Error e = send(f);
+    if (e == Error::kNone || e == Error::kBusOff) return e;  // bus-off: no retry loop
+    const std::int64_t now = bus_.now_ns();
+    if (now >= deadline_ns) return e;
+    // 200 us: about two frames' time at 1 Mbit/s, for the queue to drain.
+    const std::int64_t wake = now + 200'000 < deadline_ns ? now + 200'000 : deadline_ns;
+    if (bus_.receive(rx_, wake) == BusResult::kOk) dispatch(rx_, bus_.now_ns());
+  }
+}
+
+bool Cia402Hal::stalled(std::int64_t now_ns, Tick k) {
+  const double gap_s = 1e-9 * static_cast<double>(now_ns - last_sync_ns_);
+  if (last_sync_ns_ == 0 || gap_s <= cfg_.rpdo_timeout_s) return false;
+  fail(Error::kLoopStalled, -1);
+  fault_.tick = k;
+  fault_.value = gap_s;
+  fault_.limit = cfg_.rpdo_timeout_s;
+  return true;
 }
 
 void Cia402Hal::service_heartbeat(std::int64_t now_ns) {
@@ -276,12 +338,20 @@ void Cia402Hal::dispatch(const Frame& f, std::int64_t now_ns) {
     fault_.tick = sync_sent_;
     return true;
   };
+  const auto malformed = [&]() {
+    ++counters_.malformed;
+    if (running_ && ++malformed_[d] > cfg_.drive[d].malformed_frames_allowed &&
+        record(Error::kMalformedFrames)) {
+      fault_.value = static_cast<double>(f.id);
+      fault_.limit = static_cast<double>(f.len);
+    }
+  };
   switch (fn) {
     case cob::kHeartbeat: {
       std::uint8_t n = 0;
       NmtState st{};
       if (parse_heartbeat(f, n, st) != Parse::kOk) {
-        ++counters_.malformed;
+        malformed();
         return;
       }
       ++counters_.heartbeats_received;
@@ -299,7 +369,7 @@ void Cia402Hal::dispatch(const Frame& f, std::int64_t now_ns) {
       std::uint8_t n = 0;
       Emcy e{};
       if (parse_emcy(f, n, e) != Parse::kOk) {
-        ++counters_.malformed;
+        malformed();
         return;
       }
       ++counters_.emcys_received;
@@ -312,7 +382,7 @@ void Cia402Hal::dispatch(const Frame& f, std::int64_t now_ns) {
     case cob::kTpdo1: {
       Tpdo1 t{};
       if (parse_tpdo1(f, node, t) != Parse::kOk) {
-        ++counters_.malformed;
+        malformed();
         return;
       }
       const std::uint32_t bit = 1u << d;
@@ -328,7 +398,7 @@ void Cia402Hal::dispatch(const Frame& f, std::int64_t now_ns) {
     case cob::kTpdo2: {
       std::uint16_t sw = 0;
       if (parse_tpdo2(f, node, sw) != Parse::kOk) {
-        ++counters_.malformed;
+        malformed();
         return;
       }
       ++counters_.statuswords_received;
@@ -727,13 +797,18 @@ Code Cia402Hal::prepare_iteration(const JointVector& q0_rad, const JointVector& 
     }
     if (const Error e = sdo_write(0, kSimResetIndex, 3, 1, 1); e != Error::kNone) return to_code(e);
   }
-  for (int d = 0; d < n; ++d) have_prev_[d] = false;
+  for (int d = 0; d < n; ++d) {
+    have_prev_[d] = false;
+    malformed_[d] = 0;
+  }
   safe_stopped_ = false;
   safe_stop_sync_ = -1;
+  safe_stop_tick_ = -1;
   have_tick_ = -1;
   got_mask_ = 0;
   running_ = true;
   if (const Error e = send(sync()); e != Error::kNone) return fail(e, -1);
+  last_sync_ns_ = bus_.now_ns();
   ++counters_.syncs_sent;
   ++sync_total_;
   sync_sent_ = 0;
@@ -756,6 +831,7 @@ Code Cia402Hal::read_state(Tick k, hal::JointState& out) {
     while (got_mask_ != all) {
       const BusResult r = bus_.receive(rx_, until);
       if (r == BusResult::kTimeout) {
+        if (stalled(bus_.now_ns(), k)) return to_code(fault_.error);  // we slept, not the drive
         int missing = 0;
         while (missing < n && (got_mask_ & (1u << missing)) != 0) ++missing;
         const Code c = fail(Error::kTpdoTimeout, missing);
@@ -763,7 +839,7 @@ Code Cia402Hal::read_state(Tick k, hal::JointState& out) {
         return c;
       }
       if (r != BusResult::kOk) {
-        const Code c = fail(r == BusResult::kBusOff ? Error::kBusOff : Error::kReceiveFailed, -1);
+        const Code c = fail(bus_error(r, Error::kReceiveFailed), -1);
         fault_.tick = k;
         return c;
       }
@@ -772,6 +848,9 @@ Code Cia402Hal::read_state(Tick k, hal::JointState& out) {
       if (fault_.error != Error::kNone) return to_code(fault_.error);
     }
     const std::int64_t now = bus_.now_ns();
+    // Woken after a pause longer than the drives' RPDO deadline: they have stopped by
+    // themselves (or are about to); these samples must not drive a new command.
+    if (stalled(now, k)) return to_code(fault_.error);
     if (!check_heartbeats(now)) {
       fault_.tick = k;
       return to_code(fault_.error);
@@ -784,10 +863,17 @@ Code Cia402Hal::read_state(Tick k, hal::JointState& out) {
       const double q = sign * static_cast<double>(tpdo_[d].position) * dc.scale.position_lsb_rad() +
                        dc.scale.position_offset_rad;
       double v = sign * static_cast<double>(tpdo_[d].velocity) * dc.scale.velocity_lsb_rad_s();
-      if (dc.velocity_from_position && have_prev_[d]) {
-        v = sign * static_cast<double>(tpdo_[d].position - prev_position_[d]) *
-            dc.scale.position_lsb_rad() / period_s_;
+      const double step_rad =
+          static_cast<double>(static_cast<std::int64_t>(tpdo_[d].position) - prev_position_[d]) *
+          dc.scale.position_lsb_rad();
+      if (have_prev_[d] && !(std::fabs(step_rad) <= max_step_rad_[d])) {
+        const Code c = fail(Error::kImplausibleFeedback, d);
+        fault_.tick = k;
+        fault_.value = step_rad;
+        fault_.limit = max_step_rad_[d];
+        return c;
       }
+      if (dc.velocity_from_position && have_prev_[d]) v = sign * step_rad / period_s_;
       have_prev_[d] = true;
       prev_position_[d] = tpdo_[d].position;
       if (!(q >= dc.min_position_rad && q <= dc.max_position_rad)) {
@@ -829,6 +915,8 @@ Code Cia402Hal::write_torque(Tick k, const JointVector& torque_Nm) {
     fault_.tick = k;
     return c;
   }
+  // Paused between the read and this write (SIGSTOP, host stall): do not resume blindly.
+  if (stalled(bus_.now_ns(), k)) return to_code(fault_.error);
   Frame frames[kMaxDrives];
   for (int d = 0; d < n; ++d) {
     const DriveConfig& dc = cfg_.drive[d];
@@ -858,6 +946,7 @@ Code Cia402Hal::write_torque(Tick k, const JointVector& torque_Nm) {
     fault_.tick = k;
     return c;
   }
+  last_sync_ns_ = bus_.now_ns();
   ++counters_.syncs_sent;
   ++sync_total_;
   sync_sent_ = k + 1;
@@ -871,21 +960,24 @@ Code Cia402Hal::request_safe_stop(const FaultDetail& why) {
   running_ = false;
   ++counters_.safe_stops;
   const int n = cfg_.drives;
+  // A refused frame (TX queue full) is retried within safe_stop_confirm_s: the stop must
+  // get out if the bus can carry it at all.
+  const std::int64_t until = bus_.now_ns() + ns(cfg_.safe_stop_confirm_s);
   for (int d = 0; d < n; ++d) {
     const PowerState st = decode_statusword(statusword_[d]);
     if (st == PowerState::kFault || st == PowerState::kFaultReactionActive) continue;
     const std::uint16_t cw = cfg_.drive[d].reaction == SafeStopReaction::kQuickStop
                                  ? controlword::kQuickStop
                                  : controlword::kDisableVoltage;
-    (void)send(rpdo1(cfg_.drive[d].node_id, cw, 0));
+    (void)send_until(rpdo1(cfg_.drive[d].node_id, cw, 0), until);
   }
   // The SYNC makes the synchronous RPDO act now, not one period later than needed.
-  (void)send(sync());
+  (void)send_until(sync(), until);
   ++counters_.syncs_sent;
   ++sync_total_;
   safe_stop_sync_ = sync_total_;
+  safe_stop_tick_ = sync_sent_;
   // Confirmation from the statusword events (TPDO2), bounded.
-  const std::int64_t until = bus_.now_ns() + ns(cfg_.safe_stop_confirm_s);
   const auto confirmed = [&]() {
     int c = 0;
     for (int d = 0; d < n; ++d) c += safe_state(decode_statusword(statusword_[d])) ? 1 : 0;

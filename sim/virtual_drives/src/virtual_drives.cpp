@@ -59,6 +59,10 @@ struct VirtualDrives::Node {
   bool silent_heartbeat = false;
   std::uint16_t last_emcy = 0;
   float q0 = 0.0f, qdot0 = 0.0f;
+  bool sdo_held = false;            // kSlowSdo: one reply waiting (the master has one in flight)
+  CanFrame sdo_reply{};
+  std::int64_t sdo_due_ns = 0;
+  std::int32_t position_jump = 0;   // kAbsurdTpdo: added to the next TPDO's 0x6064
 
   Entry* find(std::uint16_t index, std::uint8_t sub) {
     for (int e = 0; e < entries; ++e) {
@@ -585,6 +589,7 @@ void VirtualDrives::on_sync(std::int64_t now_ns) {
         if (f.kind == InjectedFault::kFault) enter_fault(i, f.emcy_code);
         if (f.kind == InjectedFault::kSilentTpdo) n.silent_tpdo = true;
         if (f.kind == InjectedFault::kSilentHeartbeat) n.silent_heartbeat = true;
+        if (f.kind == InjectedFault::kAbsurdTpdo) n.position_jump = f.position_jump;
       }
     }
   }
@@ -615,7 +620,10 @@ void VirtualDrives::on_sync(std::int64_t now_ns) {
       const std::uint32_t count = n.get(map, 0);
       for (std::uint8_t s = 1; s <= count && s <= 8; ++s) {
         const std::uint32_t e = n.get(map, s);
-        const std::uint32_t val = n.get(static_cast<std::uint16_t>(e >> 16), static_cast<std::uint8_t>((e >> 8) & 0xFFu));
+        std::uint32_t val = n.get(static_cast<std::uint16_t>(e >> 16), static_cast<std::uint8_t>((e >> 8) & 0xFFu));
+        if ((e >> 16) == 0x6064u && n.position_jump != 0) {
+          val = static_cast<std::uint32_t>(static_cast<std::int32_t>(val) + n.position_jump);
+        }
         const int len = static_cast<int>((e & 0xFFu) / 8u);
         for (int b = 0; b < len && bytes < 8; ++b) {
           fr.data[static_cast<std::size_t>(bytes++)] = static_cast<std::uint8_t>((val >> (8 * b)) & 0xFFu);
@@ -625,6 +633,7 @@ void VirtualDrives::on_sync(std::int64_t now_ns) {
       emit(fr);
       ++counters_.tpdos_sent;
     }
+    n.position_jump = 0;  // one frame only
   }
   // 4. Latch the synchronous RPDOs received since the previous SYNC.
   for (int i = 0; i < cfg_.count; ++i) {
@@ -679,7 +688,9 @@ int VirtualDrives::handle(const CanFrame& in, std::int64_t now_ns, CanFrame* out
     for (int i = 0; i < cfg_.count; ++i) {
       Node& n = nodes_[static_cast<std::size_t>(i)];
       if (in.id == 0x600u + n.p.node_id) {
+        const int first = out_n_;
         on_sdo(i, in, now_ns);
+        hold_sdo_reply(i, static_cast<std::uint16_t>(in.data[1] | (in.data[2] << 8)), first, now_ns);
         taken = true;
         break;
       }
@@ -720,11 +731,37 @@ int VirtualDrives::handle(const CanFrame& in, std::int64_t now_ns, CanFrame* out
   return out_n_;
 }
 
+void VirtualDrives::hold_sdo_reply(int i, std::uint16_t index, int first, std::int64_t now_ns) {
+  const FaultPlan& f = cfg_.fault;
+  Node& n = nodes_[static_cast<std::size_t>(i)];
+  if (f.kind != InjectedFault::kSlowSdo || f.node != n.p.node_id ||
+      (f.sdo_index != 0 && f.sdo_index != index)) {
+    return;
+  }
+  // Move the reply out of this call's frames; side effects (statusword events) stay.
+  int w = first;
+  for (int r = first; r < out_n_; ++r) {
+    if (out_[r].id == 0x580u + n.p.node_id && !n.sdo_held) {
+      n.sdo_reply = out_[r];
+      n.sdo_held = true;
+      n.sdo_due_ns = now_ns + f.sdo_delay_ns;
+      ++counters_.sdo_delayed;
+      continue;
+    }
+    out_[w++] = out_[r];
+  }
+  out_n_ = w;
+}
+
 int VirtualDrives::poll(std::int64_t now_ns, CanFrame* out) {
   out_ = out;
   out_n_ = 0;
   for (int i = 0; i < cfg_.count; ++i) {
     Node& n = nodes_[static_cast<std::size_t>(i)];
+    if (n.sdo_held && now_ns >= n.sdo_due_ns) {
+      n.sdo_held = false;
+      emit(n.sdo_reply);
+    }
     const std::uint32_t period_ms = n.get(0x1017, 0);
     if (period_ms > 0 && !n.silent_heartbeat && now_ns >= n.next_heartbeat_ns) {
       CanFrame f = frame(0x700u + n.p.node_id, 1);

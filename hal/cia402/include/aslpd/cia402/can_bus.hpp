@@ -13,8 +13,11 @@ namespace aslpd::cia402 {
 enum class BusResult : std::uint8_t {
   kOk = 0,
   kTimeout = 1,
-  kError = 2,    // interface down, queue full, I/O error: the frame did not go
+  kError = 2,    // any other I/O error: the frame did not go / nothing was read
   kBusOff = 3,   // the controller reported bus-off: a fault, never a retry loop
+  kTxQueueFull = 4,   // ENOBUFS: the interface's TX queue is full, the frame did not go
+  kNetworkDown = 5,   // ENETDOWN: the interface went down (`ip link set ... down`)
+  kErrorPassive = 6,  // an error frame put the controller in error-passive (>= 128 errors)
 };
 
 class CanBus {
@@ -32,8 +35,13 @@ class CanBus {
 // CanBus over a raw SocketCAN socket, classic frames. The master's filters let in EMCY
 // (0x081-0x0FF), TPDO1, TPDO2, SDO replies and heartbeats (0x700-0x77F). Cost: one
 // send()/recvmsg() per frame (+ ppoll while waiting); no allocation after open.
+// Error frames are absorbed, except the one that reports error-passive (kErrorPassive,
+// each time one arrives while passive) and bus-off (kBusOff).
 class SocketCanBus final : public CanBus {
  public:
+  // `ops`: the syscall seam (tests inject ENOBUFS, error frames, bus-off through it).
+  explicit SocketCanBus(socketcan::SocketOps& ops = socketcan::posix_socket_ops()) noexcept
+      : socket_(ops) {}
   enum class Side : std::uint8_t { kMaster, kAll };
   socketcan::Status open(const char* iface, Side side, socketcan::OpenText* text);
   BusResult send(const socketcan::Frame& frame, std::int64_t deadline_ns) override;

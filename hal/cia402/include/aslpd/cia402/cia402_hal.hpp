@@ -21,7 +21,10 @@
 //    0x2F00 (initial state; reset) and sends SYNC 0. (A real arm needs a return move: not
 //    implemented, see docs/cia402.md.)
 //  read_state(k): waits (deadline tpdo_timeout_s) for TPDO1 of SYNC k from every drive;
-//    EMCY, a statusword leaving "operation enabled", a boot-up, a lost heartbeat -> fault.
+//    EMCY, a statusword leaving "operation enabled", a boot-up, a lost heartbeat, frames of
+//    a wrong length on a drive's ids, a position step no arm can make in one period, a
+//    pause of our own loop longer than the drives' RPDO deadline (SIGSTOP, a host stall:
+//    the drives have stopped by themselves, so the loop must not resume) -> fault.
 //  write_torque(k, T): scales T to per mille of rated torque (round to nearest), checks it
 //    against the configured limit (refuses, never clips silently), sends RPDO1 per drive,
 //    the master heartbeat when due, then SYNC k+1. A torque written after SYNC k acts from
@@ -87,6 +90,12 @@ enum class Error : std::uint16_t {
   kReceiveFailed = 310,
   kBusOff = 311,
   kOutOfOrder = 312,         // read/write for a tick the lockstep is not at
+  kTxQueueFull = 313,        // ENOBUFS: the interface's TX queue is full
+  kNetworkDown = 314,        // ENETDOWN: the CAN interface went down
+  kErrorPassive = 315,       // our CAN controller went error-passive: the bus is failing
+  kImplausibleFeedback = 316,  // a position step no arm can make in one period
+  kLoopStalled = 317,        // our loop paused longer than the drives' RPDO deadline
+  kMalformedFrames = 318,    // frames on a drive's own ids with the wrong length
   // 4xx safe stop
   kSafeStopUnconfirmed = 400,  // a drive did not confirm its safe state in time
 };
@@ -132,6 +141,16 @@ struct DriveConfig {
   std::int16_t quick_stop_option = 2;    // 0x605A: 2 = quick-stop ramp, then switch on disabled
   std::int16_t abort_connection_option = 1;  // 0x6007: 1 = fault on heartbeat loss / RPDO timeout
   bool velocity_from_position = false;   // derive q' from position differences (coarse 0x606C)
+  // Plausibility of the feedback: a position step between two SYNCs larger than this is no
+  // motion the arm can make (a corrupted or foreign TPDO): fault, never fed to the
+  // controller. 0: 1.5 x max_velocity_rad_s x period + 2 position LSBs (the 1.5 covers
+  // acceleration within one period).
+  double max_position_step_rad = 0.0;
+  // Frames on this drive's own ids (TPDO, EMCY, heartbeat) with a wrong length during a
+  // run: CAN frames are CRC-checked, so a wrong length is never line noise but another
+  // sender on the id or a PDO mapping that is not ours. More than this many per iteration
+  // fault (0: the first one).
+  int malformed_frames_allowed = 0;
 };
 
 struct Cia402Config {
@@ -227,6 +246,8 @@ class Cia402Hal final : public hal::Hal {
   bool safe_stopped() const { return safe_stopped_; }
   // The SYNC count at which the safe stop was sent (-1: none) and the tick of the fault.
   std::int64_t safe_stop_sync() const { return safe_stop_sync_; }
+  // The tick (SYNC index of the iteration) at which the safe stop went out (-1: none).
+  std::int64_t safe_stop_tick() const { return safe_stop_tick_; }
   // Drives that confirmed their safe state (statusword) after the last safe stop.
   int safe_confirmed() const { return safe_confirmed_; }
   const Cia402Config& config() const { return cfg_; }
@@ -245,6 +266,10 @@ class Cia402Hal final : public hal::Hal {
   Error wait_state(int d, PowerState wanted);
   Error wait_boot_ups();
   Error send(const Frame& f);
+  // Safe-stop path only: retries a frame the bus refused (TX queue full is transient)
+  // until deadline_ns, waiting on the receive side meanwhile. Bounded; never on the tick path.
+  Error send_until(const Frame& f, std::int64_t deadline_ns);
+  bool stalled(std::int64_t now_ns, Tick k);
   void send_sdo_abort(int drive, std::uint16_t index, std::uint8_t sub);
   void dispatch(const Frame& f, std::int64_t now_ns);
   void service_heartbeat(std::int64_t now_ns);
@@ -269,6 +294,8 @@ class Cia402Hal final : public hal::Hal {
   std::int64_t have_tick_ = -1;   // tick whose TPDOs are all in
   std::uint32_t got_mask_ = 0;    // drives whose TPDO1 for sync_sent_ arrived
   std::int64_t safe_stop_sync_ = -1;
+  std::int64_t safe_stop_tick_ = -1;
+  std::int64_t last_sync_ns_ = 0;  // when the last SYNC went out (stall detection)
   int safe_confirmed_ = 0;
 
   // Per drive
@@ -281,6 +308,8 @@ class Cia402Hal final : public hal::Hal {
   std::int64_t last_heartbeat_ns_[kMaxDrives]{};
   DriveInfo info_[kMaxDrives]{};
   std::int16_t max_torque_pm_[kMaxDrives]{};
+  double max_step_rad_[kMaxDrives]{};   // plausibility bound per period (configure)
+  int malformed_[kMaxDrives]{};         // wrong-length frames this iteration
 
   // SDO client: one transfer in flight at a time.
   bool sdo_pending_ = false;

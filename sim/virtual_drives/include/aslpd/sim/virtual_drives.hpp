@@ -17,6 +17,8 @@
 //    carry values sampled at the SYNC; event-driven TPDOs (254/255) go when their data change;
 //  - the CiA 402 power state machine (controlword from SDO at once, from RPDO at SYNC),
 //    quick stop per 0x605A, fault on injected faults with EMCY, fault reset;
+//  - fault injection (FaultPlan): fault + EMCY, silent TPDOs / heartbeat, SDO aborts, slow
+//    SDO replies (held, released by poll() on the wall clock), one absurd position TPDO;
 //  - heartbeat production (0x1017) and consumption of the master's (0x1016), and the RPDO
 //    event timer (0x1400+k sub5): both on the wall clock (now_ns), both starting with the
 //    first heartbeat / RPDO seen; on expiry EMCY 0x8130 / 0x8250 and the 0x6007 reaction.
@@ -62,6 +64,8 @@ enum class InjectedFault : std::uint8_t {
   kSilentTpdo = 2,       // from step K: no more TPDOs
   kSilentHeartbeat = 3,  // from step K: no more heartbeats
   kSdoAbort = 4,         // every SDO write to sdo_index is aborted with abort_code
+  kSlowSdo = 5,          // every SDO reply to sdo_index (0: any) goes out sdo_delay_ns late
+  kAbsurdTpdo = 6,       // at step K: one TPDO whose 0x6064 is off by position_jump increments
 };
 
 struct FaultPlan {
@@ -71,6 +75,8 @@ struct FaultPlan {
   std::uint16_t sdo_index = 0;
   std::uint32_t abort_code = 0x08000020u;
   std::uint16_t emcy_code = 0x2310;    // continuous over-current
+  std::int64_t sdo_delay_ns = 0;       // kSlowSdo (poll() releases the held reply)
+  std::int32_t position_jump = 1 << 19;  // kAbsurdTpdo: half a motor revolution
 };
 
 struct VirtualDrivesConfig {
@@ -97,6 +103,7 @@ struct VirtualDrivesCounters {
   std::uint64_t foreign = 0;         // ids no node uses
   std::uint64_t heartbeat_timeouts = 0;
   std::uint64_t rpdo_timeouts = 0;
+  std::uint64_t sdo_delayed = 0;     // replies held back (kSlowSdo)
 };
 
 // Power states, numbered as this file needs (the master has its own decoding).
@@ -145,6 +152,7 @@ class VirtualDrives {
   void update_hold();
   void reset_plant();
   void boot_node(int i, bool whole_node, std::int64_t now_ns);
+  void hold_sdo_reply(int i, std::uint16_t index, int first, std::int64_t now_ns);
 
   VirtualDrivesConfig cfg_;
   std::unique_ptr<SerialArmPlant> plant_;

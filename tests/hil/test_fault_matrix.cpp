@@ -1,0 +1,547 @@
+// The fault matrix (issue 9; table in docs/reliability.md), HIL over a real vcan0 through
+// tools/vm/with-vcan.sh: `aslpd reproduce serial --backend cia402` (the controller, its own
+// process) against `aslpd plant --protocol cia402 --nodes 1,2` (the virtual drives). Each
+// row injects one fault during iteration 3 (the 4th) and states its expected outcome. A
+// monitor socket records every frame with its arrival time; the checks decode the frames by
+// hand from CiA 301/402:
+//   SYNC 0x080 DLC 0; EMCY 0x080+n DLC 8 (code LE, error register); TPDO1 0x180+n (0x6064
+//   position i32, 0x606C velocity i32); RPDO1 0x200+n (controlword u16, torque i16; quick
+//   stop = 0x0002, enable operation = 0x000F); TPDO2 0x280+n statusword (fault bit 3:
+//   0x0208 fault, 0x0240 switch on disabled); SDO 0x600+n / 0x580+n (download 2 bytes
+//   0x2B, reply 0x60, abort 0x80 + code); heartbeat 0x700+n (0x00 boot-up, 0x05 operational).
+// Iterations are told apart by the virtual plant's reset (SDO 0x601 [2F 00 2F 03 01 ..]);
+// "cycle k" of an iteration is the k-th SYNC after it (SYNC 0 first).
+// Short runs: 250 Hz (1250 SYNCs per 5 s iteration), injections at cycle 400 of iteration 3.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <mutex>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "aslpd/profile/profile.hpp"
+#include "aslpd/socketcan/socket.hpp"
+
+extern char** environ;
+
+namespace aslpd {
+namespace {
+
+constexpr int kIterationTicks = 1250;  // 5 s at 250 Hz
+constexpr int kAt = 400;               // injection cycle in iteration 3
+constexpr double kRpdoDeadlineS = 2.0;       // paper_cia402_config(): 0x1400:5
+constexpr double kHeartbeatTimeoutS = 3.0;   // paper_cia402_config(): drive heartbeat consumer
+constexpr std::uint64_t kFaultStep = 3 * kIterationTicks + kAt;  // plant steps before the fault
+
+const char* iface() {
+  const char* e = std::getenv("ASLPD_VCAN_IFACE");
+  return e != nullptr ? e : "vcan0";
+}
+
+double now_s() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+pid_t spawn(const std::vector<std::string>& args, const std::string& stderr_file = {}) {
+  std::vector<char*> argv;
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+  if (!stderr_file.empty()) {
+    posix_spawn_file_actions_addopen(&fa, 2, stderr_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  }
+  pid_t pid = -1;
+  const int rc = posix_spawnp(&pid, argv[0], &fa, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  return rc == 0 ? pid : -1;
+}
+
+// Exit code (128 + signal when killed); -1 when it did not end within timeout_s (killed then).
+int wait_exit(pid_t pid, double timeout_s) {
+  const double until = now_s() + timeout_s;
+  for (;;) {
+    int status = 0;
+    if (waitpid(pid, &status, WNOHANG) == pid) {
+      return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    }
+    if (now_s() > until) {
+      kill(pid, SIGKILL);
+      waitpid(pid, &status, 0);
+      return -1;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+bool is_reset(const socketcan::Frame& f) {
+  return f.id == 0x601 && f.len == 8 && f.data[0] == 0x2F && f.data[1] == 0x00 && f.data[2] == 0x2F &&
+         f.data[3] == 0x03 && f.data[4] == 0x01;
+}
+bool is_sync(const socketcan::Frame& f) { return f.id == 0x080 && f.len == 0; }
+bool is_rpdo(const socketcan::Frame& f, std::uint32_t node, std::uint16_t cw) {
+  return f.id == 0x200 + node && f.len == 4 && (f.data[0] | (f.data[1] << 8)) == cw;
+}
+bool is_emcy(const socketcan::Frame& f, std::uint32_t node, std::uint16_t code) {
+  return f.id == 0x080 + node && f.len == 8 && (f.data[0] | (f.data[1] << 8)) == code;
+}
+bool is_statusword(const socketcan::Frame& f, std::uint32_t node, std::uint16_t sw) {
+  return f.id == 0x280 + node && f.len == 2 && (f.data[0] | (f.data[1] << 8)) == sw;
+}
+std::int32_t tpdo_position(const socketcan::Frame& f) {
+  return static_cast<std::int32_t>(static_cast<std::uint32_t>(f.data[0]) | (static_cast<std::uint32_t>(f.data[1]) << 8) |
+                                   (static_cast<std::uint32_t>(f.data[2]) << 16) | (static_cast<std::uint32_t>(f.data[3]) << 24));
+}
+
+// Every frame on the bus with its arrival time; counts resets and SYNCs as they come so a
+// row can inject at "iteration 3, cycle 400" while the run goes on.
+class Monitor {
+ public:
+  struct Rec {
+    double t_s;
+    socketcan::Frame f;
+    int iteration;  // resets seen before this frame, minus one (-1: bring-up)
+    int cycle;      // SYNCs of this iteration up to and including this frame, minus one
+  };
+  Monitor() {
+    socketcan::Options o{};
+    o.receive_buffer_bytes = 4 << 20;
+    ok_ = sock_.open(iface(), o) == socketcan::Status::kOk;
+    th_ = std::thread([this] {
+      socketcan::Frame f{};
+      while (!stop_) {
+        const socketcan::Status s = sock_.receive(f, sock_.ops().monotonic_ns() + 20'000'000);
+        if (s == socketcan::Status::kTimeout) continue;
+        if (s != socketcan::Status::kOk) {  // interface down: wait for it to come back
+          std::this_thread::sleep_for(std::chrono::milliseconds(2));
+          continue;
+        }
+        if (f.is_error()) continue;
+        const double t = now_s();
+        std::lock_guard<std::mutex> l(m_);
+        if (is_reset(f)) {
+          ++resets_;
+          cycle_ = -1;
+        }
+        if (is_sync(f) && resets_ > 0) ++cycle_;
+        recs_.push_back({t, f, resets_ - 1, cycle_});
+        at_ = (static_cast<long>(resets_ - 1) << 20) + cycle_;
+      }
+    });
+  }
+  ~Monitor() {
+    stop_ = true;
+    th_.join();
+  }
+  bool ok() const { return ok_; }
+  std::vector<Rec> snapshot() {
+    std::lock_guard<std::mutex> l(m_);
+    return recs_;
+  }
+  // Waits until the run reaches cycle `c` of iteration `it`.
+  bool wait_cycle(int it, int c, double timeout_s) {
+    const double until = now_s() + timeout_s;
+    while (now_s() < until) {
+      if (at_.load() >= (static_cast<long>(it) << 20) + c) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    return false;
+  }
+  template <class P>
+  bool wait_for(P pred, double timeout_s) {
+    const double until = now_s() + timeout_s;
+    while (now_s() < until) {
+      {
+        std::lock_guard<std::mutex> l(m_);
+        for (const Rec& r : recs_) {
+          if (pred(r)) return true;
+        }
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return false;
+  }
+
+ private:
+  socketcan::Socket sock_;
+  bool ok_ = false;
+  std::atomic<bool> stop_{false};
+  std::mutex m_;
+  std::vector<Rec> recs_;
+  int resets_ = 0;
+  int cycle_ = -1;
+  std::atomic<long> at_{-1};
+  std::thread th_;
+};
+
+enum class Act { kNone, kSigkill, kSigstop, kLinkDown, kFlood, kDuplicate };
+
+struct Row {
+  const char* name;
+  std::vector<std::string> plant_args;  // fault injection in the virtual drives
+  Act act;                               // or an action of the test at iteration 3, cycle 400
+  int iterations;
+  int exit_code;
+  const char* cause;  // regex over the controller's stderr ("" for none)
+  bool controller_acts;  // false: killed/stalled/link down: the drives' watchdogs are the net
+  int profile_iteration;  // the learned profile on disk afterwards (-1: none written)
+};
+
+std::vector<Row> rows() {
+  const std::string step = std::to_string(kFaultStep);
+  return {
+      {"drive_fault", {"--fault", "fault", "--fault-node", "1", "--fault-step", step}, Act::kNone, 4, 3,
+       R"(drive 1 \(node 1, joint 1\): EMCY 0x2310 \(continuous over-current)", true, 2},
+      {"silent_tpdo", {"--fault", "silent-tpdo", "--fault-node", "2", "--fault-step", step}, Act::kNone, 4, 3,
+       R"(drive 2 \(node 2, joint 2\): TPDO of this SYNC missing)", true, 2},
+      {"silent_heartbeat", {"--fault", "silent-heartbeat", "--fault-node", "2", "--fault-step", step},
+       Act::kNone, 8, 3, R"(drive 2 \(node 2, joint 2\): heartbeat lost)", true, 2},
+      {"absurd_tpdo", {"--fault", "absurd-tpdo", "--fault-node", "1", "--fault-step", step}, Act::kNone, 4, 3,
+       R"(drive 1 \(node 1, joint 1\): implausible feedback: position step)", true, 2},
+      {"flood_wrong_length", {}, Act::kFlood, 4, 3,
+       R"(drive 1 \(node 1, joint 1\): frames of a wrong length on the drive's own ids \(id 0x181, 3 bytes\))",
+       true, 2},
+      {"duplicate_node_2", {}, Act::kDuplicate, 4, 3,
+       R"(drive 2 \(node 2, joint 2\): boot-up during the run \(the drive rebooted, or a second node)", true, 2},
+      {"sigkill", {}, Act::kSigkill, 4, 128 + SIGKILL, "", false, 2},
+      {"sigstop_sigcont", {}, Act::kSigstop, 4, 3,
+       R"((every drive: control loop stalled longer than the drives' RPDO deadline|EMCY 0x8250))", false, 2},
+      {"link_down_up", {}, Act::kLinkDown, 4, 3, R"(CAN interface down \(ENETDOWN\))", false, 2},
+      // 0x6072 = 24690: the max-torque write of node 2, answered 0.8 s late (timeout 1 s).
+      {"slow_sdo", {"--fault", "slow-sdo", "--fault-node", "2", "--fault-sdo-index", "24690",
+                    "--fault-sdo-delay-ms", "800"}, Act::kNone, 1, 0, "", true, 0},
+      {"sdo_abort", {"--fault", "sdo-abort", "--fault-node", "2", "--fault-sdo-index", "24690"}, Act::kNone, 1,
+       2, R"(drive 2 \(node 2, joint 2\): SDO abort 0x08000020 \(data cannot be transferred or stored to the application\) writing 0x6072:00)",
+       true, -2},
+};
+}
+
+// The iteration the controller aborted ("iteration J aborted at tick"), -1: none.
+int aborted_iteration(const std::string& err) {
+  std::smatch m;
+  static const std::regex re(R"(iteration (\d+) aborted at tick)");
+  return std::regex_search(err, m, re) ? std::stoi(m[1]) : -1;
+}
+
+// The controller's reported detection tick ("... at tick N; the feedforward of ...").
+int reported_tick(const std::string& err) {
+  std::smatch m;
+  static const std::regex re(R"(at tick (\d+); the feedforward of iteration)");
+  return std::regex_search(err, m, re) ? std::stoi(m[1]) : -1;
+}
+
+class FaultMatrix : public ::testing::TestWithParam<Row> {};
+
+TEST_P(FaultMatrix, Row) {
+  const Row& row = GetParam();
+  Monitor mon;
+  ASSERT_TRUE(mon.ok()) << "no " << iface();
+  const std::string base = std::string("/tmp/aslpd_fm_") + row.name;
+  const std::string log = base + ".log", prof = base + ".prf", out = base + "_out";
+  std::remove(prof.c_str());
+  std::remove((prof + ".prev").c_str());
+  std::vector<double> seeded;  // sdo_abort: a profile from an earlier run must survive
+  if (row.profile_iteration == -2) {
+    profile::ProfileHeader h{};
+    h.joints = 2;
+    h.samples = kIterationTicks;
+    h.rate_hz = 250.0;
+    h.duration_s = 5.0;
+    h.iteration = 7;
+    seeded.assign(2 * kIterationTicks, 1.25);
+    std::vector<unsigned char> scratch;
+    std::string err;
+    ASSERT_TRUE(profile::save_profile(prof, h, seeded, scratch, err)) << err;
+  }
+  std::vector<std::string> pa = {ASLPD_CLI, "plant", "--iface", iface(), "--protocol", "cia402", "--nodes", "1,2"};
+  pa.insert(pa.end(), row.plant_args.begin(), row.plant_args.end());
+  const pid_t plant = spawn(pa, base + "_plant.log");
+  ASSERT_GT(plant, 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const double t_start = now_s();
+  const pid_t cli = spawn({ASLPD_CLI, "reproduce", "serial", "--backend", "cia402", "--iface", iface(),
+                           "--rate-hz", "250", "--iterations", std::to_string(row.iterations), "--out", out,
+                           "--profile", prof},
+                          log);
+  ASSERT_GT(cli, 0);
+  pid_t extra = -1;
+  if (row.act != Act::kNone) {
+    EXPECT_TRUE(mon.wait_cycle(3, kAt, 240.0)) << "the run never reached iteration 3, cycle " << kAt;
+    switch (row.act) {
+      case Act::kSigkill: kill(cli, SIGKILL); break;
+      case Act::kSigstop:
+        kill(cli, SIGSTOP);
+        // Longer than the drives' RPDO deadline: wait for both drives to stop by themselves.
+        mon.wait_for([](const Monitor::Rec& r) { return r.iteration == 3 && is_emcy(r.f, 2, 0x8250); }, 10.0);
+        std::this_thread::sleep_for(std::chrono::milliseconds(500));
+        kill(cli, SIGCONT);
+        break;
+      case Act::kLinkDown: {
+        const std::string down = "ip link set " + std::string(iface()) + " down";
+        const std::string up = "ip link set " + std::string(iface()) + " up";
+        EXPECT_EQ(std::system(down.c_str()), 0);
+        std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+        EXPECT_EQ(std::system(up.c_str()), 0);
+        break;
+      }
+      case Act::kFlood: {
+        // Wrong lengths on the drives' own ids: TPDO1 3 bytes, TPDO2 1, EMCY 4, heartbeat 0.
+        socketcan::Socket tx;
+        ASSERT_EQ(tx.open(iface()), socketcan::Status::kOk);
+        const std::uint32_t ids[] = {0x181, 0x182, 0x281, 0x081, 0x701};
+        const std::uint8_t lens[] = {3, 3, 1, 4, 0};
+        for (int k = 0; k < 200; ++k) {
+          socketcan::Frame f{};
+          f.id = ids[k % 5];
+          f.len = lens[k % 5];
+          (void)tx.send(f, tx.ops().monotonic_ns() + 10'000'000);
+          if (k % 5 == 4) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        }
+        break;
+      }
+      case Act::kDuplicate:
+        extra = spawn({ASLPD_CLI, "plant", "--iface", iface(), "--protocol", "cia402", "--nodes", "2"},
+                      base + "_dup.log");
+        break;
+      case Act::kNone: break;
+    }
+  }
+  const int rc = wait_exit(cli, 300.0);
+  // Give the drives' watchdogs their deadline (+ margin) before the monitor is read.
+  if (!row.controller_acts) {
+    mon.wait_for([](const Monitor::Rec& r) { return r.iteration == 3 && is_emcy(r.f, 2, 0x8250); },
+                 kRpdoDeadlineS + 3.0);
+    mon.wait_for([](const Monitor::Rec& r) { return r.iteration == 3 && is_emcy(r.f, 1, 0x8250); }, 1.0);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  if (extra > 0) {
+    kill(extra, SIGTERM);
+    wait_exit(extra, 10.0);
+  }
+  kill(plant, SIGTERM);
+  wait_exit(plant, 10.0);
+  const double run_s = now_s() - t_start;
+  const std::string err = slurp(log);
+  const auto recs = mon.snapshot();
+
+  EXPECT_EQ(rc, row.exit_code) << err;
+  if (row.cause[0] != '\0') {
+    EXPECT_TRUE(std::regex_search(err, std::regex(row.cause))) << err;
+  }
+
+  // The iteration the fault ended: 3, except the heartbeat row, whose 3 s wall-clock
+  // consumer may outlast the rest of iteration 3 (its detection then falls in a later one).
+  const int fault_it = row.controller_acts && row.exit_code == 3 ? aborted_iteration(err) : 3;
+  if (row.controller_acts && row.exit_code == 3) {
+    if (std::string(row.name) == "silent_heartbeat") {
+      EXPECT_GE(fault_it, 3) << err;
+    } else {
+      EXPECT_EQ(fault_it, 3) << err;
+    }
+  }
+  // --- the learned profile of the last complete iteration is on disk and loads
+  {
+    profile::ProfileHeader h{};
+    std::vector<double> samples;
+    std::string why;
+    const profile::ReadStatus st = profile::read_profile_file(prof, h, samples, why);
+    ASSERT_EQ(st, profile::ReadStatus::kOk) << prof << ": " << why;
+    if (row.profile_iteration == -2) {
+      EXPECT_EQ(h.iteration, 7) << "a failed bring-up overwrote the profile";
+      EXPECT_EQ(samples, seeded);
+    } else {
+      EXPECT_EQ(h.iteration, row.exit_code == 3 && row.controller_acts ? fault_it - 1 : row.profile_iteration);
+      EXPECT_EQ(h.joints, 2u);
+      EXPECT_EQ(h.samples, static_cast<std::uint64_t>(kIterationTicks));
+      EXPECT_EQ(samples.size(), 2u * kIterationTicks);
+      double peak = 0.0;
+      for (double v : samples) peak = std::max(peak, std::abs(v));
+      EXPECT_GT(peak, 1.0) << "the saved feedforward is empty";  // T^j of the paper's arm: tens of N m
+    }
+  }
+
+  // --- bring-up rows
+  if (std::string(row.name) == "slow_sdo") {
+    // One request for 0x6072:00 to node 2 (no retry) and its reply 0.8 s later, inside the 1 s timeout.
+    int requests = 0;
+    double t_req = 0.0, t_rep = 0.0;
+    for (const auto& r : recs) {
+      if (r.f.id == 0x602 && r.f.len == 8 && r.f.data[0] == 0x2B && r.f.data[1] == 0x72 && r.f.data[2] == 0x60) {
+        ++requests;
+        t_req = r.t_s;
+      }
+      if (r.f.id == 0x582 && r.f.len == 8 && r.f.data[0] == 0x60 && r.f.data[1] == 0x72 && r.f.data[2] == 0x60) t_rep = r.t_s;
+    }
+    EXPECT_EQ(requests, 1);
+    EXPECT_GE(t_rep - t_req, 0.75);
+    EXPECT_LT(t_rep - t_req, 1.0);
+    std::printf("[%s] SDO 0x6072 reply after %.3f s (timeout 1 s), %d request(s); exit %d; %.1f s\n", row.name,
+                t_rep - t_req, requests, rc, run_s);
+    return;
+  }
+  if (std::string(row.name) == "sdo_abort") {
+    std::size_t abort_at = recs.size();
+    for (std::size_t i = 0; i < recs.size(); ++i) {
+      const auto& f = recs[i].f;
+      if (f.id == 0x582 && f.len == 8 && f.data[0] == 0x80 && f.data[1] == 0x72 && f.data[2] == 0x60 &&
+          f.data[4] == 0x20 && f.data[5] == 0x00 && f.data[6] == 0x00 && f.data[7] == 0x08) {
+        abort_at = i;
+        break;
+      }
+    }
+    ASSERT_LT(abort_at, recs.size()) << "no SDO abort on the bus";
+    for (std::size_t i = abort_at; i < recs.size(); ++i) {
+      EXPECT_FALSE(recs[i].f.id == 0x000 && recs[i].f.len == 2 && recs[i].f.data[0] == 0x01) << "NMT start after the abort";
+      EXPECT_FALSE(is_sync(recs[i].f)) << "SYNC after the abort";
+    }
+    std::printf("[%s] bring-up refused, exit %d; %.1f s\n", row.name, rc, run_s);
+    return;
+  }
+
+  // --- run rows: first frame of iteration 3 at cycle >= 0
+  auto first = [&](auto pred, std::size_t from = 0) {
+    for (std::size_t i = from; i < recs.size(); ++i) {
+      if (recs[i].iteration == fault_it && recs[i].cycle >= 0 && pred(recs[i])) return i;
+    }
+    return recs.size();
+  };
+  const std::size_t n = recs.size();
+
+  if (!row.controller_acts) {
+    // The drives stop by themselves: EMCY 0x8250 (RPDO deadline) and fault, one deadline
+    // after the last RPDO that reached them, measured on the monitor's clock.
+    for (std::uint32_t node : {1u, 2u}) {
+      double last_rpdo = 0.0;
+      std::size_t emcy = n;
+      for (std::size_t i = 0; i < n; ++i) {
+        if (recs[i].f.id == 0x200 + node && recs[i].f.len == 4 && emcy == n) last_rpdo = recs[i].t_s;
+        if (emcy == n && recs[i].iteration == 3 && is_emcy(recs[i].f, node, 0x8250)) emcy = i;
+      }
+      ASSERT_LT(emcy, n) << "node " << node << " did not stop by itself";
+      const double after = recs[emcy].t_s - last_rpdo;
+      EXPECT_GE(after, kRpdoDeadlineS) << "node " << node;
+      EXPECT_LT(after, kRpdoDeadlineS + 0.5) << "node " << node;
+      EXPECT_LT(first([&](const Monitor::Rec& r) { return is_statusword(r.f, node, 0x0208); }, emcy), n) << node;
+      std::printf("[%s] node %u: EMCY 0x8250 %.3f s after its last RPDO (deadline %.1f s)\n", row.name, node, after,
+                  kRpdoDeadlineS);
+    }
+    const std::size_t emcy = first([](const Monitor::Rec& r) { return is_emcy(r.f, 1, 0x8250) || is_emcy(r.f, 2, 0x8250); });
+    if (row.act == Act::kSigstop) {
+      // On waking the controller did not resume: no torque command (enable operation) after
+      // the drives stopped; it exits 3 with the stall (or the drives' EMCY) as the cause.
+      for (std::size_t i = emcy; i < n; ++i) {
+        EXPECT_FALSE(is_rpdo(recs[i].f, 1, 0x000F) || is_rpdo(recs[i].f, 2, 0x000F))
+            << "torque command after the stall at cycle " << recs[i].cycle;
+      }
+    }
+    if (row.act == Act::kLinkDown) {
+      const int tick = reported_tick(err);
+      EXPECT_GE(tick, kAt) << err;
+      EXPECT_LE(tick, kAt + 20) << err;
+      std::printf("[%s] controller detected at cycle %d (link down after cycle %d); exit %d\n", row.name, tick, kAt, rc);
+    }
+    std::printf("[%s] exit %d; %.1f s\n", row.name, rc, run_s);
+    return;
+  }
+
+  // Controller alive: the cycle of detection (its message) against the wire, and every
+  // drive commanded to its safe state (quick stop RPDO, or already in fault) <= 2 cycles later.
+  const int tick = reported_tick(err);
+  ASSERT_GE(tick, 0) << err;
+  int expected_lo = kAt, expected_hi = kAt;
+  if (row.act == Act::kFlood || row.act == Act::kDuplicate) {
+    // The first foreign frame arrived after SYNC c: seen in the read of c, or of c + 1 if it
+    // came while the controller computed.
+    const std::size_t i = first([&](const Monitor::Rec& r) {
+      return row.act == Act::kFlood ? (r.f.id == 0x181 && r.f.len == 3) : (r.f.id == 0x702 && r.f.len == 1 && r.f.data[0] == 0x00);
+    });
+    ASSERT_LT(i, n) << "injection not on the bus";
+    expected_lo = recs[i].cycle;
+    expected_hi = recs[i].cycle + 1;
+  }
+  if (std::string(row.name) == "silent_heartbeat") {
+    // Wall-clock consumer: detected heartbeat_timeout_s after node 2's last heartbeat.
+    double last_hb = 0.0;
+    for (const auto& r : recs) {
+      if (r.f.id == 0x702 && r.f.len == 1) last_hb = r.t_s;
+    }
+    const std::size_t stop = first([](const Monitor::Rec& r) { return is_rpdo(r.f, 1, 0x0002); });
+    ASSERT_LT(stop, n);
+    const double after = recs[stop].t_s - last_hb;
+    EXPECT_GE(after, kHeartbeatTimeoutS);
+    EXPECT_LT(after, kHeartbeatTimeoutS + 1.0);
+    std::printf("[%s] quick stop %.3f s after node 2's last heartbeat (timeout %.1f s)\n", row.name, after,
+                kHeartbeatTimeoutS);
+    expected_lo = fault_it == 3 ? kAt : 0;
+    expected_hi = kIterationTicks;
+  }
+  if (row.act == Act::kNone && std::string(row.name) == "drive_fault") {
+    const std::size_t e = first([](const Monitor::Rec& r) { return is_emcy(r.f, 1, 0x2310); });
+    ASSERT_LT(e, n) << "no EMCY 0x2310";
+    EXPECT_EQ(recs[e].cycle, kAt);
+  }
+  if (std::string(row.name) == "absurd_tpdo") {
+    // Node 1's TPDO1 of cycle 400 is half a motor revolution off the one of cycle 399; no
+    // torque was computed from it (no enable-operation RPDO after it).
+    std::size_t prev = n, bad = n;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (recs[i].iteration == 3 && recs[i].f.id == 0x181 && recs[i].f.len == 8) {
+        if (recs[i].cycle == kAt - 1) prev = i;
+        if (recs[i].cycle == kAt) bad = i;
+      }
+    }
+    ASSERT_LT(prev, n);
+    ASSERT_LT(bad, n);
+    const std::int64_t jump = static_cast<std::int64_t>(tpdo_position(recs[bad].f)) - tpdo_position(recs[prev].f);
+    EXPECT_NEAR(static_cast<double>(jump), 524288.0, 20000.0);
+    for (std::size_t i = bad; i < n; ++i) {
+      EXPECT_FALSE(is_rpdo(recs[i].f, 1, 0x000F) || is_rpdo(recs[i].f, 2, 0x000F)) << "torque from the absurd sample";
+    }
+  }
+  EXPECT_GE(tick, expected_lo) << err;
+  EXPECT_LE(tick, expected_hi) << err;
+  for (std::uint32_t node : {1u, 2u}) {
+    const std::size_t stop = first([&](const Monitor::Rec& r) { return is_rpdo(r.f, node, 0x0002); });
+    const std::size_t fault = first([&](const Monitor::Rec& r) {
+      return r.f.id == 0x280 + node && r.f.len == 2 && (r.f.data[0] & 0x08) != 0;
+    });
+    if (stop < n) {
+      EXPECT_GE(recs[stop].cycle, tick) << "node " << node;
+      EXPECT_LE(recs[stop].cycle - tick, 2) << "node " << node;
+      std::printf("[%s] node %u: quick stop at cycle %d, detection at cycle %d (+%d)\n", row.name, node,
+                  recs[stop].cycle, tick, recs[stop].cycle - tick);
+    } else {
+      ASSERT_LT(fault, n) << "node " << node << " neither quick-stopped nor in fault";
+      EXPECT_LE(recs[fault].cycle - tick, 0) << "node " << node;
+      std::printf("[%s] node %u: in fault itself at cycle %d (statusword 0x%02X%02X)\n", row.name, node,
+                  recs[fault].cycle, recs[fault].f.data[1], recs[fault].f.data[0]);
+    }
+  }
+  std::printf("[%s] exit %d; %.1f s\n", row.name, rc, run_s);
+}
+
+INSTANTIATE_TEST_SUITE_P(Vcan, FaultMatrix, ::testing::ValuesIn(rows()),
+                         [](const ::testing::TestParamInfo<Row>& i) { return std::string(i.param.name); });
+
+}  // namespace
+}  // namespace aslpd
