@@ -376,5 +376,53 @@ TEST(Cia402Master, SilentMasterMakesTheDrivesStopByThemselves) {
   EXPECT_EQ(r.vd->counters().rpdo_timeouts, 2u);
 }
 
+
+// Fault-matrix bring-up row in memory (HIL: tests/hil/test_fault_matrix.cpp, slow_sdo): a
+// drive answering 0x6072 0.8 s late, inside the 1 s SDO timeout, is waited for, not retried.
+TEST(Cia402Master, SlowSdoReplyNearTheTimeoutIsWaitedForNotRetried) {
+  sim::FaultPlan f{};
+  f.kind = sim::InjectedFault::kSlowSdo;
+  f.node = 2;
+  f.sdo_index = 0x6072;
+  f.sdo_delay_ns = 800'000'000;
+  Rig r(f);
+  Cia402Hal hal(*r.bus, r.cfg);
+  ASSERT_EQ(hal.configure(1e-3), Code::kOk);
+  ASSERT_EQ(hal.activate(), Code::kOk) << text(hal.fault());
+  EXPECT_EQ(hal.counters().sdo_retries, 0u);
+  EXPECT_EQ(r.vd->counters().sdo_delayed, 1u);
+  int requests = 0;
+  for (const auto& fr : r.bus->log) {
+    requests += fr.id == 0x602 && fr.len == 8 && fr.data[0] == 0x2B && fr.data[1] == 0x72 && fr.data[2] == 0x60;
+  }
+  EXPECT_EQ(requests, 1);
+}
+
+// Fault-matrix absurd-TPDO row in memory: one TPDO1 half a motor revolution off is refused
+// as implausible before it reaches the controller, at the SYNC it belongs to.
+TEST(Cia402Master, AbsurdPositionStepIsAFaultNotFeedback) {
+  sim::FaultPlan f{};
+  f.kind = sim::InjectedFault::kAbsurdTpdo;
+  f.node = 1;
+  f.at_step = 40;
+  Rig r(f);
+  Cia402Hal hal(*r.bus, r.cfg);
+  ASSERT_EQ(hal.configure(1e-3), Code::kOk);
+  ASSERT_EQ(hal.activate(), Code::kOk);
+  JointVector z = JointVector::Zero(2);
+  ASSERT_EQ(hal.prepare_iteration(z, z), Code::kOk);
+  hal::JointState st{};
+  Code c = Code::kOk;
+  Tick k = 0;
+  for (; k < 100 && c == Code::kOk; ++k) {
+    c = hal.read_state(k, st);
+    if (c == Code::kOk) c = hal.write_torque(k, z);
+  }
+  EXPECT_EQ(hal.fault().error, Error::kImplausibleFeedback) << text(hal.fault());
+  EXPECT_EQ(hal.fault().tick, 40);
+  EXPECT_EQ(hal.fault().drive, 0);
+  EXPECT_NEAR(hal.fault().value, 3.14159, 1e-3);
+}
+
 }  // namespace
 }  // namespace aslpd::cia402

@@ -19,6 +19,7 @@
 #include <cstdio>
 #include <cstring>
 #include <deque>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -188,6 +189,8 @@ constexpr Row kRows[] = {
     {"bus_off", Inject::kBusOff, 300, cia402::Error::kBusOff, -1, "every drive: CAN controller bus-off",
      false},
 };
+
+void PrintTo(const Row& r, std::ostream* os) { *os << r.name; }
 
 bool quick_stop(const Logged& l, std::uint32_t node) {
   return l.from_master && l.f.id == 0x200 + node && l.f.len == 4 && l.f.data[0] == 0x02 &&

@@ -27,6 +27,7 @@
 #include <mutex>
 #include <regex>
 #include <sstream>
+#include <ostream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -94,9 +95,12 @@ std::string slurp(const std::string& path) {
   return ss.str();
 }
 
+// Any SDO download to the virtual plant's reset object 0x2F00 (sub 1/2: initial state as
+// REAL32, 0x23; sub 3 = 1: reset, 0x2F): the first one after a SYNC starts an iteration.
+// (Several frames per reset, so one frame lost by the monitor does not lose an iteration.)
 bool is_reset(const socketcan::Frame& f) {
-  return f.id == 0x601 && f.len == 8 && f.data[0] == 0x2F && f.data[1] == 0x00 && f.data[2] == 0x2F &&
-         f.data[3] == 0x03 && f.data[4] == 0x01;
+  return (f.id == 0x601 || f.id == 0x602) && f.len == 8 && (f.data[0] == 0x2F || f.data[0] == 0x23) &&
+         f.data[1] == 0x00 && f.data[2] == 0x2F;
 }
 bool is_sync(const socketcan::Frame& f) { return f.id == 0x080 && f.len == 0; }
 bool is_rpdo(const socketcan::Frame& f, std::uint32_t node, std::uint16_t cw) {
@@ -124,6 +128,13 @@ class Monitor {
     int cycle;      // SYNCs of this iteration up to and including this frame, minus one
   };
   Monitor() {
+    // Root in the VM: let the monitor's socket buffer hold a few seconds of the bus (the
+    // default rmem_max caps SO_RCVBUF near 200 KB, ~1000 frames); failure is harmless.
+    if (std::FILE* f = std::fopen("/proc/sys/net/core/rmem_max", "w")) {
+      std::fputs("16777216", f);
+      std::fclose(f);
+    }
+    recs_.reserve(1 << 18);
     socketcan::Options o{};
     o.receive_buffer_bytes = 4 << 20;
     ok_ = sock_.open(iface(), o) == socketcan::Status::kOk;
@@ -139,12 +150,15 @@ class Monitor {
         if (f.is_error()) continue;
         const double t = now_s();
         std::lock_guard<std::mutex> l(m_);
-        if (is_reset(f)) {
+        if (is_reset(f) && !in_reset_) {
           ++resets_;
           cycle_ = -1;
+          in_reset_ = true;
         }
+        if (is_sync(f)) in_reset_ = false;
         if (is_sync(f) && resets_ > 0) ++cycle_;
         recs_.push_back({t, f, resets_ - 1, cycle_});
+        dropped_.store(sock_.counters().rx_dropped);
         at_ = (static_cast<long>(resets_ - 1) << 20) + cycle_;
       }
     });
@@ -154,6 +168,7 @@ class Monitor {
     th_.join();
   }
   bool ok() const { return ok_; }
+  std::uint64_t dropped() const { return dropped_.load(); }
   std::vector<Rec> snapshot() {
     std::lock_guard<std::mutex> l(m_);
     return recs_;
@@ -190,6 +205,8 @@ class Monitor {
   std::vector<Rec> recs_;
   int resets_ = 0;
   int cycle_ = -1;
+  bool in_reset_ = false;
+  std::atomic<std::uint64_t> dropped_{0};
   std::atomic<long> at_{-1};
   std::thread th_;
 };
@@ -206,6 +223,8 @@ struct Row {
   bool controller_acts;  // false: killed/stalled/link down: the drives' watchdogs are the net
   int profile_iteration;  // the learned profile on disk afterwards (-1: none written)
 };
+
+void PrintTo(const Row& r, std::ostream* os) { *os << r.name; }
 
 std::vector<Row> rows() {
   const std::string step = std::to_string(kFaultStep);
@@ -227,9 +246,10 @@ std::vector<Row> rows() {
       {"sigstop_sigcont", {}, Act::kSigstop, 4, 3,
        R"((every drive: control loop stalled longer than the drives' RPDO deadline|EMCY 0x8250))", false, 2},
       {"link_down_up", {}, Act::kLinkDown, 4, 3, R"(CAN interface down \(ENETDOWN\))", false, 2},
-      // 0x6072 = 24690: the max-torque write of node 2, answered 0.8 s late (timeout 1 s).
+      // 0x6072 = 24690: the max-torque write of node 2, answered 0.7 s late (timeout 1 s; the
+      // VM adds up to ~70 ms of scheduling latency per SDO round trip under load).
       {"slow_sdo", {"--fault", "slow-sdo", "--fault-node", "2", "--fault-sdo-index", "24690",
-                    "--fault-sdo-delay-ms", "800"}, Act::kNone, 1, 0, "", true, 0},
+                    "--fault-sdo-delay-ms", "700"}, Act::kNone, 1, 0, "", true, 0},
       {"sdo_abort", {"--fault", "sdo-abort", "--fault-node", "2", "--fault-sdo-index", "24690"}, Act::kNone, 1,
        2, R"(drive 2 \(node 2, joint 2\): SDO abort 0x08000020 \(data cannot be transferred or stored to the application\) writing 0x6072:00)",
        true, -2},
@@ -343,6 +363,7 @@ TEST_P(FaultMatrix, Row) {
   const double run_s = now_s() - t_start;
   const std::string err = slurp(log);
   const auto recs = mon.snapshot();
+  EXPECT_EQ(mon.dropped(), 0u) << "the monitor lost frames: cycle numbers would be off";
 
   EXPECT_EQ(rc, row.exit_code) << err;
   if (row.cause[0] != '\0') {
@@ -393,7 +414,7 @@ TEST_P(FaultMatrix, Row) {
       if (r.f.id == 0x582 && r.f.len == 8 && r.f.data[0] == 0x60 && r.f.data[1] == 0x72 && r.f.data[2] == 0x60) t_rep = r.t_s;
     }
     EXPECT_EQ(requests, 1);
-    EXPECT_GE(t_rep - t_req, 0.75);
+    EXPECT_GE(t_rep - t_req, 0.65);
     EXPECT_LT(t_rep - t_req, 1.0);
     std::printf("[%s] SDO 0x6072 reply after %.3f s (timeout 1 s), %d request(s); exit %d; %.1f s\n", row.name,
                 t_rep - t_req, requests, rc, run_s);
