@@ -16,6 +16,9 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <spawn.h>
+#include <net/if.h>
+#include <sys/ioctl.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -69,6 +72,21 @@ pid_t spawn(const std::vector<std::string>& args, const std::string& stderr_file
   const int rc = posix_spawnp(&pid, argv[0], &fa, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&fa);
   return rc == 0 ? pid : -1;
+}
+
+// IFF_UP on or off (needs CAP_NET_ADMIN: root in the VM).
+bool set_link(bool up) {
+  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
+  if (fd < 0) return false;
+  ifreq ifr{};
+  std::snprintf(ifr.ifr_name, sizeof ifr.ifr_name, "%s", iface());
+  bool ok = ::ioctl(fd, SIOCGIFFLAGS, &ifr) == 0;
+  if (ok) {
+    ifr.ifr_flags = static_cast<short>(up ? (ifr.ifr_flags | IFF_UP) : (ifr.ifr_flags & ~IFF_UP));
+    ok = ::ioctl(fd, SIOCSIFFLAGS, &ifr) == 0;
+  }
+  ::close(fd);
+  return ok;
 }
 
 // Exit code (128 + signal when killed); -1 when it did not end within timeout_s (killed then).
@@ -148,7 +166,10 @@ class Monitor {
           continue;
         }
         if (f.is_error()) continue;
-        const double t = now_s();
+        // The kernel's receive stamp (SO_TIMESTAMPNS: when the frame entered the socket
+        // layer, on vcan the sender's send time), not this thread's wake-up: intervals
+        // between frames are then free of the VM's scheduling latency.
+        const double t = f.rx_time_ns != 0 ? 1e-9 * static_cast<double>(f.rx_time_ns) : now_s();
         std::lock_guard<std::mutex> l(m_);
         if (is_reset(f) && !in_reset_) {
           ++resets_;
@@ -316,14 +337,13 @@ TEST_P(FaultMatrix, Row) {
         std::this_thread::sleep_for(std::chrono::milliseconds(500));
         kill(cli, SIGCONT);
         break;
-      case Act::kLinkDown: {
-        const std::string down = "ip link set " + std::string(iface()) + " down";
-        const std::string up = "ip link set " + std::string(iface()) + " up";
-        EXPECT_EQ(std::system(down.c_str()), 0);
+      case Act::kLinkDown:
+        // `ip link set vcan0 down`, 1 s, `... up`, as the ioctl ip makes (SIOCSIFFLAGS):
+        // spawning ip in the emulated VM takes seconds, the ioctl microseconds.
+        EXPECT_TRUE(set_link(false));
         std::this_thread::sleep_for(std::chrono::milliseconds(1000));
-        EXPECT_EQ(std::system(up.c_str()), 0);
+        EXPECT_TRUE(set_link(true));
         break;
-      }
       case Act::kFlood: {
         // Wrong lengths on the drives' own ids: TPDO1 3 bytes, TPDO2 1, EMCY 4, heartbeat 0.
         socketcan::Socket tx;

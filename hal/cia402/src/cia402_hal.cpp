@@ -807,8 +807,11 @@ Code Cia402Hal::prepare_iteration(const JointVector& q0_rad, const JointVector& 
   have_tick_ = -1;
   got_mask_ = 0;
   running_ = true;
+  // Stamped before the send: a stop (SIGSTOP) taken on the way out of the syscall must
+  // still count as a pause.
+  const std::int64_t t_sync = bus_.now_ns();
   if (const Error e = send(sync()); e != Error::kNone) return fail(e, -1);
-  last_sync_ns_ = bus_.now_ns();
+  last_sync_ns_ = t_sync;
   ++counters_.syncs_sent;
   ++sync_total_;
   sync_sent_ = 0;
@@ -916,7 +919,10 @@ Code Cia402Hal::write_torque(Tick k, const JointVector& torque_Nm) {
     return c;
   }
   // Paused between the read and this write (SIGSTOP, host stall): do not resume blindly.
-  if (stalled(bus_.now_ns(), k)) return to_code(fault_.error);
+  // t_cmd is taken before the sends: the drives' deadlines run from these RPDOs, and a
+  // stop taken inside a send() must still count as a pause at the next check.
+  const std::int64_t t_cmd = bus_.now_ns();
+  if (stalled(t_cmd, k)) return to_code(fault_.error);
   Frame frames[kMaxDrives];
   for (int d = 0; d < n; ++d) {
     const DriveConfig& dc = cfg_.drive[d];
@@ -946,7 +952,7 @@ Code Cia402Hal::write_torque(Tick k, const JointVector& torque_Nm) {
     fault_.tick = k;
     return c;
   }
-  last_sync_ns_ = bus_.now_ns();
+  last_sync_ns_ = t_cmd;
   ++counters_.syncs_sent;
   ++sync_total_;
   sync_sent_ = k + 1;
