@@ -386,6 +386,13 @@ TEST_P(FaultMatrix, Row) {
   EXPECT_EQ(mon.dropped(), 0u) << "the monitor lost frames: cycle numbers would be off";
 
   EXPECT_EQ(rc, row.exit_code) << err;
+  {
+    // The controller's own account of the fault, for the record (docs/reliability.md).
+    std::smatch m;
+    if (std::regex_search(err, m, std::regex(R"(aslpd: [^:\n]*: ([^\n]*the feedforward of iteration \d+ is kept))"))) {
+      std::printf("[%s] controller: %s\n", row.name, m[1].str().c_str());
+    }
+  }
   if (row.cause[0] != '\0') {
     EXPECT_TRUE(std::regex_search(err, std::regex(row.cause))) << err;
   }
