@@ -60,11 +60,20 @@ class BridgeOps final : public socketcan::SocketOps {
   int bind(int, const sockaddr*, socklen_t) noexcept override { return 0; }
   int ioctl_ifreq(int, unsigned long request, ifreq* ifr) noexcept override {
     switch (request) {
-      case SIOCGIFINDEX: ifr->ifr_ifindex = 7; return 0;
-      case SIOCGIFFLAGS: ifr->ifr_flags = static_cast<short>(IFF_UP | IFF_RUNNING | IFF_NOARP); return 0;
-      case SIOCGIFHWADDR: ifr->ifr_hwaddr.sa_family = ARPHRD_CAN; return 0;
-      case SIOCGIFMTU: ifr->ifr_mtu = static_cast<int>(CAN_MTU); return 0;
-      default: return -EINVAL;
+      case SIOCGIFINDEX:
+        ifr->ifr_ifindex = 7;
+        return 0;
+      case SIOCGIFFLAGS:
+        ifr->ifr_flags = static_cast<short>(IFF_UP | IFF_RUNNING | IFF_NOARP);
+        return 0;
+      case SIOCGIFHWADDR:
+        ifr->ifr_hwaddr.sa_family = ARPHRD_CAN;
+        return 0;
+      case SIOCGIFMTU:
+        ifr->ifr_mtu = static_cast<int>(CAN_MTU);
+        return 0;
+      default:
+        return -EINVAL;
     }
   }
   int ppoll(pollfd* fds, nfds_t, const timespec* timeout) noexcept override {
@@ -73,8 +82,9 @@ class BridgeOps final : public socketcan::SocketOps {
       return 1;
     }
     // Advance in 1 ms steps so the drives' wall-clock watchdogs fire when they are due.
-    const std::int64_t end = now_ + (timeout == nullptr ? 10'000'000'000LL
-                                                        : timeout->tv_sec * 1'000'000'000LL + timeout->tv_nsec);
+    const std::int64_t end =
+        now_ + (timeout == nullptr ? 10'000'000'000LL
+                                   : timeout->tv_sec * 1'000'000'000LL + timeout->tv_nsec);
     while (rx_.empty() && now_ < end) {
       now_ = end - now_ > 1'000'000 ? now_ + 1'000'000 : end;
       watchdogs();
@@ -102,7 +112,8 @@ class BridgeOps final : public socketcan::SocketOps {
     }
     log.push_back({f, true, true, sync_, now_});
     // Iteration boundaries: the virtual plant's reset 0x2F00:03 = 1 (SDO to node 1).
-    if (f.id == 0x601 && f.data[0] == 0x2F && f.data[1] == 0x00 && f.data[2] == 0x2F && f.data[3] == 0x03) {
+    if (f.id == 0x601 && f.data[0] == 0x2F && f.data[1] == 0x00 && f.data[2] == 0x2F &&
+        f.data[3] == 0x03) {
       ++resets_;
       if (resets_ == 4) sync_ = -1;  // the next SYNC is SYNC 0 of iteration 3
     }
@@ -174,11 +185,11 @@ class BridgeOps final : public socketcan::SocketOps {
 struct Row {
   const char* name;
   Inject inject;
-  std::int64_t at_sync;                 // SYNC of iteration 3 after which the fault appears
+  std::int64_t at_sync;  // SYNC of iteration 3 after which the fault appears
   cia402::Error expected;
-  int drive;                            // expected drive in the message (-1: every drive)
-  const char* cause;                    // text the message must contain
-  bool drives_get_the_stop;             // false: the bus cannot carry it (bus-off)
+  int drive;                 // expected drive in the message (-1: every drive)
+  const char* cause;         // text the message must contain
+  bool drives_get_the_stop;  // false: the bus cannot carry it (bus-off)
 };
 
 constexpr Row kRows[] = {
@@ -186,11 +197,13 @@ constexpr Row kRows[] = {
      "drive 1 (node 1, joint 1): CAN TX queue full (ENOBUFS)", true},
     {"error_passive", Inject::kErrorPassive, 300, cia402::Error::kErrorPassive, -1,
      "every drive: CAN controller error-passive", true},
-    {"bus_off", Inject::kBusOff, 300, cia402::Error::kBusOff, -1, "every drive: CAN controller bus-off",
-     false},
+    {"bus_off", Inject::kBusOff, 300, cia402::Error::kBusOff, -1,
+     "every drive: CAN controller bus-off", false},
 };
 
-void PrintTo(const Row& r, std::ostream* os) { *os << r.name; }
+void PrintTo(const Row& r, std::ostream* os) {
+  *os << r.name;
+}
 
 bool quick_stop(const Logged& l, std::uint32_t node) {
   return l.from_master && l.f.id == 0x200 + node && l.f.len == 4 && l.f.data[0] == 0x02 &&
@@ -221,7 +234,8 @@ TEST_P(FaultSeam, DetectsCommandsTheSafeStateAndKeepsTheProfile) {
   cfg.trace_iterations.clear();
   tools::SerialStudy study;
   ASSERT_EQ(study.configure(cfg), "");
-  for (int j = 0; j < 3; ++j) ASSERT_EQ(study.run_iteration(j).result, Code::kOk) << "iteration " << j;
+  for (int j = 0; j < 3; ++j)
+    ASSERT_EQ(study.run_iteration(j).result, Code::kOk) << "iteration " << j;
   const auto kept = study.controller().store().previous_profile();
   const std::vector<double> before(kept.begin(), kept.end());
 
@@ -274,7 +288,8 @@ TEST_P(FaultSeam, DetectsCommandsTheSafeStateAndKeepsTheProfile) {
     }
   }
   for (const Logged& l : ops.log) {
-    EXPECT_FALSE(l.from_master && l.on_bus && l.sync > row.at_sync) << "a frame got out after bus-off";
+    EXPECT_FALSE(l.from_master && l.on_bus && l.sync > row.at_sync)
+        << "a frame got out after bus-off";
   }
   // The master's fallback (SDO writes of 0x6040) runs its timeouts; give the drives their
   // deadline if the master returned before it.
@@ -304,7 +319,9 @@ TEST_P(FaultSeam, DetectsCommandsTheSafeStateAndKeepsTheProfile) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Matrix, FaultSeam, ::testing::ValuesIn(kRows),
-                         [](const ::testing::TestParamInfo<Row>& i) { return std::string(i.param.name); });
+                         [](const ::testing::TestParamInfo<Row>& i) {
+                           return std::string(i.param.name);
+                         });
 
 }  // namespace
 }  // namespace aslpd

@@ -14,9 +14,9 @@
 // Short runs: 250 Hz (1250 SYNCs per 5 s iteration), injections at cycle 400 of iteration 3.
 #include <fcntl.h>
 #include <gtest/gtest.h>
+#include <net/if.h>
 #include <signal.h>
 #include <spawn.h>
-#include <net/if.h>
 #include <sys/ioctl.h>
 #include <sys/socket.h>
 #include <sys/wait.h>
@@ -28,9 +28,9 @@
 #include <cstdlib>
 #include <fstream>
 #include <mutex>
+#include <ostream>
 #include <regex>
 #include <sstream>
-#include <ostream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -43,10 +43,10 @@ extern char** environ;
 namespace aslpd {
 namespace {
 
-constexpr int kIterationTicks = 1250;  // 5 s at 250 Hz
-constexpr int kAt = 400;               // injection cycle in iteration 3
-constexpr double kRpdoDeadlineS = 2.0;       // paper_cia402_config(): 0x1400:5
-constexpr double kHeartbeatTimeoutS = 3.0;   // paper_cia402_config(): drive heartbeat consumer
+constexpr int kIterationTicks = 1250;       // 5 s at 250 Hz
+constexpr int kAt = 400;                    // injection cycle in iteration 3
+constexpr double kRpdoDeadlineS = 2.0;      // paper_cia402_config(): 0x1400:5
+constexpr double kHeartbeatTimeoutS = 3.0;  // paper_cia402_config(): drive heartbeat consumer
 constexpr std::uint64_t kFaultStep = 3 * kIterationTicks + kAt;  // plant steps before the fault
 
 const char* iface() {
@@ -66,7 +66,8 @@ pid_t spawn(const std::vector<std::string>& args, const std::string& stderr_file
   posix_spawn_file_actions_init(&fa);
   posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
   if (!stderr_file.empty()) {
-    posix_spawn_file_actions_addopen(&fa, 2, stderr_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&fa, 2, stderr_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
+                                     0644);
   }
   pid_t pid = -1;
   const int rc = posix_spawnp(&pid, argv[0], &fa, nullptr, argv.data(), environ);
@@ -117,10 +118,12 @@ std::string slurp(const std::string& path) {
 // REAL32, 0x23; sub 3 = 1: reset, 0x2F): the first one after a SYNC starts an iteration.
 // (Several frames per reset, so one frame lost by the monitor does not lose an iteration.)
 bool is_reset(const socketcan::Frame& f) {
-  return (f.id == 0x601 || f.id == 0x602) && f.len == 8 && (f.data[0] == 0x2F || f.data[0] == 0x23) &&
-         f.data[1] == 0x00 && f.data[2] == 0x2F;
+  return (f.id == 0x601 || f.id == 0x602) && f.len == 8 &&
+         (f.data[0] == 0x2F || f.data[0] == 0x23) && f.data[1] == 0x00 && f.data[2] == 0x2F;
 }
-bool is_sync(const socketcan::Frame& f) { return f.id == 0x080 && f.len == 0; }
+bool is_sync(const socketcan::Frame& f) {
+  return f.id == 0x080 && f.len == 0;
+}
 bool is_rpdo(const socketcan::Frame& f, std::uint32_t node, std::uint16_t cw) {
   return f.id == 0x200 + node && f.len == 4 && (f.data[0] | (f.data[1] << 8)) == cw;
 }
@@ -131,8 +134,10 @@ bool is_statusword(const socketcan::Frame& f, std::uint32_t node, std::uint16_t 
   return f.id == 0x280 + node && f.len == 2 && (f.data[0] | (f.data[1] << 8)) == sw;
 }
 std::int32_t tpdo_position(const socketcan::Frame& f) {
-  return static_cast<std::int32_t>(static_cast<std::uint32_t>(f.data[0]) | (static_cast<std::uint32_t>(f.data[1]) << 8) |
-                                   (static_cast<std::uint32_t>(f.data[2]) << 16) | (static_cast<std::uint32_t>(f.data[3]) << 24));
+  return static_cast<std::int32_t>(static_cast<std::uint32_t>(f.data[0]) |
+                                   (static_cast<std::uint32_t>(f.data[1]) << 8) |
+                                   (static_cast<std::uint32_t>(f.data[2]) << 16) |
+                                   (static_cast<std::uint32_t>(f.data[3]) << 24));
 }
 
 // Every frame on the bus with its arrival time; counts resets and SYNCs as they come so a
@@ -237,44 +242,99 @@ enum class Act { kNone, kSigkill, kSigstop, kLinkDown, kFlood, kDuplicate };
 struct Row {
   const char* name;
   std::vector<std::string> plant_args;  // fault injection in the virtual drives
-  Act act;                               // or an action of the test at iteration 3, cycle 400
+  Act act;                              // or an action of the test at iteration 3, cycle 400
   int iterations;
   int exit_code;
-  const char* cause;  // regex over the controller's stderr ("" for none)
-  bool controller_acts;  // false: killed/stalled/link down: the drives' watchdogs are the net
+  const char* cause;      // regex over the controller's stderr ("" for none)
+  bool controller_acts;   // false: killed/stalled/link down: the drives' watchdogs are the net
   int profile_iteration;  // the learned profile on disk afterwards (-1: none written)
 };
 
-void PrintTo(const Row& r, std::ostream* os) { *os << r.name; }
+void PrintTo(const Row& r, std::ostream* os) {
+  *os << r.name;
+}
 
 std::vector<Row> rows() {
   const std::string step = std::to_string(kFaultStep);
   return {
-      {"drive_fault", {"--fault", "fault", "--fault-node", "1", "--fault-step", step}, Act::kNone, 4, 3,
-       R"(drive 1 \(node 1, joint 1\): EMCY 0x2310 \(continuous over-current)", true, 2},
-      {"silent_tpdo", {"--fault", "silent-tpdo", "--fault-node", "2", "--fault-step", step}, Act::kNone, 4, 3,
-       R"(drive 2 \(node 2, joint 2\): TPDO of this SYNC missing)", true, 2},
-      {"silent_heartbeat", {"--fault", "silent-heartbeat", "--fault-node", "2", "--fault-step", step},
-       Act::kNone, 8, 3, R"(drive 2 \(node 2, joint 2\): heartbeat lost)", true, 2},
-      {"absurd_tpdo", {"--fault", "absurd-tpdo", "--fault-node", "1", "--fault-step", step}, Act::kNone, 4, 3,
-       R"(drive 1 \(node 1, joint 1\): implausible feedback: position step)", true, 2},
-      {"flood_wrong_length", {}, Act::kFlood, 4, 3,
+      {"drive_fault",
+       {"--fault", "fault", "--fault-node", "1", "--fault-step", step},
+       Act::kNone,
+       4,
+       3,
+       R"(drive 1 \(node 1, joint 1\): EMCY 0x2310 \(continuous over-current)",
+       true,
+       2},
+      {"silent_tpdo",
+       {"--fault", "silent-tpdo", "--fault-node", "2", "--fault-step", step},
+       Act::kNone,
+       4,
+       3,
+       R"(drive 2 \(node 2, joint 2\): TPDO of this SYNC missing)",
+       true,
+       2},
+      {"silent_heartbeat",
+       {"--fault", "silent-heartbeat", "--fault-node", "2", "--fault-step", step},
+       Act::kNone,
+       8,
+       3,
+       R"(drive 2 \(node 2, joint 2\): heartbeat lost)",
+       true,
+       2},
+      {"absurd_tpdo",
+       {"--fault", "absurd-tpdo", "--fault-node", "1", "--fault-step", step},
+       Act::kNone,
+       4,
+       3,
+       R"(drive 1 \(node 1, joint 1\): implausible feedback: position step)",
+       true,
+       2},
+      {"flood_wrong_length",
+       {},
+       Act::kFlood,
+       4,
+       3,
        R"(drive 1 \(node 1, joint 1\): frames of a wrong length on the drive's own ids \(id 0x181, 3 bytes\))",
-       true, 2},
-      {"duplicate_node_2", {}, Act::kDuplicate, 4, 3,
-       R"(drive 2 \(node 2, joint 2\): boot-up during the run \(the drive rebooted, or a second node)", true, 2},
+       true,
+       2},
+      {"duplicate_node_2",
+       {},
+       Act::kDuplicate,
+       4,
+       3,
+       R"(drive 2 \(node 2, joint 2\): boot-up during the run \(the drive rebooted, or a second node)",
+       true,
+       2},
       {"sigkill", {}, Act::kSigkill, 4, 128 + SIGKILL, "", false, 2},
-      {"sigstop_sigcont", {}, Act::kSigstop, 4, 3,
-       R"((every drive: control loop stalled longer than the drives' RPDO deadline|EMCY 0x8250))", false, 2},
+      {"sigstop_sigcont",
+       {},
+       Act::kSigstop,
+       4,
+       3,
+       R"((every drive: control loop stalled longer than the drives' RPDO deadline|EMCY 0x8250))",
+       false,
+       2},
       {"link_down_up", {}, Act::kLinkDown, 4, 3, R"(CAN interface down \(ENETDOWN\))", false, 2},
       // 0x6072 = 24690: the max-torque write of node 2, answered 0.7 s late (timeout 1 s; the
       // VM adds up to ~70 ms of scheduling latency per SDO round trip under load).
-      {"slow_sdo", {"--fault", "slow-sdo", "--fault-node", "2", "--fault-sdo-index", "24690",
-                    "--fault-sdo-delay-ms", "700"}, Act::kNone, 1, 0, "", true, 0},
-      {"sdo_abort", {"--fault", "sdo-abort", "--fault-node", "2", "--fault-sdo-index", "24690"}, Act::kNone, 1,
-       2, R"(drive 2 \(node 2, joint 2\): SDO abort 0x08000020 \(data cannot be transferred or stored to the application\) writing 0x6072:00)",
-       true, -2},
-};
+      {"slow_sdo",
+       {"--fault", "slow-sdo", "--fault-node", "2", "--fault-sdo-index", "24690",
+        "--fault-sdo-delay-ms", "700"},
+       Act::kNone,
+       1,
+       0,
+       "",
+       true,
+       0},
+      {"sdo_abort",
+       {"--fault", "sdo-abort", "--fault-node", "2", "--fault-sdo-index", "24690"},
+       Act::kNone,
+       1,
+       2,
+       R"(drive 2 \(node 2, joint 2\): SDO abort 0x08000020 \(data cannot be transferred or stored to the application\) writing 0x6072:00)",
+       true,
+       -2},
+  };
 }
 
 // The iteration the controller aborted ("iteration J aborted at tick"), -1: none.
@@ -314,26 +374,32 @@ TEST_P(FaultMatrix, Row) {
     std::string err;
     ASSERT_TRUE(profile::save_profile(prof, h, seeded, scratch, err)) << err;
   }
-  std::vector<std::string> pa = {ASLPD_CLI, "plant", "--iface", iface(), "--protocol", "cia402", "--nodes", "1,2"};
+  std::vector<std::string> pa = {ASLPD_CLI,    "plant",  "--iface", iface(),
+                                 "--protocol", "cia402", "--nodes", "1,2"};
   pa.insert(pa.end(), row.plant_args.begin(), row.plant_args.end());
   const pid_t plant = spawn(pa, base + "_plant.log");
   ASSERT_GT(plant, 0);
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   const double t_start = now_s();
-  const pid_t cli = spawn({ASLPD_CLI, "reproduce", "serial", "--backend", "cia402", "--iface", iface(),
-                           "--rate-hz", "250", "--iterations", std::to_string(row.iterations), "--out", out,
-                           "--profile", prof},
-                          log);
+  const pid_t cli = spawn(
+      {ASLPD_CLI, "reproduce", "serial", "--backend", "cia402", "--iface", iface(), "--rate-hz",
+       "250", "--iterations", std::to_string(row.iterations), "--out", out, "--profile", prof},
+      log);
   ASSERT_GT(cli, 0);
   pid_t extra = -1;
   if (row.act != Act::kNone) {
-    EXPECT_TRUE(mon.wait_cycle(3, kAt, 240.0)) << "the run never reached iteration 3, cycle " << kAt;
+    EXPECT_TRUE(mon.wait_cycle(3, kAt, 240.0))
+        << "the run never reached iteration 3, cycle " << kAt;
     switch (row.act) {
-      case Act::kSigkill: kill(cli, SIGKILL); break;
+      case Act::kSigkill:
+        kill(cli, SIGKILL);
+        break;
       case Act::kSigstop:
         kill(cli, SIGSTOP);
         // Longer than the drives' RPDO deadline: wait for both drives to stop by themselves.
-        mon.wait_for([](const Monitor::Rec& r) { return r.iteration == 3 && is_emcy(r.f, 2, 0x8250); }, 10.0);
+        mon.wait_for(
+            [](const Monitor::Rec& r) { return r.iteration == 3 && is_emcy(r.f, 2, 0x8250); },
+            10.0);
         std::this_thread::sleep_for(std::chrono::milliseconds(500));
         kill(cli, SIGCONT);
         break;
@@ -360,10 +426,12 @@ TEST_P(FaultMatrix, Row) {
         break;
       }
       case Act::kDuplicate:
-        extra = spawn({ASLPD_CLI, "plant", "--iface", iface(), "--protocol", "cia402", "--nodes", "2"},
-                      base + "_dup.log");
+        extra =
+            spawn({ASLPD_CLI, "plant", "--iface", iface(), "--protocol", "cia402", "--nodes", "2"},
+                  base + "_dup.log");
         break;
-      case Act::kNone: break;
+      case Act::kNone:
+        break;
     }
   }
   const int rc = wait_exit(cli, 300.0);
@@ -371,7 +439,8 @@ TEST_P(FaultMatrix, Row) {
   if (!row.controller_acts) {
     mon.wait_for([](const Monitor::Rec& r) { return r.iteration == 3 && is_emcy(r.f, 2, 0x8250); },
                  kRpdoDeadlineS + 3.0);
-    mon.wait_for([](const Monitor::Rec& r) { return r.iteration == 3 && is_emcy(r.f, 1, 0x8250); }, 1.0);
+    mon.wait_for([](const Monitor::Rec& r) { return r.iteration == 3 && is_emcy(r.f, 1, 0x8250); },
+                 1.0);
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   if (extra > 0) {
@@ -389,7 +458,9 @@ TEST_P(FaultMatrix, Row) {
   {
     // The controller's own account of the fault, for the record (docs/reliability.md).
     std::smatch m;
-    if (std::regex_search(err, m, std::regex(R"(aslpd: [^:\n]*: ([^\n]*the feedforward of iteration \d+ is kept))"))) {
+    if (std::regex_search(
+            err, m,
+            std::regex(R"(aslpd: [^:\n]*: ([^\n]*the feedforward of iteration \d+ is kept))"))) {
       std::printf("[%s] controller: %s\n", row.name, m[1].str().c_str());
     }
   }
@@ -418,48 +489,57 @@ TEST_P(FaultMatrix, Row) {
       EXPECT_EQ(h.iteration, 7) << "a failed bring-up overwrote the profile";
       EXPECT_EQ(samples, seeded);
     } else {
-      EXPECT_EQ(h.iteration, row.exit_code == 3 && row.controller_acts ? fault_it - 1 : row.profile_iteration);
+      EXPECT_EQ(h.iteration,
+                row.exit_code == 3 && row.controller_acts ? fault_it - 1 : row.profile_iteration);
       EXPECT_EQ(h.joints, 2u);
       EXPECT_EQ(h.samples, static_cast<std::uint64_t>(kIterationTicks));
       EXPECT_EQ(samples.size(), 2u * kIterationTicks);
       double peak = 0.0;
       for (double v : samples) peak = std::max(peak, std::abs(v));
-      EXPECT_GT(peak, 1.0) << "the saved feedforward is empty";  // T^j of the paper's arm: tens of N m
+      EXPECT_GT(peak, 1.0)
+          << "the saved feedforward is empty";  // T^j of the paper's arm: tens of N m
     }
   }
 
   // --- bring-up rows
   if (std::string(row.name) == "slow_sdo") {
-    // One request for 0x6072:00 to node 2 (no retry) and its reply 0.8 s later, inside the 1 s timeout.
+    // One request for 0x6072:00 to node 2 (no retry) and its reply 0.8 s later, inside the 1 s
+    // timeout.
     int requests = 0;
     double t_req = 0.0, t_rep = 0.0;
     for (const auto& r : recs) {
-      if (r.f.id == 0x602 && r.f.len == 8 && r.f.data[0] == 0x2B && r.f.data[1] == 0x72 && r.f.data[2] == 0x60) {
+      if (r.f.id == 0x602 && r.f.len == 8 && r.f.data[0] == 0x2B && r.f.data[1] == 0x72 &&
+          r.f.data[2] == 0x60) {
         ++requests;
         t_req = r.t_s;
       }
-      if (r.f.id == 0x582 && r.f.len == 8 && r.f.data[0] == 0x60 && r.f.data[1] == 0x72 && r.f.data[2] == 0x60) t_rep = r.t_s;
+      if (r.f.id == 0x582 && r.f.len == 8 && r.f.data[0] == 0x60 && r.f.data[1] == 0x72 &&
+          r.f.data[2] == 0x60)
+        t_rep = r.t_s;
     }
     EXPECT_EQ(requests, 1);
     EXPECT_GE(t_rep - t_req, 0.65);
     EXPECT_LT(t_rep - t_req, 1.0);
-    std::printf("[%s] SDO 0x6072 reply after %.3f s (timeout 1 s), %d request(s); exit %d; %.1f s\n", row.name,
-                t_rep - t_req, requests, rc, run_s);
+    std::printf(
+        "[%s] SDO 0x6072 reply after %.3f s (timeout 1 s), %d request(s); exit %d; %.1f s\n",
+        row.name, t_rep - t_req, requests, rc, run_s);
     return;
   }
   if (std::string(row.name) == "sdo_abort") {
     std::size_t abort_at = recs.size();
     for (std::size_t i = 0; i < recs.size(); ++i) {
       const auto& f = recs[i].f;
-      if (f.id == 0x582 && f.len == 8 && f.data[0] == 0x80 && f.data[1] == 0x72 && f.data[2] == 0x60 &&
-          f.data[4] == 0x20 && f.data[5] == 0x00 && f.data[6] == 0x00 && f.data[7] == 0x08) {
+      if (f.id == 0x582 && f.len == 8 && f.data[0] == 0x80 && f.data[1] == 0x72 &&
+          f.data[2] == 0x60 && f.data[4] == 0x20 && f.data[5] == 0x00 && f.data[6] == 0x00 &&
+          f.data[7] == 0x08) {
         abort_at = i;
         break;
       }
     }
     ASSERT_LT(abort_at, recs.size()) << "no SDO abort on the bus";
     for (std::size_t i = abort_at; i < recs.size(); ++i) {
-      EXPECT_FALSE(recs[i].f.id == 0x000 && recs[i].f.len == 2 && recs[i].f.data[0] == 0x01) << "NMT start after the abort";
+      EXPECT_FALSE(recs[i].f.id == 0x000 && recs[i].f.len == 2 && recs[i].f.data[0] == 0x01)
+          << "NMT start after the abort";
       EXPECT_FALSE(is_sync(recs[i].f)) << "SYNC after the abort";
     }
     std::printf("[%s] bring-up refused, exit %d; %.1f s\n", row.name, rc, run_s);
@@ -482,18 +562,22 @@ TEST_P(FaultMatrix, Row) {
       double last_rpdo = 0.0;
       std::size_t emcy = n;
       for (std::size_t i = 0; i < n; ++i) {
-        if (recs[i].f.id == 0x200 + node && recs[i].f.len == 4 && emcy == n) last_rpdo = recs[i].t_s;
+        if (recs[i].f.id == 0x200 + node && recs[i].f.len == 4 && emcy == n)
+          last_rpdo = recs[i].t_s;
         if (emcy == n && recs[i].iteration == 3 && is_emcy(recs[i].f, node, 0x8250)) emcy = i;
       }
       ASSERT_LT(emcy, n) << "node " << node << " did not stop by itself";
       const double after = recs[emcy].t_s - last_rpdo;
       EXPECT_GE(after, kRpdoDeadlineS) << "node " << node;
       EXPECT_LT(after, kRpdoDeadlineS + 0.5) << "node " << node;
-      EXPECT_LT(first([&](const Monitor::Rec& r) { return is_statusword(r.f, node, 0x0208); }, emcy), n) << node;
-      std::printf("[%s] node %u: EMCY 0x8250 %.3f s after its last RPDO (deadline %.1f s)\n", row.name, node, after,
-                  kRpdoDeadlineS);
+      EXPECT_LT(
+          first([&](const Monitor::Rec& r) { return is_statusword(r.f, node, 0x0208); }, emcy), n)
+          << node;
+      std::printf("[%s] node %u: EMCY 0x8250 %.3f s after its last RPDO (deadline %.1f s)\n",
+                  row.name, node, after, kRpdoDeadlineS);
     }
-    const std::size_t emcy = first([](const Monitor::Rec& r) { return is_emcy(r.f, 1, 0x8250) || is_emcy(r.f, 2, 0x8250); });
+    const std::size_t emcy = first(
+        [](const Monitor::Rec& r) { return is_emcy(r.f, 1, 0x8250) || is_emcy(r.f, 2, 0x8250); });
     if (row.act == Act::kSigstop) {
       // On waking the controller did not resume: no torque command (enable operation) after
       // the drives stopped; it exits 3 with the stall (or the drives' EMCY) as the cause.
@@ -506,7 +590,8 @@ TEST_P(FaultMatrix, Row) {
       const int tick = reported_tick(err);
       EXPECT_GE(tick, kAt) << err;
       EXPECT_LE(tick, kAt + 20) << err;
-      std::printf("[%s] controller detected at cycle %d (link down after cycle %d); exit %d\n", row.name, tick, kAt, rc);
+      std::printf("[%s] controller detected at cycle %d (link down after cycle %d); exit %d\n",
+                  row.name, tick, kAt, rc);
     }
     std::printf("[%s] exit %d; %.1f s\n", row.name, rc, run_s);
     return;
@@ -521,7 +606,8 @@ TEST_P(FaultMatrix, Row) {
     // The first foreign frame arrived after SYNC c: seen in the read of c, or of c + 1 if it
     // came while the controller computed.
     const std::size_t i = first([&](const Monitor::Rec& r) {
-      return row.act == Act::kFlood ? (r.f.id == 0x181 && r.f.len == 3) : (r.f.id == 0x702 && r.f.len == 1 && r.f.data[0] == 0x00);
+      return row.act == Act::kFlood ? (r.f.id == 0x181 && r.f.len == 3)
+                                    : (r.f.id == 0x702 && r.f.len == 1 && r.f.data[0] == 0x00);
     });
     ASSERT_LT(i, n) << "injection not on the bus";
     expected_lo = recs[i].cycle;
@@ -538,8 +624,8 @@ TEST_P(FaultMatrix, Row) {
     const double after = recs[stop].t_s - last_hb;
     EXPECT_GE(after, kHeartbeatTimeoutS);
     EXPECT_LT(after, kHeartbeatTimeoutS + 1.0);
-    std::printf("[%s] quick stop %.3f s after node 2's last heartbeat (timeout %.1f s)\n", row.name, after,
-                kHeartbeatTimeoutS);
+    std::printf("[%s] quick stop %.3f s after node 2's last heartbeat (timeout %.1f s)\n", row.name,
+                after, kHeartbeatTimeoutS);
     expected_lo = fault_it == 3 ? kAt : 0;
     expected_hi = kIterationTicks;
   }
@@ -560,36 +646,41 @@ TEST_P(FaultMatrix, Row) {
     }
     ASSERT_LT(prev, n);
     ASSERT_LT(bad, n);
-    const std::int64_t jump = static_cast<std::int64_t>(tpdo_position(recs[bad].f)) - tpdo_position(recs[prev].f);
+    const std::int64_t jump =
+        static_cast<std::int64_t>(tpdo_position(recs[bad].f)) - tpdo_position(recs[prev].f);
     EXPECT_NEAR(static_cast<double>(jump), 524288.0, 20000.0);
     for (std::size_t i = bad; i < n; ++i) {
-      EXPECT_FALSE(is_rpdo(recs[i].f, 1, 0x000F) || is_rpdo(recs[i].f, 2, 0x000F)) << "torque from the absurd sample";
+      EXPECT_FALSE(is_rpdo(recs[i].f, 1, 0x000F) || is_rpdo(recs[i].f, 2, 0x000F))
+          << "torque from the absurd sample";
     }
   }
   EXPECT_GE(tick, expected_lo) << err;
   EXPECT_LE(tick, expected_hi) << err;
   for (std::uint32_t node : {1u, 2u}) {
-    const std::size_t stop = first([&](const Monitor::Rec& r) { return is_rpdo(r.f, node, 0x0002); });
+    const std::size_t stop =
+        first([&](const Monitor::Rec& r) { return is_rpdo(r.f, node, 0x0002); });
     const std::size_t fault = first([&](const Monitor::Rec& r) {
       return r.f.id == 0x280 + node && r.f.len == 2 && (r.f.data[0] & 0x08) != 0;
     });
     if (stop < n) {
       EXPECT_GE(recs[stop].cycle, tick) << "node " << node;
       EXPECT_LE(recs[stop].cycle - tick, 2) << "node " << node;
-      std::printf("[%s] node %u: quick stop at cycle %d, detection at cycle %d (+%d)\n", row.name, node,
-                  recs[stop].cycle, tick, recs[stop].cycle - tick);
+      std::printf("[%s] node %u: quick stop at cycle %d, detection at cycle %d (+%d)\n", row.name,
+                  node, recs[stop].cycle, tick, recs[stop].cycle - tick);
     } else {
       ASSERT_LT(fault, n) << "node " << node << " neither quick-stopped nor in fault";
       EXPECT_LE(recs[fault].cycle - tick, 0) << "node " << node;
-      std::printf("[%s] node %u: in fault itself at cycle %d (statusword 0x%02X%02X)\n", row.name, node,
-                  recs[fault].cycle, recs[fault].f.data[1], recs[fault].f.data[0]);
+      std::printf("[%s] node %u: in fault itself at cycle %d (statusword 0x%02X%02X)\n", row.name,
+                  node, recs[fault].cycle, recs[fault].f.data[1], recs[fault].f.data[0]);
     }
   }
   std::printf("[%s] exit %d; %.1f s\n", row.name, rc, run_s);
 }
 
 INSTANTIATE_TEST_SUITE_P(Vcan, FaultMatrix, ::testing::ValuesIn(rows()),
-                         [](const ::testing::TestParamInfo<Row>& i) { return std::string(i.param.name); });
+                         [](const ::testing::TestParamInfo<Row>& i) {
+                           return std::string(i.param.name);
+                         });
 
 }  // namespace
 }  // namespace aslpd

@@ -81,12 +81,12 @@ enum class Error : std::uint16_t {
   kEmcy = 301,               // emergency message (code in the fault)
   kDriveFault = 302,         // statusword reports fault / fault reaction active
   kLeftOperation = 303,      // statusword left "operation enabled" without a fault
-  kUnexpectedBootUp = 304,   // the drive rebooted during the run
+  kUnexpectedBootUp = 304,   // boot-up during the run: the drive rebooted, or a duplicate node
   kHeartbeatLost = 305,      // no heartbeat from the drive within heartbeat_timeout_s
   kTorqueLimit = 306,        // commanded torque beyond the configured limit: not sent
   kPositionLimit = 307,
   kVelocityLimit = 308,
-  kSendFailed = 309,         // the bus refused a frame (queue full, interface down, bus-off)
+  kSendFailed = 309,         // the bus refused a frame (other I/O error; see 311, 313, 314)
   kReceiveFailed = 310,
   kBusOff = 311,
   kOutOfOrder = 312,         // read/write for a tick the lockstep is not at
