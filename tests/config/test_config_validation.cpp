@@ -72,6 +72,11 @@ const char* const kCan[] = {
     "  iterations: 9",                                  // 18
 };
 
+// Line 9 of kCan without its closing brace, to append drive keys to.
+#define J1 \
+  "  - { name: j1, node_id: 1, encoder_counts_per_rev: 524288, gear_ratio: 100, " \
+  "motor_rated_torque_Nm: 1.0, max_torque_Nm: 150"
+
 struct Edit {
   int line;          // 1-based line of the base to replace
   const char* text;  // its replacement (may hold several lines, or be empty)
@@ -227,6 +232,79 @@ const std::vector<Case> kCases = {
     {"bus load share above 1", true, {{7, "    max_load: 1.5"}}, "backend.bus.max_load", 7},
     {"unknown PDO layout", true, {{7, "    max_load: 0.6\n    pdo_layout: fast"}}, "backend.bus.pdo_layout", 8},
     {"drives without a bus", true, {{4, ""}, {5, ""}, {6, ""}, {7, ""}}, "backend.bus", 3},
+    // The drive settings of hal/cia402 (issue 5), per joint.
+    {"SDO timeout zero", true, {{9, J1 ", sdo_timeout_s: 0 }"}}, "joints[0].sdo_timeout_s", 9},
+    {"SDO retries negative", true, {{9, J1 ", sdo_retries: -1 }"}}, "joints[0].sdo_retries", 9},
+    {"SDO retries fractional", true, {{9, J1 ", sdo_retries: 1.5 }"}}, "joints[0].sdo_retries", 9},
+    {"heartbeat timeout quoted", true, {{9, J1 ", heartbeat_timeout_s: \"1\" }"}},
+     "joints[0].heartbeat_timeout_s", 9},
+    {"boot timeout NaN", true, {{9, J1 ", boot_timeout_s: .nan }"}}, "joints[0].boot_timeout_s", 9},
+    {"state timeout above a minute", true, {{9, J1 ", state_timeout_s: 1000 }"}},
+     "joints[0].state_timeout_s", 9},
+    {"zero torque is not a safe stop", true, {{9, J1 ", safe_stop: zero-torque }"}},
+     "joints[0].safe_stop", 9},
+    {"quick-stop option out of range", true, {{9, J1 ", quick_stop_option: 9 }"}},
+     "joints[0].quick_stop_option", 9},
+    {"abort-connection option 'no action'", true, {{9, J1 ", abort_connection_option: 0 }"}},
+     "joints[0].abort_connection_option", 9},
+    {"velocity units zero", true, {{9, J1 ", velocity_units_per_rev_s: 0 }"}},
+     "joints[0].velocity_units_per_rev_s", 9},
+    {"velocity from position 'yes'", true, {{9, J1 ", velocity_from_position: yes }"}},
+     "joints[0].velocity_from_position", 9},
+    {"negative drive velocity limit", true, {{9, J1 ", max_velocity_rad_s: -1 }"}},
+     "joints[0].max_velocity_rad_s", 9},
+    {"typo in a drive key", true, {{9, J1 ", sdo_timout_s: 1 }"}}, "joints[0].sdo_timout_s", 9},
+    {"drive setting on the in-process plant", false, {{10, "    max_torque_Nm: 2000\n    sdo_timeout_s: 1.0"}},
+     "joints[0].sdo_timeout_s", 11},
+    // The master on the bus.
+    {"node id is the master's", true, {{7, "    max_load: 0.6\n    master_node_id: 1"}},
+     "joints[0].node_id", 10},
+    {"master node id zero", true, {{7, "    max_load: 0.6\n    master_node_id: 0"}},
+     "backend.bus.master_node_id", 8},
+    {"RPDO timeout zero", true, {{7, "    max_load: 0.6\n    rpdo_timeout_s: 0"}},
+     "backend.bus.rpdo_timeout_s", 8},
+    {"TPDO wait not shorter than the RPDO timer", true,
+     {{7, "    max_load: 0.6\n    rpdo_timeout_s: 0.5\n    tpdo_timeout_s: 0.5"}},
+     "backend.bus.tpdo_timeout_s", 9},
+    {"sim-can reply timeout on drives", true, {{7, "    max_load: 0.6\n    reply_timeout_s: 1"}},
+     "backend.bus.reply_timeout_s", 8},
+    {"master watchdog on sim-can", false,
+     {{3, "  kind: sim-can"}, {7, "  bus: { interface: vcan0, rpdo_timeout_s: 1.0 }"}},
+     "backend.bus.rpdo_timeout_s", 7},
+    {"sim-can reply timeout zero", false,
+     {{3, "  kind: sim-can"}, {7, "  bus: { interface: vcan0, reply_timeout_s: 0 }"}},
+     "backend.bus.reply_timeout_s", 7},
+    // The robust variant (issue 6).
+    {"robust is not a map", false, {{18, "  feedforward: true\n  robust: yes"}}, "controller.robust", 19},
+    {"typo in a robust key", false, {{18, "  feedforward: true\n  robust:\n    q_fliter: false"}},
+     "controller.robust.q_fliter", 20},
+    {"unknown gain-bound mode", false, {{18, "  feedforward: true\n  robust:\n    gain_bound: maybe"}},
+     "controller.robust.gain_bound", 20},
+    {"bound safety zero", false, {{18, "  feedforward: true\n  robust:\n    bound_safety: 0"}},
+     "controller.robust.bound_safety", 20},
+    {"bound safety above 1", false, {{18, "  feedforward: true\n  robust:\n    bound_safety: 1.5"}},
+     "controller.robust.bound_safety", 20},
+    {"bound safety with the bound off", false,
+     {{18, "  feedforward: true\n  robust:\n    gain_bound: off\n    bound_safety: 0.5"}},
+     "controller.robust.bound_safety", 21},
+    {"odd Q-filter order", false, {{18, "  feedforward: true\n  robust:\n    q_filter_order: 3"}},
+     "controller.robust.q_filter_order", 20},
+    {"Q-filter order above 8", false, {{18, "  feedforward: true\n  robust:\n    q_filter_order: 10"}},
+     "controller.robust.q_filter_order", 20},
+    {"Q-filter cut-off zero", false, {{18, "  feedforward: true\n  robust:\n    q_filter_cutoff_hz: 0"}},
+     "controller.robust.q_filter_cutoff_hz", 20},
+    {"Q-filter cut-off above Nyquist", false,
+     {{18, "  feedforward: true\n  robust:\n    q_filter_cutoff_hz: 2000"}},
+     "controller.robust.q_filter_cutoff_hz", 20},
+    {"Q-filter settings with the filter off", false,
+     {{18, "  feedforward: true\n  robust:\n    q_filter: false\n    q_filter_order: 4"}},
+     "controller.robust.q_filter_order", 21},
+    {"gain bound on drives (no nominal model)", true,
+     {{14, "  schedule: { kind: paper }\n  robust: { q_filter: true }"}}, "controller.robust.gain_bound", 15},
+    {"gain bound on the five-bar (no nominal model)", false,
+     {{4, "  plant: fivebar"}, {24, "    kind: fivebar-abc"},
+      {18, "  feedforward: true\n  robust:\n    gain_bound: refuse"}},
+     "controller.robust.gain_bound", 20},
 };
 
 INSTANTIATE_TEST_SUITE_P(Table, Malformed, ::testing::ValuesIn(kCases),
@@ -265,6 +343,63 @@ TEST(ConfigValues, ReadAsWritten) {
   EXPECT_EQ(cc.kp0(1), 10.0);
   EXPECT_EQ(cc.limits[0].max_torque_Nm, 2000.0);
   EXPECT_EQ(cc.period_s, 1.0 / 4000.0);
+}
+
+TEST(ConfigValues, DriveAndMasterSettingsReadAsWritten) {
+  const LoadResult r = load(build(
+      kCan, {{7, "    max_load: 0.6\n    pdo_layout: statusword-event\n    rpdo_timeout_s: 2\n"
+                 "    tpdo_timeout_s: 1\n    master_node_id: 100\n    master_heartbeat_timeout_s: 3"},
+             {10, "  - { name: j2, node_id: 2, encoder_counts_per_rev: 4096, motor_rated_torque_Nm: 0.5, "
+                  "max_torque_Nm: 40, velocity_units_per_rev_s: 60, velocity_from_position: true, "
+                  "max_velocity_rad_s: 7.5, sdo_timeout_s: 2.5, sdo_retries: 4, boot_timeout_s: 9, "
+                  "heartbeat_timeout_s: 0.75, state_timeout_s: 1.25, safe_stop: disable-voltage, "
+                  "quick_stop_option: 6, abort_connection_option: 3 }"}}));
+  ASSERT_TRUE(r.ok()) << dump(r);
+  const aslpd::config::BusConfig& b = r.config.backend.bus;
+  EXPECT_EQ(b.pdo_layout, aslpd::config::PdoLayout::kStatuswordEvent);
+  EXPECT_EQ(b.rpdo_timeout_s, 2.0);
+  EXPECT_EQ(b.tpdo_timeout_s, 1.0);
+  EXPECT_EQ(b.master_node_id, 100);
+  EXPECT_EQ(b.master_heartbeat_timeout_s, 3.0);
+  EXPECT_EQ(b.drive_heartbeat_period_s, 0.1);  // default, hal/cia402's
+  const aslpd::config::JointConfig& j = r.config.joints[1];
+  EXPECT_EQ(j.velocity_units_per_rev_s, 60);
+  EXPECT_TRUE(j.velocity_from_position);
+  EXPECT_EQ(j.max_velocity_rad_s, 7.5);
+  EXPECT_EQ(j.sdo_timeout_s, 2.5);
+  EXPECT_EQ(j.sdo_retries, 4);
+  EXPECT_EQ(j.boot_timeout_s, 9.0);
+  EXPECT_EQ(j.heartbeat_timeout_s, 0.75);
+  EXPECT_EQ(j.state_timeout_s, 1.25);
+  EXPECT_EQ(j.safe_stop, aslpd::config::SafeStop::kDisableVoltage);
+  EXPECT_EQ(j.quick_stop_option, 6);
+  EXPECT_EQ(j.abort_connection_option, 3);
+  // Joint 1 keeps the drive defaults.
+  EXPECT_EQ(r.config.joints[0].sdo_timeout_s, 1.0);
+  EXPECT_EQ(r.config.joints[0].safe_stop, aslpd::config::SafeStop::kQuickStop);
+}
+
+TEST(ConfigValues, RobustSectionReadAsWritten) {
+  const LoadResult off = load(build(kSerial, {}));
+  ASSERT_TRUE(off.ok()) << dump(off);
+  EXPECT_FALSE(off.config.controller.robust.enabled);  // absent: exactly the paper's law
+  const LoadResult r = load(build(
+      kSerial, {{18, "  feedforward: true\n  robust:\n    gain_bound: refuse\n    bound_safety: 0.25\n"
+                     "    q_filter_cutoff_hz: 35.5\n    q_filter_order: 6"}}));
+  ASSERT_TRUE(r.ok()) << dump(r);
+  const aslpd::config::RobustConfig& rb = r.config.controller.robust;
+  EXPECT_TRUE(rb.enabled);
+  EXPECT_EQ(rb.gain_bound, aslpd::config::GainBoundMode::kRefuse);
+  EXPECT_EQ(rb.bound_safety, 0.25);
+  EXPECT_TRUE(rb.q_filter);
+  EXPECT_EQ(rb.q_filter_cutoff_hz, 35.5);
+  EXPECT_EQ(rb.q_filter_order, 6);
+  const LoadResult empty = load(build(kSerial, {{18, "  feedforward: true\n  robust: {}"}}));
+  ASSERT_TRUE(empty.ok()) << dump(empty);
+  EXPECT_TRUE(empty.config.controller.robust.enabled);  // the defaults of `--robust`
+  EXPECT_EQ(empty.config.controller.robust.gain_bound, aslpd::config::GainBoundMode::kCap);
+  EXPECT_EQ(empty.config.controller.robust.q_filter_cutoff_hz, 20.0);
+  EXPECT_EQ(empty.config.controller.robust.q_filter_order, 2);
 }
 
 TEST(ConfigValues, InfinityTurnsALimitOff) {

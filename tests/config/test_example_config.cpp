@@ -1,6 +1,6 @@
 // The CLI as a user meets `run` and `validate`: the example configuration is
 // equivalent to `reproduce serial` (same iterations.csv, byte for byte), exit
-// codes, the refusal of backends not built yet, profile resume, and Ctrl-C.
+// codes, a missing bus (exit 4), profile resume, Ctrl-C, and the JSON lines of `run`.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -93,7 +93,7 @@ TEST(ExampleConfig, ValidateExitCodes) {
   EXPECT_EQ(cli("validate " + (d / "missing.yaml").string(), d).code, 1);
 }
 
-TEST(ExampleConfig, CanBackendsAreRefusedWithExit4) {
+TEST(ExampleConfig, DrivesOnAMissingBusExit4) {
   const fs::path d = scratch();
   std::ofstream(d / "drives.yaml")
       << "format_version: 1\nbackend:\n  kind: cia402\n  bus: {interface: can0}\n"
@@ -102,9 +102,10 @@ TEST(ExampleConfig, CanBackendsAreRefusedWithExit4) {
          "controller: {kp0_Nm_per_rad: [20, 10], kd0_Nm_s_per_rad: [20, 10], schedule: {kind: paper}}\n"
          "task: {reference: {kind: paper-serial}, rate_hz: 500, iterations: 2}\n";
   EXPECT_EQ(cli("validate " + (d / "drives.yaml").string(), d).code, 0);
+  // can0 does not exist here (no CAN at all on the build host, vcan only in the VM).
   const Result r = cli("run " + (d / "drives.yaml").string(), d);
-  EXPECT_EQ(r.code, 4);
-  EXPECT_NE(r.err.find("not built"), std::string::npos) << r.err;
+  EXPECT_EQ(r.code, 4) << r.err;
+  EXPECT_NE(r.err.find("can0"), std::string::npos) << r.err;
 }
 
 std::string with_profile(const fs::path& d, int iterations) {

@@ -1,6 +1,7 @@
 // `aslpd reproduce serial`: the paper's Table 1 (Section 4.1) over the
 // in-process plant, printed next to the paper's values.
 #include <CLI/CLI.hpp>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -10,6 +11,7 @@
 
 #include "cli_validators.hpp"
 #include "commands.hpp"
+#include "json_lines.hpp"
 #include "paper_values.hpp"
 #include "serial_study.hpp"
 
@@ -73,18 +75,21 @@ bool write_torque_csv(const std::filesystem::path& path,
 }
 
 // One study into one folder. Returns the exit code.
+// `variant` names the run in JSON lines ("paper-law" or "robust").
 int run_serial_variant(const SerialStudyConfig& cfg, const std::string& out_dir,
-                       const char* label) {
+                       const char* label, JsonLines& json, const char* variant) {
   std::error_code ec;
   std::filesystem::create_directories(out_dir, ec);
   if (ec) {
     std::fprintf(stderr, "aslpd: error: cannot create --out %s: %s\n", out_dir.c_str(),
                  ec.message().c_str());
+    json.cause("cannot create --out " + out_dir + ": " + ec.message());
     return 1;
   }
   SerialStudy study;
   if (const std::string err = study.configure(cfg); !err.empty()) {
     std::fprintf(stderr, "aslpd: error: %s\n", err.c_str());
+    json.cause(err);
     return study.bus_unavailable() ? 4 : 2;
   }
   std::printf("\n== %s: serial arm, %s: %.0f Hz, a = %g, delay %d tick(s), "
@@ -115,22 +120,29 @@ int run_serial_variant(const SerialStudyConfig& cfg, const std::string& out_dir,
   reports.reserve(static_cast<std::size_t>(cfg.iterations));
   int rc = 0;
   for (int j = 0; j < cfg.iterations; ++j) {
+    const auto t0 = std::chrono::steady_clock::now();
     const IterationReport r = study.run_iteration(j);
+    const std::chrono::duration<double> wall = std::chrono::steady_clock::now() - t0;
     if (!aslpd::ok(r.result)) {
-      std::fprintf(stderr,
-                   "aslpd: %s: iteration %d aborted at tick %lld (joint %d, value %g): %s; safe "
-                   "stop requested\n",
-                   label, j, static_cast<long long>(r.fault.tick), r.fault.joint + 1,
-                   r.fault.value, aslpd::to_string(r.result));
-      if (auto* cia = study.cia402_hal(); cia != nullptr) {
-        char text[256];
+      char text[256];
+      std::snprintf(text, sizeof text,
+                    "%s: iteration %d aborted at tick %lld (joint %d, value %g): %s; safe stop "
+                    "requested",
+                    label, j, static_cast<long long>(r.fault.tick), r.fault.joint + 1,
+                    r.fault.value, aslpd::to_string(r.result));
+      std::fprintf(stderr, "aslpd: %s\n", text);
+      json.cause(study.cia402_hal() != nullptr ? text + std::string("; ") +
+                                                     study.backend().fault_text()
+                                               : std::string(text));
+      if (study.cia402_hal() != nullptr) {
         std::fprintf(stderr, "aslpd: %s: %s; the feedforward of iteration %d is kept\n", label,
-                     aslpd::cia402::format_fault(cia->fault(), text, sizeof text), j - 1);
+                     study.backend().fault_text().c_str(), j - 1);
       }
       rc = 3;  // fault during a run
       break;
     }
     reports.push_back(r);
+    json.iteration(r, wall.count(), variant);
     const auto& m = r.metrics;
     const char* event = r.learning.rolled_back      ? "rollback"
                         : r.learning.learning_stopped ? "stop"
@@ -141,43 +153,9 @@ int run_serial_variant(const SerialStudyConfig& cfg, const std::string& out_dir,
                 m.rms_dtorque_Nm(1), event);
   }
   print_table1(reports);
-  if (auto* cia = study.cia402_hal(); cia != nullptr) {
-    const auto& l = cia->bus_load();
-    const auto& c = cia->counters();
-    std::printf("cia402: bus load %d bits per cycle, %.1f %% of %.0f kbit/s at %.0f Hz (max rate "
-                "%.0f Hz); %llu SYNCs, %llu TPDOs, %llu SDOs (%llu retries), %llu EMCY, %llu "
-                "ignored (stale %llu, malformed %llu, unexpected %llu)\n",
-                l.bits_per_cycle, 100.0 * l.load, cia->config().bitrate_bps / 1e3, cfg.rate_hz,
-                l.max_rate_hz, static_cast<unsigned long long>(c.syncs_sent),
-                static_cast<unsigned long long>(c.tpdos_received),
-                static_cast<unsigned long long>(c.sdo_requests),
-                static_cast<unsigned long long>(c.sdo_retries),
-                static_cast<unsigned long long>(c.emcys_received),
-                static_cast<unsigned long long>(c.stale_or_duplicate + c.malformed + c.unexpected),
-                static_cast<unsigned long long>(c.stale_or_duplicate),
-                static_cast<unsigned long long>(c.malformed),
-                static_cast<unsigned long long>(c.unexpected));
-    if (!aslpd::ok(cia->deactivate())) {
-      std::fprintf(stderr, "aslpd: warning: orderly shutdown of the drives not confirmed\n");
-    }
-  }
-  if (aslpd::hal::SimCanHal* sim = study.sim_can_hal(); sim != nullptr) {
-    const auto& c = sim->counters();
-    std::printf("sim-can: %llu frames sent, %llu states received; ignored: %llu stale, %llu "
-                "malformed, %llu unexpected; %llu timeouts\n",
-                static_cast<unsigned long long>(c.frames_sent),
-                static_cast<unsigned long long>(c.states_received),
-                static_cast<unsigned long long>(c.rejected_stale),
-                static_cast<unsigned long long>(c.rejected_malformed),
-                static_cast<unsigned long long>(c.unexpected),
-                static_cast<unsigned long long>(c.timeouts));
-    aslpd::simproto::Ack a{};
-    if (aslpd::ok(sim->query_plant(a))) {
-      std::printf("virtual plant: %u ticks stepped; rejected %u length, %u unknown, %u stale, %u "
-                  "joint count, %u before select/reset\n",
-                  a.ticks_stepped, a.rejected_length, a.rejected_unknown, a.rejected_stale,
-                  a.rejected_joints, a.rejected_not_selected);
-    }
+  study.backend().print_counters(stdout, cfg.rate_hz);
+  if (auto* cia = study.cia402_hal(); cia != nullptr && !aslpd::ok(cia->deactivate())) {
+    std::fprintf(stderr, "aslpd: warning: orderly shutdown of the drives not confirmed\n");
   }
   const std::filesystem::path dir(out_dir);
   bool io_ok = aslpd::tools::write_iterations_csv((dir / "iterations.csv").string(), reports);
@@ -189,6 +167,7 @@ int run_serial_variant(const SerialStudyConfig& cfg, const std::string& out_dir,
   }
   if (!io_ok) {
     std::fprintf(stderr, "aslpd: error: writing results into %s failed\n", out_dir.c_str());
+    json.cause("writing results into " + out_dir + " failed");
     return 1;
   }
   std::printf("wrote %s/iterations.csv, torque.csv and per-tick traces\n", out_dir.c_str());
@@ -198,15 +177,21 @@ int run_serial_variant(const SerialStudyConfig& cfg, const std::string& out_dir,
 // --compare: the paper's law and the robust variant side by side, each in its
 // own folder. The exit code is the robust variant's (the paper's law is
 // expected to diverge in the hard scenarios; that is the point of comparing).
-int run_serial(const SerialStudyConfig& cfg, const std::string& out_dir, bool compare) {
-  if (!compare) return run_serial_variant(cfg, out_dir, cfg.robust ? "robust" : "paper's law");
+int run_serial(const SerialStudyConfig& cfg, const std::string& out_dir, bool compare,
+               JsonLines& json) {
+  if (!compare) {
+    return run_serial_variant(cfg, out_dir, cfg.robust ? "robust" : "paper's law", json,
+                              cfg.robust ? "robust" : "paper-law");
+  }
   SerialStudyConfig paper = cfg;
   paper.robust = false;
   SerialStudyConfig robust = cfg;
   robust.robust = true;
-  const int rc_paper = run_serial_variant(paper, out_dir + "/paper-law", "paper's law");
+  const int rc_paper =
+      run_serial_variant(paper, out_dir + "/paper-law", "paper's law", json, "paper-law");
   if (rc_paper == 1 || rc_paper == 2) return rc_paper;
-  return run_serial_variant(robust, out_dir + "/robust", "robust");
+  json.clear_cause();  // the exit code is the robust variant's, and so is the cause
+  return run_serial_variant(robust, out_dir + "/robust", "robust", json, "robust");
 }
 
 }  // namespace
@@ -277,13 +262,19 @@ void register_reproduce(CLI::App& app, Action& action) {
   auto compare = std::make_shared<bool>(false);
   serial->add_flag("--compare", *compare,
                    "run the paper's law and the robust variant into OUT/paper-law and OUT/robust");
-  serial->callback([&action, cfg, out_dir, compare, no_filter, cia_res] {
+  auto json = std::make_shared<bool>(false);
+  serial->add_flag("--json", *json,
+                   "JSON lines on stdout: one object per iteration (with its variant) and a "
+                   "final summary (docs/config.md); tables off");
+  serial->callback([&action, cfg, out_dir, compare, no_filter, cia_res, json] {
     cfg->q_filter = !*no_filter;
     if (*cia_res) {
       cfg->actuation_delay_ticks = 1;
       cfg->sensor = aslpd::tools::cia402_equivalent_sensor(cfg->cia402);
     }
-    action = [cfg, out_dir, compare] { return run_serial(*cfg, *out_dir, *compare); };
+    action = [cfg, out_dir, compare, json] {
+      return run_with_json(*json, [&](JsonLines& j) { return run_serial(*cfg, *out_dir, *compare, j); });
+    };
   });
   register_reproduce_parallel(*reproduce, action);
 }

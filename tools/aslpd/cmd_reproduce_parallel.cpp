@@ -3,6 +3,7 @@
 // The alternatives of docs/fivebar.md (via B, gravity, working mode) are
 // options, so the comparison there can be rerun by anyone.
 #include <CLI/CLI.hpp>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -13,6 +14,7 @@
 #include "cli_validators.hpp"
 #include "commands.hpp"
 #include "fivebar_study.hpp"
+#include "json_lines.hpp"
 #include "paper_values.hpp"
 
 namespace aslpd::cli {
@@ -27,6 +29,7 @@ struct ParallelOptions {
   FiveBarStudyConfig cfg{};
   std::string out_dir = "out/parallel";
   std::string mode = "out";  // working mode, see kModes
+  bool json = false;         // --json: JSON lines on stdout (json_lines.hpp)
 };
 
 // Working modes by name: (elbow1, elbow2) of docs/fivebar.md.
@@ -86,7 +89,7 @@ void print_torque_similarity(const FiveBarStudy& study) {
   }
 }
 
-int run_parallel(const ParallelOptions& opt) {
+int run_parallel(const ParallelOptions& opt, JsonLines& json) {
   FiveBarStudyConfig cfg = opt.cfg;
   cfg.elbow1 = kModes.at(opt.mode).first;
   cfg.elbow2 = kModes.at(opt.mode).second;
@@ -95,11 +98,13 @@ int run_parallel(const ParallelOptions& opt) {
   if (ec) {
     std::fprintf(stderr, "aslpd: error: cannot create --out %s: %s\n", opt.out_dir.c_str(),
                  ec.message().c_str());
+    json.cause("cannot create --out " + opt.out_dir + ": " + ec.message());
     return 1;
   }
   FiveBarStudy study;
   if (const std::string err = study.configure(cfg); !err.empty()) {
     std::fprintf(stderr, "aslpd: error: %s\n", err.c_str());
+    json.cause(err);
     return 2;
   }
   const auto w = study.worst_conditioning();
@@ -115,17 +120,23 @@ int run_parallel(const ParallelOptions& opt) {
   reports.reserve(static_cast<std::size_t>(cfg.iterations));
   int rc = 0;
   for (int j = 0; j < cfg.iterations; ++j) {
+    const auto t0 = std::chrono::steady_clock::now();
     const IterationReport r = study.run_iteration(j);
+    const std::chrono::duration<double> wall = std::chrono::steady_clock::now() - t0;
     if (!aslpd::ok(r.result)) {
-      std::fprintf(stderr,
-                   "aslpd: iteration %d aborted at tick %lld (joint %d, value %g): %s; safe stop "
-                   "requested\n",
-                   j, static_cast<long long>(r.fault.tick), r.fault.joint + 1, r.fault.value,
-                   aslpd::to_string(r.result));
+      char text[256];
+      std::snprintf(text, sizeof text,
+                    "iteration %d aborted at tick %lld (joint %d, value %g): %s; safe stop "
+                    "requested",
+                    j, static_cast<long long>(r.fault.tick), r.fault.joint + 1, r.fault.value,
+                    aslpd::to_string(r.result));
+      std::fprintf(stderr, "aslpd: %s\n", text);
+      json.cause(text);
       rc = 3;  // fault during a run
       break;
     }
     reports.push_back(r);
+    json.iteration(r, wall.count());
   }
   print_table(reports);
   print_torque_similarity(study);
@@ -139,6 +150,7 @@ int run_parallel(const ParallelOptions& opt) {
   }
   if (!io_ok) {
     std::fprintf(stderr, "aslpd: error: writing results into %s failed\n", opt.out_dir.c_str());
+    json.cause("writing results into " + opt.out_dir + " failed");
     return 1;
   }
   std::printf("wrote %s/iterations.csv and per-tick traces (torques of Fig. 8 in "
@@ -175,7 +187,12 @@ void register_reproduce_parallel(CLI::App& reproduce, Action& action) {
       ->check(kFinitePositive)
       ->check(CLI::Range(1.0001, 1e12));
   par->add_option("--out", opt->out_dir, "output directory");
-  par->callback([&action, opt] { action = [opt] { return run_parallel(*opt); }; });
+  par->add_flag("--json", opt->json,
+                "JSON lines on stdout: one object per iteration and a final summary "
+                "(docs/config.md); tables off");
+  par->callback([&action, opt] {
+    action = [opt] { return run_with_json(opt->json, [&](JsonLines& j) { return run_parallel(*opt, j); }); };
+  });
 }
 
 }  // namespace aslpd::cli

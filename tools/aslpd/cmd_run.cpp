@@ -1,9 +1,12 @@
-// `aslpd run CONFIG`: the run a configuration file describes. In-process
-// backend only in this build (sim-can and cia402: exit 4). Exit codes in
-// docs/config.md: 0 ok, 1 I/O, 2 config, 3 fault, 4 backend not built,
+// `aslpd run CONFIG`: the run a configuration file describes, on any backend
+// (in-process, the virtual plant over CAN, CiA 402 drives; built by BackendHolder as
+// `reproduce serial` builds them). Exit codes in docs/config.md: 0 ok, 1 I/O,
+// 2 config, 3 fault, 4 bus, drives or virtual plant not available,
 // 128 + signal number after SIGINT/SIGTERM (iteration ended by the safe stop,
 // last complete profile saved).
 #include <CLI/CLI.hpp>
+#include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
@@ -18,6 +21,10 @@
 #include "aslpd/profile/profile_writer.hpp"
 #include "aslpd/sim/serial_arm.hpp"
 #include "commands.hpp"
+#include "config_backend.hpp"
+#include "json_lines.hpp"
+#include "run_support.hpp"
+#include "serial_study.hpp"  // tools::SerialArmInertia, the nominal model of the gain bound
 #if __has_include("fivebar_study.hpp") && __has_include("aslpd/sim/fivebar_path.hpp")
 #include <cmath>
 
@@ -31,6 +38,9 @@ namespace aslpd::cli {
 namespace {
 
 using config::Config;
+using run_support::expected_header;
+using run_support::TraceRecorder;
+using run_support::write_iterations_csv;
 
 // Set by the handler, read by the loop once per tick. Async-signal-safe: the
 // handler does nothing else.
@@ -62,107 +72,12 @@ class SignalStopHal final : public hal::Hal {
 };
 
 
-// Per-tick trace of selected iterations into buffers reserved at configure.
-class TraceRecorder final : public TickObserver {
- public:
-  void configure(const std::vector<int>& iterations, int joints, std::size_t ticks) {
-    n_ = static_cast<std::size_t>(joints);
-    for (int it : iterations) {
-      traces_.push_back({it, std::vector<double>((1 + 5 * n_) * ticks)});
-      traces_.back().values.clear();  // keeps (and has touched) the capacity
-    }
-  }
-  void begin(int iteration) {
-    active_ = nullptr;
-    for (auto& t : traces_) {
-      if (t.iteration == iteration) active_ = &t;
-    }
-    if (active_ != nullptr) active_->values.clear();
-  }
-  void on_tick(const TickRecord& r) override {
-    if (active_ == nullptr || active_->values.size() + 1 + 5 * n_ > active_->values.capacity()) return;
-    std::vector<double>& v = active_->values;
-    v.push_back(r.t_s);
-    const int n = static_cast<int>(n_);
-    for (int i = 0; i < n; ++i) v.push_back(r.ref->q_rad(i));
-    for (int i = 0; i < n; ++i) v.push_back(r.state->q_rad(i));
-    for (int i = 0; i < n; ++i) v.push_back(r.out->e_rad(i));
-    for (int i = 0; i < n; ++i) v.push_back(r.out->edot_rad_s(i));
-    for (int i = 0; i < n; ++i) v.push_back(r.out->torque_Nm(i));
-  }
-  bool write(const std::filesystem::path& dir) const {
-    bool good = true;
-    for (const auto& t : traces_) {
-      if (t.values.empty()) continue;
-      std::FILE* f = std::fopen((dir / ("trace_iter" + std::to_string(t.iteration) + ".csv")).c_str(), "w");
-      if (f == nullptr) return false;
-      std::fprintf(f, "t_s");
-      for (auto [name, unit] : {std::pair{"q_d", "rad"}, {"q", "rad"}, {"e", "rad"},
-                                {"edot", "rad_s"}, {"torque", "Nm"}}) {
-        for (std::size_t i = 1; i <= n_; ++i) std::fprintf(f, ",%s%zu_%s", name, i, unit);
-      }
-      const std::size_t w = 1 + 5 * n_;
-      for (std::size_t r = 0; r + w <= t.values.size(); r += w) {
-        std::fprintf(f, "\n%.6f", t.values[r]);
-        for (std::size_t c = 1; c < w; ++c) std::fprintf(f, ",%.9g", t.values[r + c]);
-      }
-      std::fputc('\n', f);
-      good = std::fclose(f) == 0 && good;
-    }
-    return good;
-  }
-
- private:
-  struct Trace {
-    int iteration;
-    std::vector<double> values;
-  };
-  std::size_t n_ = 0;
-  std::vector<Trace> traces_;
-  Trace* active_ = nullptr;
-};
-
-// Same format as `reproduce serial` writes: the example test compares them.
-bool write_iterations_csv(const std::filesystem::path& path, const std::vector<IterationReport>& reps) {
-  std::FILE* f = std::fopen(path.c_str(), "w");
-  if (f == nullptr) return false;
-  std::fprintf(f, "iteration,joint,max_abs_e_rad,max_abs_edot_rad_s,rms_e_rad\n");
-  for (const IterationReport& r : reps) {
-    for (int i = 0; i < r.metrics.joints; ++i) {
-      std::fprintf(f, "%d,%d,%.9g,%.9g,%.9g\n", r.iteration, i + 1, r.metrics.max_abs_e_rad[i],
-                   r.metrics.max_abs_edot_rad_s[i], r.metrics.rms_e_rad(i));
-    }
-  }
-  return std::fclose(f) == 0;
-}
-
-profile::ProfileHeader expected_header(const config::LoadResult& res, std::size_t ticks) {
-  const Config& c = res.config;
-  profile::ProfileHeader h{};
-  h.joints = static_cast<std::uint32_t>(c.joint_count());
-  h.samples = ticks;
-  h.rate_hz = c.task.rate_hz;
-  h.duration_s = static_cast<double>(ticks) / c.task.rate_hz;
-  for (std::size_t i = 0; i < c.joints.size(); ++i) {
-    h.kp0_Nm_per_rad[i] = c.controller.kp0_Nm_per_rad[i];
-    h.kd0_Nm_s_per_rad[i] = c.controller.kd0_Nm_s_per_rad[i];
-  }
-  h.schedule_kind = static_cast<std::uint32_t>(c.controller.schedule.kind);
-  h.schedule_a = c.controller.schedule.a;
-  h.schedule_b = c.controller.schedule.b;
-  h.schedule_r = c.controller.schedule.r;
-  h.schedule_cap = c.controller.schedule.cap;
-  h.feedback_delay_ticks = c.backend.actuation_delay_ticks;
-  h.backend_kind = static_cast<std::uint32_t>(c.backend.kind);
-  h.reference_hash = config::reference_hash(c, res.trajectory);
-  h.calibration_hash = config::calibration_hash(c);
-  return h;
-}
 
 struct Options {
   std::string path;
   std::string out_dir;
   bool quiet = false;
+  bool json = false;
 };
 
 void print_summary(const std::vector<IterationReport>& reps, double total_s, const Config& c) {
@@ -184,14 +99,20 @@ void print_summary(const std::vector<IterationReport>& reps, double total_s, con
   }
 }
 
-}  // namespace
+// An error that ends the run: on stderr, and as the cause in the JSON summary.
+int fail(JsonLines& json, int rc, const std::string& message) {
+  std::fprintf(stderr, "aslpd: error: %s\n", message.c_str());
+  json.cause(message);
+  return rc;
+}
 
-int run_config(const Options& opt) {
+// The run itself; its exit code goes into the JSON summary (run_config).
+int run_body(const Options& opt, JsonLines& json) {
   const config::LoadResult res = config::load_config(opt.path);
   int errors = 0;
   for (const config::Diagnostic& d : res.diagnostics) {
     std::fprintf(stderr, "%s\n", d.format().c_str());
-    errors += d.warning ? 0 : 1;
+    if (!d.warning && errors++ == 0) json.cause(d.format());
   }
   if (res.io_error) return 1;
   if (errors > 0) {
@@ -200,13 +121,8 @@ int run_config(const Options& opt) {
     return 2;
   }
   const Config& c = res.config;
-  if (c.backend.kind != config::BackendKind::kInProcess) {
-    std::fprintf(stderr,
-                 "aslpd: error: backend '%s' is not built in this binary yet (only in-process is); "
-                 "nothing was run\n",
-                 config::to_string(c.backend.kind));
-    return 4;
-  }
+  const bool quiet = opt.quiet || opt.json;
+  const bool simulated_here = c.backend.kind == config::BackendKind::kInProcess;
 
   // Everything is allocated here, before the first tick.
   std::unique_ptr<sim::Plant> plant;
@@ -224,10 +140,12 @@ int run_config(const Options& opt) {
       break;
     case config::ReferenceKind::kFiveBarAbc: break;  // below, with its plant
   }
-  if (c.backend.plant == config::PlantModel::kSerialArm) {
+  if (c.backend.kind == config::BackendKind::kCia402) {
+    // The drives are the plant.
+  } else if (c.backend.plant == config::PlantModel::kSerialArm) {
     sim::SerialArmParams p{};
     p.disturbance_scale = c.backend.disturbance_scale;
-    plant = std::make_unique<sim::SerialArmPlant>(p, c.backend.substeps);
+    if (simulated_here) plant = std::make_unique<sim::SerialArmPlant>(p, c.backend.substeps);
   } else {
 #ifdef ASLPD_HAVE_FIVEBAR
     // As `reproduce parallel` wires it (tools/aslpd/fivebar_study.cpp): the
@@ -241,8 +159,7 @@ int run_config(const Options& opt) {
       sim::FiveBarPose start{};
       Eigen::Vector2d qd0, qdd0;
       if (const auto refusal = fb->trajectory().check_trajectory(20.0); refusal) {
-        std::fprintf(stderr, "aslpd: error: %s\n", tools::describe_refusal(*refusal, 20.0).c_str());
-        return 2;
+        return fail(json, 2, tools::describe_refusal(*refusal, 20.0));
       }
       if (fb->trajectory().sample(0.0, start, qd0, qdd0)) {
         fp.assembly = std::sin(start.passive_rad.y() - start.passive_rad.x()) >= 0.0 ? +1 : -1;
@@ -250,63 +167,134 @@ int run_config(const Options& opt) {
         reference = std::move(fb);
       }
     }
-    plant = std::make_unique<sim::FiveBarPlant>(fp, c.backend.substeps);
+    if (!simulated_here && fp.assembly != sim::FiveBarParams{}.assembly) {
+      return fail(json, 2, opt.path + ": the virtual plant closes the five-bar in its default "
+                           "assembly, the path needs the other one (use the in-process backend)");
+    }
+    if (simulated_here) plant = std::make_unique<sim::FiveBarPlant>(fp, c.backend.substeps);
 #endif
   }
-  if (plant == nullptr || ref == nullptr) {
-    std::fprintf(stderr, "aslpd: error: %s: plant '%s' with reference '%s' is not available in this build\n",
-                 opt.path.c_str(), config::to_string(c.backend.plant), config::to_string(c.task.reference));
-    return 2;
+  if ((simulated_here && plant == nullptr) || ref == nullptr) {
+    return fail(json, 2, opt.path + ": plant '" + config::to_string(c.backend.plant) +
+                             "' with reference '" + config::to_string(c.task.reference) +
+                             "' is not available in this build");
   }
-  hal::InProcessHal inproc(*plant, c.backend.actuation_delay_ticks);
-  SignalStopHal hal(inproc);
+  tools::BackendHolder backend;
+  if (const std::string err = backend.open(backend_spec(c), plant.get()); !err.empty()) {
+    return fail(json, backend.bus_unavailable() ? 4 : 2, err);
+  }
+  SignalStopHal hal(backend.hal());
   hal::PosixClock clock;
   const auto ticks = static_cast<std::size_t>(std::llround(ref->duration_s() * c.task.rate_hz));
   const int n = c.joint_count();
+
+  // The controller: the file's gains and schedule, and the robust variant if asked for.
+  ControllerConfig cc = config::to_controller_config(c);
+  const config::RobustConfig& rb = c.controller.robust;
+  GainBound bound{};
+  if (rb.enabled && rb.gain_bound != config::GainBoundMode::kOff) {
+    // The serial arm's nominal inertia (the loader refuses the bound for other plants).
+    GainBoundConfig gb{};
+    gb.period_s = cc.period_s;
+    gb.delay_ticks = backend.delay_ticks();
+    gb.safety_factor = rb.bound_safety;
+    const tools::SerialArmInertia nominal(sim::SerialArmParams{});
+    if (const Code k = compute_gain_bound(gb, cc.kd0, *ref, nominal, bound); !ok(k)) {
+      return fail(json, 2, std::string("gain bound: ") + to_string(k));
+    }
+    // The cap does not depend on how many iterations run; the refusal below does.
+    cc.schedule.cap = std::fmin(cc.schedule.cap, bound.beta_max);
+  }
+  if (rb.enabled && backend.delay_ticks() > 0) {
+    // Ticks 0..d: no command of the iteration reaches their errors (docs/robust-learning.md).
+    cc.learn_from_tick = backend.delay_ticks() + 1;
+  }
+
+  // Learned profile: loaded (ramped in) before anything moves; saved after every
+  // complete iteration.
+  const bool persist = !c.profile.path.empty();
+  profile::ProfileHeader header = expected_header(res, ticks);
+  header.feedback_delay_ticks = backend.delay_ticks();
+  header.schedule_cap = cc.schedule.cap;
+  profile::LoadOutcome loaded;
+  int first = 0;
+  if (persist && c.profile.load) {
+    loaded = profile::load_profile(c.profile.path, header, c.profile.allow_other_backend);
+    if (!quiet || loaded.kind == profile::LoadOutcome::Kind::kRefused) {
+      std::fprintf(stderr, "aslpd: %s\n", loaded.message.c_str());
+    }
+    for (const std::string& w : loaded.warnings) std::fprintf(stderr, "aslpd: warning: %s\n", w.c_str());
+    if (loaded.kind == profile::LoadOutcome::Kind::kRefused) {
+      json.cause(loaded.message);
+      return 2;
+    }
+    if (loaded.kind == profile::LoadOutcome::Kind::kLoaded) first = static_cast<int>(loaded.header.iteration) + 1;
+  }
+  bool capped = false;
+  if (rb.enabled && rb.gain_bound != config::GainBoundMode::kOff) {
+    const GainBoundPolicy policy = rb.gain_bound == config::GainBoundMode::kRefuse
+                                       ? GainBoundPolicy::kRefuse
+                                       : GainBoundPolicy::kCap;
+    ScheduleConfig wanted = c.controller.schedule;
+    if (!ok(apply_gain_bound(wanted, bound.beta_max, first + c.task.iterations, policy, capped))) {
+      char text[200];
+      std::snprintf(text, sizeof text,
+                    "controller.robust.gain_bound: refuse: the schedule exceeds the gain bound "
+                    "beta < %.4g within iterations 0..%d",
+                    bound.beta_max, first + c.task.iterations - 1);
+      return fail(json, 2, text);
+    }
+  }
+
   std::vector<double> storage(FeedforwardStore::required_doubles(ticks, n, 2), 0.0);
   AslPdController controller;
   TickExecutive executive;
   ExecutiveConfig ec{};
   ec.rate_hz = c.task.rate_hz;
   ec.pacing = c.task.pacing;
-  Code code = controller.configure(config::to_controller_config(c), storage, ticks, 2);
-  if (ok(code)) code = executive.configure(controller, *ref, hal, &clock, ec);
-  if (ok(code)) code = hal.activate();
-  if (!ok(code)) {
-    std::fprintf(stderr, "aslpd: error: %s: refused by the controller: %s\n", opt.path.c_str(), to_string(code));
-    return 2;
+  if (const Code k = controller.configure(cc, storage, ticks, 2); !ok(k)) {
+    return fail(json, 2, opt.path + ": refused by the controller: " + to_string(k));
+  }
+  if (const Code k = executive.configure(controller, *ref, hal, &clock, ec); !ok(k)) {
+    const std::string why = backend.describe_configure_failure(k);
+    return fail(json, backend.bus_unavailable() ? 4 : 2, opt.path + ": " + why);
+  }
+  if (const Code k = hal.activate(); !ok(k)) {
+    const std::string why = backend.describe_activate_failure(k);
+    return fail(json, backend.bus_unavailable() ? 4 : 3, opt.path + ": " + why);
+  }
+  LearningSupervisor supervisor;
+  std::vector<double> supervisor_scratch;
+  if (rb.enabled) {
+    LearningConfig lc{};
+    lc.q_filter_enabled = rb.q_filter;
+    lc.q_filter.cutoff_hz = rb.q_filter_cutoff_hz;
+    lc.q_filter.order = rb.q_filter_order;
+    supervisor_scratch.assign(LearningSupervisor::required_scratch(lc, ticks, n, c.task.rate_hz), 0.0);
+    if (const Code k = supervisor.configure(lc, n, c.task.rate_hz, ticks, supervisor_scratch); !ok(k)) {
+      hal.deactivate();
+      return fail(json, 2, std::string("controller.robust: ") + to_string(k));
+    }
+    supervisor.apply_freeze(controller);
+    executive.set_supervisor(&supervisor);
+  }
+  if (loaded.kind == profile::LoadOutcome::Kind::kLoaded) {
+    if (!ok(controller.mutable_store().load_previous(loaded.samples, ticks))) {
+      hal.deactivate();
+      return fail(json, 2, "the loaded profile does not fit the store");
+    }
+    controller.ramp_in_feedforward(static_cast<std::size_t>(std::llround(c.profile.ramp_in_s * c.task.rate_hz)));
   }
   const std::filesystem::path out_dir(opt.out_dir.empty() ? c.logging.out_dir : opt.out_dir);
   std::error_code fs_err;
   std::filesystem::create_directories(out_dir, fs_err);
   if (fs_err) {
-    std::fprintf(stderr, "aslpd: error: cannot create %s: %s\n", out_dir.c_str(), fs_err.message().c_str());
-    return 1;
+    hal.deactivate();
+    return fail(json, 1, "cannot create " + out_dir.string() + ": " + fs_err.message());
   }
   TraceRecorder trace;
   trace.configure(c.logging.trace_iterations, n, ticks);
-
-  // Learned profile: load (ramped in) and save after every complete iteration.
-  const bool persist = !c.profile.path.empty();
-  profile::ProfileHeader header = expected_header(res, ticks);
   profile::ProfileWriter writer;
-  int first = 0;
-  if (persist && c.profile.load) {
-    profile::LoadOutcome lo = profile::load_profile(c.profile.path, header, c.profile.allow_other_backend);
-    if (!opt.quiet || lo.kind == profile::LoadOutcome::Kind::kRefused) {
-      std::fprintf(stderr, "aslpd: %s\n", lo.message.c_str());
-    }
-    for (const std::string& w : lo.warnings) std::fprintf(stderr, "aslpd: warning: %s\n", w.c_str());
-    if (lo.kind == profile::LoadOutcome::Kind::kRefused) return 2;
-    if (lo.kind == profile::LoadOutcome::Kind::kLoaded) {
-      if (!ok(controller.mutable_store().load_previous(lo.samples, ticks))) {
-        std::fprintf(stderr, "aslpd: error: the loaded profile does not fit the store\n");
-        return 2;
-      }
-      controller.ramp_in_feedforward(static_cast<std::size_t>(std::llround(c.profile.ramp_in_s * c.task.rate_hz)));
-      first = static_cast<int>(lo.header.iteration) + 1;
-    }
-  }
   if (persist) writer.start(c.profile.path, ticks * static_cast<std::size_t>(n));
 
   struct sigaction sa {};
@@ -315,10 +303,24 @@ int run_config(const Options& opt) {
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
 
-  if (!opt.quiet) {
+  if (!quiet) {
     std::printf("%s: %s %s, %s at %g Hz, iterations %d..%d\n", opt.path.c_str(),
-                config::to_string(c.backend.kind), config::to_string(c.backend.plant),
-                config::to_string(c.task.reference), c.task.rate_hz, first, first + c.task.iterations - 1);
+                config::to_string(c.backend.kind),
+                c.backend.kind == config::BackendKind::kCia402
+                    ? ("drives on " + c.backend.bus.interface).c_str()
+                    : config::to_string(c.backend.plant),
+                config::to_string(c.task.reference), c.task.rate_hz, first,
+                first + c.task.iterations - 1);
+    if (rb.enabled) {
+      std::printf("robust: %s%s\n",
+                  rb.gain_bound == config::GainBoundMode::kOff ? "no gain bound" : "",
+                  rb.q_filter ? ", Q-filter on" : ", no Q-filter");
+      if (rb.gain_bound != config::GainBoundMode::kOff) {
+        std::printf("gain bound: beta < %.1f (stability limit %.1f x safety %.2f)%s\n",
+                    bound.beta_max, bound.beta_limit, rb.bound_safety,
+                    capped ? "; schedule CAPPED there (warning)" : "; schedule stays below it");
+      }
+    }
     std::printf("%4s %6s", "iter", "beta");
     for (int i = 1; i <= n; ++i) std::printf("  max|e%d| rad", i);
     for (int i = 1; i <= n; ++i) std::printf(" max|e%d'| rad/s", i);
@@ -334,23 +336,30 @@ int run_config(const Options& opt) {
     const IterationReport r = executive.run_iteration(j, &trace);
     const double ms = 1e-6 * static_cast<double>(clock.now_ns() - t0);
     if (!ok(r.result)) {
+      char text[512];
       if (g_signal != 0) {
-        std::fprintf(stderr, "aslpd: %s: iteration %d ended at tick %lld by the backend's safe stop\n",
-                     g_signal == SIGINT ? "SIGINT" : "SIGTERM", j, static_cast<long long>(r.fault.tick));
+        std::snprintf(text, sizeof text, "%s: iteration %d ended at tick %lld by the backend's safe stop",
+                      g_signal == SIGINT ? "SIGINT" : "SIGTERM", j, static_cast<long long>(r.fault.tick));
         rc = 128 + g_signal;
       } else {
-        std::fprintf(stderr, "aslpd: iteration %d aborted at tick %lld (joint %d, value %g): %s; safe stop requested\n",
-                     j, static_cast<long long>(r.fault.tick), r.fault.joint + 1, r.fault.value, to_string(r.result));
+        const std::string drive = backend.fault_text();
+        std::snprintf(text, sizeof text,
+                      "iteration %d aborted at tick %lld (joint %d, value %g): %s; safe stop requested%s%s",
+                      j, static_cast<long long>(r.fault.tick), r.fault.joint + 1, r.fault.value,
+                      to_string(r.result), drive.empty() ? "" : "; ", drive.c_str());
         rc = 3;
       }
+      std::fprintf(stderr, "aslpd: %s\n", text);
+      json.cause(text);
       break;
     }
     reports.push_back(r);
+    json.iteration(r, 1e-3 * ms);
     if (persist) {
       header.iteration = j;
       writer.submit(header, controller.store().previous_profile());  // copy; never waits on disk
     }
-    if (!opt.quiet) {
+    if (!quiet) {
       std::printf("%4d %6.1f", j, r.beta);
       for (int i = 0; i < n; ++i) std::printf(" %12.5g", r.metrics.max_abs_e_rad[i]);
       for (int i = 0; i < n; ++i) std::printf(" %14.5g", r.metrics.max_abs_edot_rad_s[i]);
@@ -359,7 +368,10 @@ int run_config(const Options& opt) {
     }
   }
   const double total_s = 1e-9 * static_cast<double>(clock.now_ns() - run_t0);
-  hal.deactivate();
+  if (!ok(hal.deactivate()) && c.backend.kind == config::BackendKind::kCia402) {
+    std::fprintf(stderr, "aslpd: warning: orderly shutdown of the drives not confirmed\n");
+  }
+  if (!quiet) backend.print_counters(stdout, c.task.rate_hz);
   if (persist) {
     writer.stop();  // waits for the disk: the loop is over
     profile::WriterStats st = writer.stats();
@@ -369,27 +381,33 @@ int run_config(const Options& opt) {
       std::vector<unsigned char> scratch;
       std::string err;
       if (!profile::save_profile(c.profile.path, header, controller.store().previous_profile(), scratch, err)) {
-        std::fprintf(stderr, "aslpd: error: saving the profile failed: %s\n", err.c_str());
-        if (rc == 0) rc = 1;
+        const int code = fail(json, 1, "saving the profile failed: " + err);
+        if (rc == 0) rc = code;
       }
     }
     if (st.failed > 0) {
-      std::fprintf(stderr, "aslpd: error: %lld profile saves failed: %s\n", static_cast<long long>(st.failed), st.last_error.c_str());
-      if (rc == 0) rc = 1;
+      const int code = fail(json, 1, std::to_string(st.failed) + " profile saves failed: " + st.last_error);
+      if (rc == 0) rc = code;
     }
-    if (!opt.quiet) {
+    if (!quiet) {
       std::printf("profile: %s, %lld saved, %lld skipped, save max %.1f ms, hand-over max %.1f us\n",
                   c.profile.path.c_str(), static_cast<long long>(st.saved), static_cast<long long>(st.skipped),
                   1e-6 * static_cast<double>(st.max_save_ns), 1e-3 * static_cast<double>(st.max_submit_ns));
     }
   }
-  if (!opt.quiet) print_summary(reports, total_s, c);
+  if (!quiet) print_summary(reports, total_s, c);
   if (!write_iterations_csv(out_dir / "iterations.csv", reports) || !trace.write(out_dir)) {
-    std::fprintf(stderr, "aslpd: error: writing results into %s failed\n", out_dir.c_str());
-    return rc == 0 ? 1 : rc;
+    const int code = fail(json, 1, "writing results into " + out_dir.string() + " failed");
+    return rc == 0 ? code : rc;
   }
-  if (!opt.quiet) std::printf("wrote %s/iterations.csv\n", out_dir.c_str());
+  if (!quiet) std::printf("wrote %s/iterations.csv\n", out_dir.c_str());
   return rc;
+}
+
+}  // namespace
+
+int run_config(const Options& opt) {
+  return run_with_json(opt.json, [&](JsonLines& json) { return run_body(opt, json); });
 }
 
 void register_run(CLI::App& app, Action& action) {
@@ -398,11 +416,17 @@ void register_run(CLI::App& app, Action& action) {
   cmd->add_option("CONFIG", opt->path, "YAML configuration file (see docs/config.md)")->required();
   cmd->add_option("--out", opt->out_dir, "output directory (default: logging.out_dir)");
   cmd->add_flag("-q,--quiet", opt->quiet, "no progress lines or summary; errors only");
+  cmd->add_flag("--json", opt->json,
+                "JSON lines on stdout: one object per iteration and a final summary "
+                "(docs/config.md); human output off");
   cmd->footer(
       "Examples:\n  aslpd run examples/paper-serial.yaml\n"
       "  aslpd run examples/paper-serial.yaml --out /tmp/run --quiet\n"
-      "Ctrl-C ends the iteration through the backend's safe stop, saves the last complete\n"
-      "profile and exits with 128 + the signal number (130 for SIGINT, 143 for SIGTERM).");
+      "  aslpd run examples/paper-serial-cia402.yaml   # next to `aslpd plant --protocol cia402 --nodes 1,2`\n"
+      "  aslpd run examples/paper-serial.yaml --json | jq -c 'select(.type == \"iteration\")'\n"
+      "Ctrl-C ends the iteration through the backend's safe stop (hold for a simulated plant,\n"
+      "quick stop on drives), saves the last complete profile and exits with 128 + the signal\n"
+      "number (130 for SIGINT, 143 for SIGTERM).");
   cmd->callback([&action, opt] { action = [opt] { return run_config(*opt); }; });
 }
 

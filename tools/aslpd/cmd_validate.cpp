@@ -45,9 +45,13 @@ int validate(const std::string& path, bool quiet) {
                 c.backend.bus.bitrate_bit_s, 100.0 * c.backend.bus.max_load);
   }
   std::printf("  profile    %s\n", c.profile.path.empty() ? "not persisted" : c.profile.path.c_str());
-  if (c.backend.kind != config::BackendKind::kInProcess) {
-    std::printf("  note       backend %s is not built in this binary yet: `run` exits 4\n",
-                config::to_string(c.backend.kind));
+  if (c.controller.robust.enabled) {
+    const config::RobustConfig& r = c.controller.robust;
+    std::printf("  robust     gain bound %s, Q-filter %s\n",
+                r.gain_bound == config::GainBoundMode::kOff      ? "off"
+                : r.gain_bound == config::GainBoundMode::kRefuse ? "refuse"
+                                                                 : "cap",
+                r.q_filter ? "on" : "off");
   }
   return 0;
 }

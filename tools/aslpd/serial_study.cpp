@@ -70,62 +70,28 @@ std::string SerialStudy::configure(const SerialStudyConfig& cfg) {
   SinusoidReference::make_paper_serial(reference_);
   sim::SerialArmParams p{};
   p.disturbance_scale = cfg.disturbance;
-  hal_.reset();
-  sim_hal_.reset();
-  io_.reset();
-  cia_hal_.reset();
-  cia_bus_.reset();
-  if (cfg.backend == Backend::kCia402) {
-    // Synchronous PDOs: the delay of one period is the drives', not an option.
-    const auto& n = cfg.sensor;
-    if (cfg.actuation_delay_ticks > 1 || n.sigma_q_rad != 0.0 || n.sigma_qdot_rad_s != 0.0 ||
-        n.encoder_counts_per_rev != 0.0 || n.torque_lsb_Nm != 0.0 || n.velocity_lsb_rad_s != 0.0) {
-      return "the cia402 backend has its one-period delay and the drives' resolutions built in "
-             "(use the in-process backend for other delays and noise)";
-    }
-    cfg_.actuation_delay_ticks = 1;
-    cia402::CanBus* bus = cfg.cia402_bus;
-    if (bus == nullptr) {
-      cia_bus_ = std::make_unique<cia402::SocketCanBus>();
-      socketcan::OpenText text{};
-      if (cia_bus_->open(cfg.iface.c_str(), cia402::SocketCanBus::Side::kMaster, &text) !=
-          socketcan::Status::kOk) {
-        bus_unavailable_ = true;
-        return std::string("CAN: ") + text.c_str();
-      }
-      bus = cia_bus_.get();
-    }
-    cia_hal_ = std::make_unique<cia402::Cia402Hal>(*bus, cfg.cia402);
-    active_hal_ = cia_hal_.get();
-  } else if (cfg.backend == Backend::kInProcess) {
+  BackendSpec spec{};
+  spec.backend = cfg.backend;
+  spec.iface = cfg.iface;
+  spec.sensor = cfg.sensor;
+  spec.actuation_delay_ticks = cfg.actuation_delay_ticks;
+  spec.sim_can.joints = 2;
+  spec.sim_can.robot = simproto::Robot::kSerialArm;
+  spec.sim_can.disturbance = cfg.disturbance;
+  spec.sim_can.substeps = cfg.substeps;
+  spec.sim_can.reply_timeout_s = cfg.reply_timeout_s;
+  spec.cia402 = cfg.cia402;
+  spec.cia402_bus = cfg.cia402_bus;
+  backend_.close();  // before the plant it may refer to is replaced
+  if (cfg.backend == Backend::kInProcess) {
     plant_ = std::make_unique<sim::SerialArmPlant>(p, cfg.substeps);
-    measured_ = std::make_unique<sim::MeasuredPlant>(*plant_, cfg.sensor);
-    hal_ = std::make_unique<hal::InProcessHal>(*measured_, cfg.actuation_delay_ticks);
-    active_hal_ = hal_.get();
-  } else {
-    // The sim protocol is zero-order hold with the plant's own ideal sensors.
-    const auto& n = cfg.sensor;
-    if (cfg.actuation_delay_ticks != 0 || n.sigma_q_rad != 0.0 || n.sigma_qdot_rad_s != 0.0 ||
-        n.encoder_counts_per_rev != 0.0 || n.torque_lsb_Nm != 0.0) {
-      return "the sim-can backend has no actuation delay or sensor noise (use the in-process "
-             "backend for those)";
-    }
-    io_ = std::make_unique<hal::SocketFrameIo>();
-    socketcan::OpenText text{};
-    if (io_->open(cfg.iface.c_str(), hal::SocketFrameIo::Side::kController, &text) !=
-        socketcan::Status::kOk) {
-      bus_unavailable_ = true;
-      return std::string("CAN: ") + text.c_str();
-    }
-    hal::SimCanConfig sc{};
-    sc.joints = 2;
-    sc.robot = simproto::Robot::kSerialArm;
-    sc.disturbance = cfg.disturbance;
-    sc.substeps = cfg.substeps;
-    sc.reply_timeout_s = cfg.reply_timeout_s;
-    sim_hal_ = std::make_unique<hal::SimCanHal>(*io_, sc);
-    active_hal_ = sim_hal_.get();
   }
+  if (std::string err = backend_.open(spec, plant_.get()); !err.empty()) {
+    bus_unavailable_ = backend_.bus_unavailable();
+    return err;
+  }
+  cfg_.actuation_delay_ticks = backend_.delay_ticks();
+  hal::Hal* active_hal = &backend_.hal();
 
   const double period_s = 1.0 / cfg.rate_hz;
   ControllerConfig cc = paper_serial_controller(period_s, cfg.feedforward);
@@ -159,31 +125,16 @@ std::string SerialStudy::configure(const SerialStudyConfig& cfg) {
   }
   ExecutiveConfig ec{};
   ec.rate_hz = cfg.rate_hz;
-  if (const Code c = executive_.configure(controller_, reference_, *active_hal_, nullptr, ec);
+  if (const Code c = executive_.configure(controller_, reference_, *active_hal, nullptr, ec);
       !ok(c)) {
-    if (cfg.backend == Backend::kCia402) {
-      char text[256];
-      cia402::format_fault(cia_hal_->fault(), text, sizeof text);
-      bus_unavailable_ = c == Code::kHalTimeout;
-      return std::string("CiA 402 drives on ") + cfg.iface + ": " + text;
-    }
-    bus_unavailable_ = cfg.backend == Backend::kSimCan &&
-                       (c == Code::kHalTimeout || c == Code::kHalReadFailed ||
-                        c == Code::kHalWriteFailed || c == Code::kHalDeviceFault);
-    return std::string(cfg.backend == Backend::kSimCan ? "virtual plant on " + cfg.iface + ": "
-                                                       : "executive: ") +
-           to_string(c) +
-           (c == Code::kHalTimeout ? " (is `aslpd plant --iface " + cfg.iface + "` running?)"
-                                   : "");
+    std::string err = backend_.describe_configure_failure(c);
+    bus_unavailable_ = backend_.bus_unavailable();
+    return err;
   }
-  if (const Code c = active_hal_->activate(); !ok(c)) {
-    if (cia_hal_) {
-      char text[256];
-      cia402::format_fault(cia_hal_->fault(), text, sizeof text);
-      bus_unavailable_ = cia_hal_->fault().error == cia402::Error::kBootTimeout;
-      return std::string("CiA 402 bring-up on ") + cfg.iface + ": " + text;
-    }
-    return std::string("hal: ") + to_string(c);
+  if (const Code c = active_hal->activate(); !ok(c)) {
+    std::string err = backend_.describe_activate_failure(c);
+    bus_unavailable_ = backend_.bus_unavailable();
+    return err;
   }
   executive_.set_supervisor(nullptr);
   if (cfg.robust) {

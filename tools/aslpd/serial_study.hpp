@@ -9,22 +9,13 @@
 #include <vector>
 
 #include "aslpd/executive.hpp"
-#include "aslpd/cia402/cia402_hal.hpp"
 #include "aslpd/gain_bound.hpp"
-#include "aslpd/hal/inprocess_hal.hpp"
-#include "aslpd/hal/sim_can_hal.hpp"
-#include "aslpd/hal/socket_frame_io.hpp"
 #include "aslpd/learning_supervisor.hpp"
 #include "aslpd/sim/measured_plant.hpp"
 #include "aslpd/sim/serial_arm.hpp"
+#include "backend_study.hpp"
 
 namespace aslpd::tools {
-
-enum class Backend : std::uint8_t {
-  kInProcess,  // plant in this process (hal/inprocess)
-  kSimCan,     // virtual plant process over CAN (hal/sim), e.g. on vcan0
-  kCia402,     // CiA 402 drives over CANopen (hal/cia402): real or `aslpd plant --protocol cia402`
-};
 
 struct SerialStudyConfig {
   Backend backend = Backend::kInProcess;
@@ -80,13 +71,14 @@ class SerialStudy final : private TickObserver {
   bool bus_unavailable() const { return bus_unavailable_; }
   const std::vector<Trace>& traces() const { return traces_; }
   const SerialStudyConfig& config() const { return cfg_; }
-  hal::Hal& hal() { return *active_hal_; }
+  hal::Hal& hal() { return backend_.hal(); }
+  BackendHolder& backend() { return backend_; }
   // The in-process backend, or nullptr when running over CAN.
-  hal::InProcessHal* inprocess_hal() { return hal_.get(); }
+  hal::InProcessHal* inprocess_hal() { return backend_.inprocess_hal(); }
   // The sim-can backend, or nullptr when running in-process.
-  hal::SimCanHal* sim_can_hal() { return sim_hal_.get(); }
+  hal::SimCanHal* sim_can_hal() { return backend_.sim_can_hal(); }
   // The CiA 402 backend, or nullptr.
-  cia402::Cia402Hal* cia402_hal() { return cia_hal_.get(); }
+  cia402::Cia402Hal* cia402_hal() { return backend_.cia402_hal(); }
   // The gain bound computed at configure (whether or not it was applied).
   const GainBound& gain_bound() const { return bound_; }
   bool beta_capped() const { return capped_; }
@@ -99,13 +91,7 @@ class SerialStudy final : private TickObserver {
   SerialStudyConfig cfg_{};
   SinusoidReference reference_{};
   std::unique_ptr<sim::SerialArmPlant> plant_;
-  std::unique_ptr<sim::MeasuredPlant> measured_;
-  std::unique_ptr<hal::InProcessHal> hal_;
-  std::unique_ptr<hal::SocketFrameIo> io_;
-  std::unique_ptr<hal::SimCanHal> sim_hal_;
-  std::unique_ptr<cia402::SocketCanBus> cia_bus_;
-  std::unique_ptr<cia402::Cia402Hal> cia_hal_;
-  hal::Hal* active_hal_ = nullptr;
+  BackendHolder backend_;  // after plant_: its HAL refers to the plant
   bool bus_unavailable_ = false;
   std::vector<double> supervisor_scratch_;
   LearningSupervisor supervisor_{};

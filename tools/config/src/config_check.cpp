@@ -156,6 +156,21 @@ void check_config(Context& ctx, const std::vector<JointLimits>& limits, LoadResu
     error(ctx, "controller.schedule.cap", "the cap must be >= beta(0) of the schedule");
   }
 
+  // The robust variant: the filter below Nyquist; the gain bound needs a known plant.
+  const RobustConfig& rb = cfg.controller.robust;
+  if (rb.enabled && rb.q_filter && !(rb.q_filter_cutoff_hz < 0.5 * cfg.task.rate_hz)) {
+    error(ctx, "controller.robust.q_filter_cutoff_hz",
+          "must be below half the tick rate (" + g(0.5 * cfg.task.rate_hz) + " Hz)");
+  }
+  if (rb.enabled && rb.gain_bound != GainBoundMode::kOff &&
+      (cfg.backend.kind == BackendKind::kCia402 || cfg.backend.plant != PlantModel::kSerialArm)) {
+    // Located at gain_bound, or at the section when the default (cap) applies.
+    error(ctx, "controller.robust.gain_bound",
+          "the gain bound needs the nominal inertia model, which this build has for the "
+          "serial-arm plant only (in-process, sim-can); set gain_bound: off and bound beta "
+          "with controller.schedule.cap");
+  }
+
   // Node ids: required on drives, unique wherever given.
   for (std::size_t i = 0; i < un; ++i) {
     const std::string p = "joints[" + std::to_string(i) + "]";
@@ -172,12 +187,26 @@ void check_config(Context& ctx, const std::vector<JointLimits>& limits, LoadResu
         error(ctx, p + ".max_torque_Nm", "a drive needs a finite torque limit (0x6072)");
       }
     }
+    if (cfg.backend.kind == BackendKind::kCia402 && j.node_id != 0 &&
+        j.node_id == cfg.backend.bus.master_node_id) {
+      error(ctx, p + ".node_id", "node id " + std::to_string(j.node_id) +
+                                     " is the master's (backend.bus.master_node_id)");
+    }
     for (std::size_t k = 0; k < i && j.node_id != 0; ++k) {
       if (cfg.joints[k].node_id == j.node_id) {
         error(ctx, p + ".node_id", "duplicate node id " + std::to_string(j.node_id) +
                                        " (also used by joints[" + std::to_string(k) + "])");
       }
     }
+  }
+
+  // The master notices a silent drive before the other drives' deadline monitors fire.
+  if (cfg.backend.kind == BackendKind::kCia402 &&
+      !(cfg.backend.bus.tpdo_timeout_s < cfg.backend.bus.rpdo_timeout_s)) {
+    error(ctx, "backend.bus.tpdo_timeout_s",
+          "must be shorter than backend.bus.rpdo_timeout_s (" +
+              g(cfg.backend.bus.rpdo_timeout_s) +
+              " s), so the master detects a silent drive before the drives stop on their own");
   }
 
   // References and the plant they need.

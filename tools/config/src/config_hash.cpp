@@ -59,6 +59,8 @@ std::uint64_t calibration_hash(const Config& cfg) {
     h.i64(j.sign);
     h.f64(j.offset_rad);
     h.f64(j.motor_rated_torque_Nm);
+    // The velocity scale of a drive (0x606C units) is calibration too.
+    if (cfg.backend.kind == BackendKind::kCia402) h.i64(j.velocity_units_per_rev_s);
   }
   return h.value();
 }

@@ -21,9 +21,20 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-void read_bus(MapReader& parent, BusConfig& bus) {
+// Keys that exist for one backend only; elsewhere they are refused, not ignored.
+void refuse_unless(MapReader& m, bool applies, std::initializer_list<const char*> keys,
+                   const char* why) {
+  for (const char* k : keys) {
+    if (!applies && m.has(k)) m.ctx().error(m.get(k).Mark(), m.path(k), why);
+  }
+}
+
+void read_bus(MapReader& parent, BackendKind kind, BusConfig& bus) {
   MapReader m(parent.ctx(), parent.get("bus"), parent.path("bus"),
-              {"interface", "bitrate_bit_s", "max_load", "pdo_layout"});
+              {"interface", "bitrate_bit_s", "max_load", "pdo_layout", "reply_timeout_s",
+               "master_node_id", "master_heartbeat_period_s", "master_heartbeat_timeout_s",
+               "drive_heartbeat_period_s", "rpdo_timeout_s", "tpdo_timeout_s",
+               "safe_stop_confirm_s"});
   if (!m.valid()) return;
   m.req_string("interface", bus.interface);
   m.opt_number("bitrate_bit_s", Range{1000.0, 8e6}, bus.bitrate_bit_s);
@@ -32,6 +43,24 @@ void read_bus(MapReader& parent, BusConfig& bus) {
   if (m.opt_choice("pdo_layout", {"statusword-cyclic", "statusword-event"}, layout)) {
     bus.pdo_layout = static_cast<PdoLayout>(layout);
   }
+  const bool cia = kind == BackendKind::kCia402;
+  refuse_unless(m, kind == BackendKind::kSimCan, {"reply_timeout_s"},
+                "applies to the sim-can backend only");
+  refuse_unless(m, cia,
+                {"master_node_id", "master_heartbeat_period_s", "master_heartbeat_timeout_s",
+                 "drive_heartbeat_period_s", "rpdo_timeout_s", "tpdo_timeout_s",
+                 "safe_stop_confirm_s"},
+                "applies to the cia402 backend only");
+  m.opt_number("reply_timeout_s", Range{0.001, 60.0}, bus.reply_timeout_s);
+  m.opt_int("master_node_id", 1, 127, bus.master_node_id);
+  // Watchdogs: a millisecond at least (the drives count in ms), a minute at most.
+  const Range watchdog{0.001, 60.0};
+  m.opt_number("master_heartbeat_period_s", watchdog, bus.master_heartbeat_period_s);
+  m.opt_number("master_heartbeat_timeout_s", watchdog, bus.master_heartbeat_timeout_s);
+  m.opt_number("drive_heartbeat_period_s", watchdog, bus.drive_heartbeat_period_s);
+  m.opt_number("rpdo_timeout_s", watchdog, bus.rpdo_timeout_s);
+  m.opt_number("tpdo_timeout_s", watchdog, bus.tpdo_timeout_s);
+  m.opt_number("safe_stop_confirm_s", watchdog, bus.safe_stop_confirm_s);
 }
 
 void read_backend(Context& ctx, const YAML::Node& node, BackendConfig& b) {
@@ -65,17 +94,21 @@ void read_backend(Context& ctx, const YAML::Node& node, BackendConfig& b) {
   } else if (can) {
     // vcan has no bitrate: the sim-can bus is checked only when one is given.
     if (b.kind == BackendKind::kSimCan) b.bus.bitrate_bit_s = 0.0;
-    if (m.require("bus").IsDefined()) read_bus(m, b.bus);
+    if (m.require("bus").IsDefined()) read_bus(m, b.kind, b.bus);
     if (b.kind == BackendKind::kSimCan && b.bus.pdo_layout != PdoLayout::kStatuswordCyclic) {
       ctx.error(m.mark(), "backend.bus.pdo_layout", "applies to the cia402 backend only");
     }
   }
 }
 
-void read_joint(Context& ctx, const YAML::Node& node, const std::string& path, JointConfig& j) {
+void read_joint(Context& ctx, const YAML::Node& node, const std::string& path, BackendKind kind,
+                JointConfig& j) {
   MapReader m(ctx, node, path,
               {"name", "node_id", "encoder_counts_per_rev", "gear_ratio", "sign", "offset_rad",
-               "motor_rated_torque_Nm", "max_torque_Nm"});
+               "motor_rated_torque_Nm", "max_torque_Nm", "velocity_units_per_rev_s",
+               "velocity_from_position", "max_velocity_rad_s", "sdo_timeout_s", "sdo_retries",
+               "boot_timeout_s", "heartbeat_timeout_s", "state_timeout_s", "safe_stop",
+               "quick_stop_option", "abort_connection_option"});
   if (!m.valid()) return;
   m.opt_string("name", j.name);
   m.opt_int("node_id", 1, 127, j.node_id);
@@ -92,6 +125,39 @@ void read_joint(Context& ctx, const YAML::Node& node, const std::string& path, J
   m.opt_number("offset_rad", Range{-1e3, 1e3}, j.offset_rad);
   m.opt_number("motor_rated_torque_Nm", positive(1e6), j.motor_rated_torque_Nm);
   m.opt_number("max_torque_Nm", Range{0.0, 1e6, true, false, true}, j.max_torque_Nm);
+
+  // The drive's own settings (hal/cia402 DriveConfig): cia402 only.
+  refuse_unless(m, kind == BackendKind::kCia402,
+                {"velocity_units_per_rev_s", "velocity_from_position", "max_velocity_rad_s",
+                 "sdo_timeout_s", "sdo_retries", "boot_timeout_s", "heartbeat_timeout_s",
+                 "state_timeout_s", "safe_stop", "quick_stop_option", "abort_connection_option"},
+                "applies to the cia402 backend only (a drive setting)");
+  // 0x606C units per motor rev/s: increments/s = encoder_counts_per_rev, rpm = 60, 0.1 rpm = 600.
+  m.opt_int("velocity_units_per_rev_s", std::int64_t{1}, std::int64_t{1} << 40,
+            j.velocity_units_per_rev_s);
+  m.opt_bool("velocity_from_position", j.velocity_from_position);
+  m.opt_number("max_velocity_rad_s", positive(1e4), j.max_velocity_rad_s);
+  // SDO: a short timeout is the usual bring-up failure; 1 ms .. 60 s per attempt.
+  m.opt_number("sdo_timeout_s", Range{0.001, 60.0}, j.sdo_timeout_s);
+  m.opt_int("sdo_retries", 0, 10, j.sdo_retries);
+  m.opt_number("boot_timeout_s", Range{0.001, 600.0}, j.boot_timeout_s);
+  m.opt_number("heartbeat_timeout_s", Range{0.001, 60.0}, j.heartbeat_timeout_s);
+  m.opt_number("state_timeout_s", Range{0.001, 60.0}, j.state_timeout_s);
+  int stop = 0;
+  if (m.opt_choice("safe_stop", {"quick-stop", "disable-voltage"}, stop)) {
+    j.safe_stop = static_cast<SafeStop>(stop);
+  }
+  // 0x605A: 0 disable drive function, 1/2 slow-down/quick-stop ramp then switch on
+  // disabled, 3/4 current/voltage limit, 5..8 the same and stay in quick stop active.
+  m.opt_int("quick_stop_option", 0, 8, j.quick_stop_option);
+  // 0x6007: 0 no action, 1 fault, 2 disable voltage, 3 quick stop. 0 would let a drive
+  // keep its last torque when the master dies: refused.
+  if (m.opt_int("abort_connection_option", 0, 3, j.abort_connection_option) &&
+      m.has("abort_connection_option") && j.abort_connection_option == 0) {
+    ctx.error(m.get("abort_connection_option").Mark(), m.path("abort_connection_option"),
+              "0 (no action) would leave the drive applying its last torque when the master "
+              "goes silent; expected 1 (fault), 2 (disable voltage) or 3 (quick stop)");
+  }
 }
 
 void read_limits(Context& ctx, const YAML::Node& node, const std::string& path, JointLimits& l) {
@@ -131,11 +197,45 @@ void read_schedule(MapReader& parent, ScheduleConfig& s) {
   m.opt_number("cap", Range{1.0, 1e9, false, false, true}, s.cap);
 }
 
+void read_robust(MapReader& parent, RobustConfig& r) {
+  Context& ctx = parent.ctx();
+  MapReader m(ctx, parent.get("robust"), parent.path("robust"),
+              {"gain_bound", "bound_safety", "q_filter", "q_filter_cutoff_hz", "q_filter_order"});
+  if (!m.valid()) return;
+  r.enabled = true;
+  int mode = 0;
+  if (m.opt_choice("gain_bound", {"cap", "refuse", "off"}, mode)) {
+    r.gain_bound = static_cast<GainBoundMode>(mode);
+  }
+  m.opt_number("bound_safety", Range{0.01, 1.0}, r.bound_safety);
+  if (r.gain_bound == GainBoundMode::kOff && m.has("bound_safety")) {
+    ctx.error(m.get("bound_safety").Mark(), m.path("bound_safety"),
+              "does not apply with gain_bound: off");
+  }
+  m.opt_bool("q_filter", r.q_filter);
+  // The upper end is checked against the rate (below Nyquist) with the other cross-field rules.
+  m.opt_number("q_filter_cutoff_hz", positive(1e5), r.q_filter_cutoff_hz);
+  if (m.has("q_filter_order")) {
+    std::int64_t order = r.q_filter_order;
+    if (ctx.integer(m.get("q_filter_order"), m.path("q_filter_order"), 2, 8, order) &&
+        order % 2 != 0) {
+      ctx.error(m.get("q_filter_order").Mark(), m.path("q_filter_order"),
+                "expected an even order: 2, 4, 6 or 8, got " + std::to_string(order));
+    }
+    r.q_filter_order = static_cast<int>(order);
+  }
+  for (const char* k : {"q_filter_cutoff_hz", "q_filter_order"}) {
+    if (!r.q_filter && m.has(k)) {
+      ctx.error(m.get(k).Mark(), m.path(k), "does not apply with q_filter: false");
+    }
+  }
+}
+
 void read_controller(Context& ctx, const YAML::Node& node, Config& cfg,
                      std::vector<JointLimits>& limits) {
   MapReader m(ctx, node, "controller",
               {"kp0_Nm_per_rad", "kd0_Nm_s_per_rad", "schedule", "feedforward",
-               "feedforward_capacity_ticks", "limits"});
+               "feedforward_capacity_ticks", "limits", "robust"});
   if (!m.valid()) return;
   ControllerSection& c = cfg.controller;
   const YAML::Node kp = m.require("kp0_Nm_per_rad");
@@ -148,6 +248,7 @@ void read_controller(Context& ctx, const YAML::Node& node, Config& cfg,
   m.opt_bool("feedforward", c.feedforward);
   m.opt_int("feedforward_capacity_ticks", std::int64_t{1}, std::int64_t{100'000'000},
             c.feedforward_capacity_ticks);
+  if (m.has("robust")) read_robust(m, c.robust);
   if (m.has("limits")) {
     const YAML::Node l = m.get("limits");
     if (!l.IsSequence()) {
@@ -268,7 +369,7 @@ LoadResult load_config_text(const std::string& text, const std::string& name,
         for (std::size_t i = 0; i < joints.size(); ++i) {
           const std::string p = "joints[" + std::to_string(i) + "]";
           ctx.note(p, joints[i].Mark());
-          read_joint(ctx, joints[i], p, cfg.joints[i]);
+          read_joint(ctx, joints[i], p, cfg.backend.kind, cfg.joints[i]);
         }
       }
     }

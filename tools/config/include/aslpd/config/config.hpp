@@ -31,6 +31,9 @@ enum class ReferenceKind : std::uint8_t { kPaperSerial, kFiveBarAbc, kTrajectory
 // CiA 402 TPDO layout: statusword + position + velocity in two cyclic TPDOs,
 // or position + velocity in one TPDO with the statusword event-driven.
 enum class PdoLayout : std::uint8_t { kStatuswordCyclic, kStatuswordEvent };
+// A drive's reaction to a fault or a stop (never zero torque): quick stop (the drive
+// ramps down as 0x605A says) or disable voltage (its holding brake must hold the axis).
+enum class SafeStop : std::uint8_t { kQuickStop, kDisableVoltage };
 
 const char* to_string(BackendKind k);
 const char* to_string(PlantModel m);
@@ -41,6 +44,16 @@ struct BusConfig {
   double bitrate_bit_s = 1'000'000.0;
   double max_load = 0.6;             // share of the bus a cycle may use
   PdoLayout pdo_layout = PdoLayout::kStatuswordCyclic;
+  // sim-can: the virtual plant must answer each tick within this.
+  double reply_timeout_s = 0.5;
+  // cia402: the CANopen master on this bus (defaults: hal/cia402's Cia402Config).
+  int master_node_id = 127;                 // our heartbeat, 0x700 + id
+  double master_heartbeat_period_s = 0.1;   // we produce
+  double master_heartbeat_timeout_s = 1.0;  // the drives' consumer of it (0x1016)
+  double drive_heartbeat_period_s = 0.1;    // they produce (0x1017)
+  double rpdo_timeout_s = 0.5;              // drives' RPDO event timer (0x1400:5)
+  double tpdo_timeout_s = 0.25;             // we wait this long for a SYNC's TPDOs
+  double safe_stop_confirm_s = 0.2;         // wait for the drives to confirm a safe stop
 };
 
 struct BackendConfig {
@@ -64,6 +77,18 @@ struct JointConfig {
   double motor_rated_torque_Nm = 0.0;     // 0x6076; 0 = not given
   double max_torque_Nm = std::numeric_limits<double>::infinity();  // joint side saturation
   JointLimits limits{};                   // max_torque_Nm is copied in here
+  // cia402 only: the drive (defaults: hal/cia402's DriveConfig).
+  std::int64_t velocity_units_per_rev_s = 0;  // 0x606C units per motor rev/s; 0 = increments/s
+  bool velocity_from_position = false;    // derive q' from positions (coarse 0x606C)
+  double max_velocity_rad_s = 20.0;       // joint side; sets 0x6080
+  double sdo_timeout_s = 1.0;             // per SDO attempt
+  int sdo_retries = 2;                    // extra attempts after a timeout
+  double boot_timeout_s = 5.0;
+  double heartbeat_timeout_s = 1.0;       // no heartbeat from the drive -> fault
+  double state_timeout_s = 1.0;           // per power-state transition
+  SafeStop safe_stop = SafeStop::kQuickStop;
+  int quick_stop_option = 2;              // 0x605A
+  int abort_connection_option = 1;        // 0x6007
 };
 
 struct TaskConfig {
@@ -74,12 +99,25 @@ struct TaskConfig {
   Pacing pacing = Pacing::kFreeRunning;
 };
 
+// The robust variant of issue 6 (docs/robust-learning.md); `enabled` false is exactly the
+// paper's law. The gain bound needs the nominal inertia model: serial-arm plant only.
+enum class GainBoundMode : std::uint8_t { kCap, kRefuse, kOff };
+struct RobustConfig {
+  bool enabled = false;                       // the `controller.robust` section is present
+  GainBoundMode gain_bound = GainBoundMode::kCap;
+  double bound_safety = 0.5;                  // fraction of the stability limit beta may reach
+  bool q_filter = true;                       // zero-phase Butterworth between iterations
+  double q_filter_cutoff_hz = 20.0;
+  int q_filter_order = 2;                     // 2, 4, 6 or 8
+};
+
 struct ControllerSection {
   std::vector<double> kp0_Nm_per_rad;
   std::vector<double> kd0_Nm_s_per_rad;
   ScheduleConfig schedule{};
   bool feedforward = true;
   std::int64_t feedforward_capacity_ticks = 1'000'000;  // budget per bank
+  RobustConfig robust{};
 };
 
 struct LoggingConfig {

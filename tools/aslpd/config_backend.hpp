@@ -1,0 +1,80 @@
+// From a validated configuration file to the backend description `run` opens
+// (BackendSpec, shared with `reproduce serial`): the virtual plant's settings on sim-can,
+// the master and every drive on cia402. Units: the file gives the motor's rated torque
+// in N m, hal/cia402 wants mN m (0x6076); velocity units 0 mean increments/s.
+#pragma once
+
+#include <cmath>
+
+#include "aslpd/config/config.hpp"
+#include "backend_study.hpp"
+
+namespace aslpd::cli {
+
+inline tools::BackendSpec backend_spec(const config::Config& c) {
+  tools::BackendSpec s{};
+  const config::BackendConfig& b = c.backend;
+  switch (b.kind) {
+    case config::BackendKind::kInProcess:
+      s.backend = tools::Backend::kInProcess;
+      break;
+    case config::BackendKind::kSimCan:
+      s.backend = tools::Backend::kSimCan;
+      break;
+    case config::BackendKind::kCia402:
+      s.backend = tools::Backend::kCia402;
+      break;
+  }
+  s.iface = b.bus.interface;
+  s.actuation_delay_ticks = b.kind == config::BackendKind::kInProcess ? b.actuation_delay_ticks : 0;
+  s.sim_can.joints = c.joint_count();
+  s.sim_can.robot = b.plant == config::PlantModel::kSerialArm ? simproto::Robot::kSerialArm
+                                                              : simproto::Robot::kFiveBar;
+  s.sim_can.disturbance = b.disturbance_scale;
+  s.sim_can.substeps = b.substeps;
+  s.sim_can.reply_timeout_s = b.bus.reply_timeout_s;
+
+  cia402::Cia402Config& k = s.cia402;
+  k.drives = c.joint_count();
+  k.master_node_id = static_cast<std::uint8_t>(b.bus.master_node_id);
+  k.master_heartbeat_period_s = b.bus.master_heartbeat_period_s;
+  k.master_heartbeat_timeout_s = b.bus.master_heartbeat_timeout_s;
+  k.drive_heartbeat_period_s = b.bus.drive_heartbeat_period_s;
+  k.rpdo_timeout_s = b.bus.rpdo_timeout_s;
+  k.tpdo_timeout_s = b.bus.tpdo_timeout_s;
+  k.safe_stop_confirm_s = b.bus.safe_stop_confirm_s;
+  k.statusword_cyclic = b.bus.pdo_layout == config::PdoLayout::kStatuswordCyclic;
+  k.bitrate_bps = b.bus.bitrate_bit_s;
+  k.max_bus_load = b.bus.max_load;
+  for (int i = 0; i < c.joint_count() && i < cia402::kMaxDrives; ++i) {
+    const config::JointConfig& j = c.joints[static_cast<std::size_t>(i)];
+    cia402::DriveConfig& d = k.drive[i];
+    d.node_id = static_cast<std::uint8_t>(j.node_id);
+    d.scale.increments_per_rev = static_cast<double>(j.encoder_counts_per_rev);
+    d.scale.velocity_units_per_rev_s = static_cast<double>(
+        j.velocity_units_per_rev_s != 0 ? j.velocity_units_per_rev_s : j.encoder_counts_per_rev);
+    d.scale.gear_ratio = j.gear_ratio;
+    d.scale.rated_torque_mNm = 1e3 * j.motor_rated_torque_Nm;
+    d.scale.sign = j.sign;
+    d.scale.position_offset_rad = j.offset_rad;
+    d.max_torque_Nm = j.max_torque_Nm;
+    d.max_velocity_rad_s = j.max_velocity_rad_s;
+    // The drive checks positions against the controller's position guards where given.
+    if (std::isfinite(j.limits.min_position_rad)) d.min_position_rad = j.limits.min_position_rad;
+    if (std::isfinite(j.limits.max_position_rad)) d.max_position_rad = j.limits.max_position_rad;
+    d.sdo_timeout_s = j.sdo_timeout_s;
+    d.sdo_retries = j.sdo_retries;
+    d.boot_timeout_s = j.boot_timeout_s;
+    d.heartbeat_timeout_s = j.heartbeat_timeout_s;
+    d.state_timeout_s = j.state_timeout_s;
+    d.reaction = j.safe_stop == config::SafeStop::kQuickStop
+                     ? cia402::SafeStopReaction::kQuickStop
+                     : cia402::SafeStopReaction::kDisableVoltage;
+    d.quick_stop_option = static_cast<std::int16_t>(j.quick_stop_option);
+    d.abort_connection_option = static_cast<std::int16_t>(j.abort_connection_option);
+    d.velocity_from_position = j.velocity_from_position;
+  }
+  return s;
+}
+
+}  // namespace aslpd::cli
