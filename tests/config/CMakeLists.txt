@@ -17,9 +17,17 @@ target_compile_definitions(test_example_config PRIVATE ASLPD_CLI="$<TARGET_FILE:
   ASLPD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_example_config aslpd)
 gtest_discover_tests(test_example_config PROPERTIES LABELS unit)
+# `run` for scripts (--json) and the robust-learning keys against `reproduce serial --robust`.
+add_executable(test_run_cli test_run_cli.cpp)
+target_link_libraries(test_run_cli PRIVATE GTest::gtest_main aslpd_warnings)
+target_compile_definitions(test_run_cli PRIVATE ASLPD_CLI="$<TARGET_FILE:aslpd>"
+  ASLPD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(test_run_cli aslpd)
+gtest_discover_tests(test_run_cli PROPERTIES LABELS unit)
+
 # GCC 12 false -Wrestrict inside std::string (PR 105651), as in tools/config.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
-  foreach(t ${config_unit_tests} test_example_config)
+  foreach(t ${config_unit_tests} test_example_config test_run_cli)
     target_compile_options(${t} PRIVATE -Wno-restrict)
   endforeach()
 endif()

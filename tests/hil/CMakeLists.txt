@@ -33,3 +33,14 @@ add_dependencies(test_hil_cia402 aslpd)
 add_test(NAME hil.cia402 COMMAND ${ASLPD_WITH_VCAN} -- $<TARGET_FILE:test_hil_cia402>)
 set_tests_properties(hil.cia402 PROPERTIES LABELS hil TIMEOUT 1800 RUN_SERIAL TRUE
   ENVIRONMENT "ASLPD_VM_TIMEOUT=1500")
+
+# `aslpd run examples/paper-serial-cia402.yaml` vs `aslpd reproduce serial --backend cia402`,
+# each against fresh virtual drives: the same iterations.csv (two 9-iteration runs at 1 kHz).
+add_executable(test_hil_run_cia402 test_hil_run_cia402.cpp)
+target_link_libraries(test_hil_run_cia402 PRIVATE GTest::gtest_main aslpd_warnings)
+target_compile_definitions(test_hil_run_cia402 PRIVATE ASLPD_CLI="$<TARGET_FILE:aslpd>"
+  ASLPD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(test_hil_run_cia402 aslpd)
+add_test(NAME hil.run_cia402 COMMAND ${ASLPD_WITH_VCAN} -- $<TARGET_FILE:test_hil_run_cia402>)
+set_tests_properties(hil.run_cia402 PROPERTIES LABELS hil TIMEOUT 1800 RUN_SERIAL TRUE
+  ENVIRONMENT "ASLPD_VM_TIMEOUT=1500")

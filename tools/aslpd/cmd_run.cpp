@@ -237,11 +237,11 @@ int run_body(const Options& opt, JsonLines& json) {
                                        : GainBoundPolicy::kCap;
     ScheduleConfig wanted = c.controller.schedule;
     if (!ok(apply_gain_bound(wanted, bound.beta_max, first + c.task.iterations, policy, capped))) {
-      char text[200];
+      char text[512];
       std::snprintf(text, sizeof text,
-                    "controller.robust.gain_bound: refuse: the schedule exceeds the gain bound "
-                    "beta < %.4g within iterations 0..%d",
-                    bound.beta_max, first + c.task.iterations - 1);
+                    "%s: controller.robust.gain_bound: refuse: the schedule exceeds the gain "
+                    "bound beta < %.4g within iterations 0..%d",
+                    opt.path.c_str(), bound.beta_max, first + c.task.iterations - 1);
       return fail(json, 2, text);
     }
   }
@@ -311,15 +311,16 @@ int run_body(const Options& opt, JsonLines& json) {
                     : config::to_string(c.backend.plant),
                 config::to_string(c.task.reference), c.task.rate_hz, first,
                 first + c.task.iterations - 1);
-    if (rb.enabled) {
-      std::printf("robust: %s%s\n",
-                  rb.gain_bound == config::GainBoundMode::kOff ? "no gain bound" : "",
-                  rb.q_filter ? ", Q-filter on" : ", no Q-filter");
-      if (rb.gain_bound != config::GainBoundMode::kOff) {
-        std::printf("gain bound: beta < %.1f (stability limit %.1f x safety %.2f)%s\n",
-                    bound.beta_max, bound.beta_limit, rb.bound_safety,
-                    capped ? "; schedule CAPPED there (warning)" : "; schedule stays below it");
-      }
+    if (rb.enabled && rb.gain_bound == config::GainBoundMode::kOff) {
+      std::printf("robust: no gain bound, %s\n", rb.q_filter ? "Q-filter on" : "no Q-filter");
+    } else if (rb.enabled) {
+      std::printf("gain bound: beta < %.1f (stability limit %.1f x safety %.2f)%s\n",
+                  bound.beta_max, bound.beta_limit, rb.bound_safety,
+                  capped ? "; schedule CAPPED there (warning)" : "; schedule stays below it");
+    }
+    if (rb.enabled && rb.q_filter) {
+      std::printf("Q-filter: zero-phase Butterworth order %d, cut-off %.1f Hz, between iterations\n",
+                  rb.q_filter_order, rb.q_filter_cutoff_hz);
     }
     std::printf("%4s %6s", "iter", "beta");
     for (int i = 1; i <= n; ++i) std::printf("  max|e%d| rad", i);

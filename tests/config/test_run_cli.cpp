@@ -1,0 +1,161 @@
+// `aslpd run` as scripts meet it: --json lines (checked by a reader written apart from
+// the emitter, against iterations.csv of the same run), the summary of a failed run, and
+// the robust-learning keys, which must give exactly what `reproduce serial --robust` gives.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "../closedloop/cli_runner.hpp"
+#include "../closedloop/json_lines_check.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using aslpd::testing_support::Json;
+using aslpd::testing_support::json_lines;
+using aslpd::testing_support::slurp;
+
+struct Result {
+  int code;
+  std::string out;
+  std::string err;
+};
+
+fs::path scratch() {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  fs::path d = fs::path(::testing::TempDir()) / (std::string("aslpd_run_cli_") + info->name());
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+Result cli(const std::string& args, const fs::path& dir) {
+  const std::string cmd = std::string(ASLPD_CLI) + " " + args + " >" + (dir / "stdout").string() +
+                          " 2>" + (dir / "stderr").string();
+  const int st = std::system(cmd.c_str());
+  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, slurp((dir / "stdout").string()),
+          slurp((dir / "stderr").string())};
+}
+
+const std::string kExample = std::string(ASLPD_SOURCE_DIR) + "/examples/paper-serial.yaml";
+
+// The example with some of its lines replaced.
+std::string edited(std::initializer_list<std::pair<const char*, const char*>> edits) {
+  std::string s = slurp(kExample);
+  for (const auto& [from, to] : edits) {
+    const auto at = s.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    if (at != std::string::npos) s.replace(at, std::string(from).size(), to);
+  }
+  return s;
+}
+
+TEST(RunJson, OneObjectPerIterationEqualToTheCsvThenTheSummary) {
+  const fs::path d = scratch();
+  const Result r = cli("run " + kExample + " --json --out " + (d / "o").string(), d);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::vector<Json> lines = json_lines(r.out);
+  ASSERT_EQ(lines.size(), 10u) << r.out;  // 9 iterations, the summary; no table, no progress
+  for (int j = 0; j < 9; ++j) {
+    EXPECT_EQ(lines[static_cast<std::size_t>(j)].at("type").str, "iteration");
+    EXPECT_EQ(lines[static_cast<std::size_t>(j)].at("iteration").num, j);
+  }
+  aslpd::testing_support::expect_iterations_match_csv(
+      lines, slurp((d / "o" / "iterations.csv").string()), 2);
+  const Json& s = lines.back();
+  EXPECT_EQ(s.at("type").str, "summary");
+  EXPECT_EQ(s.at("exit_code").num, 0);
+  EXPECT_EQ(s.at("status").str, "ok");
+  EXPECT_EQ(s.at("iterations").num, 9);
+  EXPECT_GT(s.at("wall_s").num, 0.0);
+}
+
+TEST(RunJson, AFaultEndsTheStreamWithExit3AndItsCause) {
+  const fs::path d = scratch();
+  // An error guard the first iteration's 1.68 rad cannot stay within.
+  std::ofstream(d / "tight.yaml") << edited(
+      {{"- { max_abs_error_rad: 3.0,", "- { max_abs_error_rad: 0.5,"}});
+  const Result r =
+      cli("run " + (d / "tight.yaml").string() + " --json --out " + (d / "o").string(), d);
+  EXPECT_EQ(r.code, 3) << r.err;
+  const std::vector<Json> lines = json_lines(r.out);
+  ASSERT_EQ(lines.size(), 1u) << r.out;
+  EXPECT_EQ(lines[0].at("type").str, "summary");
+  EXPECT_EQ(lines[0].at("exit_code").num, 3);
+  EXPECT_EQ(lines[0].at("status").str, "fault");
+  EXPECT_NE(lines[0].at("cause").str.find("iteration 0 aborted"), std::string::npos)
+      << lines[0].at("cause").str;
+  EXPECT_EQ(lines[0].at("iterations").num, 0);
+}
+
+TEST(RunJson, AConfigErrorIsTheSummarysCauseWithItsLocation) {
+  const fs::path d = scratch();
+  std::ofstream(d / "bad.yaml") << edited({{"rate_hz: 4000", "rate_hz: fast"}});
+  const Result r = cli("run " + (d / "bad.yaml").string() + " --json", d);
+  EXPECT_EQ(r.code, 2);
+  const std::vector<Json> lines = json_lines(r.out);
+  ASSERT_EQ(lines.size(), 1u) << r.out;
+  EXPECT_EQ(lines[0].at("status").str, "config-error");
+  const std::string cause = lines[0].at("cause").str;
+  EXPECT_NE(cause.find("bad.yaml:"), std::string::npos) << cause;
+  EXPECT_NE(cause.find("task.rate_hz"), std::string::npos) << cause;
+  EXPECT_NE(r.err.find("task.rate_hz"), std::string::npos);  // and on stderr for people
+}
+
+// 1 kHz with the one-tick delay of synchronous CANopen: where the robust variant matters.
+std::string delayed(const char* robust_section) {
+  std::string s = edited({{"actuation_delay_ticks: 0", "actuation_delay_ticks: 1"},
+                          {"rate_hz: 4000", "rate_hz: 1000"},
+                          {"trace_iterations: [0, 6, 8]", "trace_iterations: []"},
+                          {"  feedforward: true\n", robust_section}});
+  return s;
+}
+
+TEST(RunRobust, TheRobustKeysGiveWhatReproduceSerialRobustGives) {
+  const fs::path d = scratch();
+  std::ofstream(d / "robust.yaml") << delayed(
+      "  feedforward: true\n  robust:\n    gain_bound: cap\n    bound_safety: 0.3\n"
+      "    q_filter_cutoff_hz: 10\n    q_filter_order: 4\n");
+  const Result run =
+      cli("run " + (d / "robust.yaml").string() + " --out " + (d / "run").string(), d);
+  ASSERT_EQ(run.code, 0) << run.err;
+  const Result rep =
+      cli("reproduce serial --rate-hz 1000 --delay-ticks 1 --robust --bound-safety 0.3 "
+          "--q-filter-hz 10 --q-filter-order 4 --out " +
+              (d / "rep").string(),
+          d);
+  ASSERT_EQ(rep.code, 0) << rep.err;
+  const std::string a = slurp((d / "run" / "iterations.csv").string());
+  EXPECT_EQ(std::count(a.begin(), a.end(), '\n'), 1 + 9 * 2);
+  EXPECT_EQ(a, slurp((d / "rep" / "iterations.csv").string()));
+  // The section did something: without it (the paper's law) the numbers differ, and
+  // another filter gives others again.
+  std::ofstream(d / "paper.yaml") << delayed("  feedforward: true\n");
+  ASSERT_EQ(cli("run " + (d / "paper.yaml").string() + " --out " + (d / "paper").string(), d).code,
+            0);
+  EXPECT_NE(a, slurp((d / "paper" / "iterations.csv").string()));
+  std::ofstream(d / "other.yaml") << delayed(
+      "  feedforward: true\n  robust:\n    bound_safety: 0.3\n    q_filter_cutoff_hz: 20\n"
+      "    q_filter_order: 4\n");
+  ASSERT_EQ(cli("run " + (d / "other.yaml").string() + " --out " + (d / "other").string(), d).code,
+            0);
+  EXPECT_NE(a, slurp((d / "other" / "iterations.csv").string()));
+}
+
+TEST(RunRobust, RefuseWhenTheScheduleCrossesTheBound) {
+  const fs::path d = scratch();
+  // beta(8) = 16 > 0.3 x 29.3 = 8.8 at 1 kHz with one tick of delay.
+  std::ofstream(d / "refuse.yaml")
+      << delayed("  feedforward: true\n  robust:\n    gain_bound: refuse\n    bound_safety: 0.3\n");
+  const Result r = cli("run " + (d / "refuse.yaml").string() + " --out " + (d / "o").string(), d);
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("controller.robust.gain_bound"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(d / "o" / "iterations.csv"));  // nothing ran
+}
+
+}  // namespace
