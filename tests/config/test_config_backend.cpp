@@ -1,0 +1,115 @@
+// From the configuration file to the CiA 402 master's configuration (tools/aslpd
+// config_backend.hpp), in memory: the example for drives must configure the drives exactly
+// as `reproduce serial --backend cia402` does (paper_cia402_config(), written separately in
+// C++), and the unit conversions of the file's keys are checked by hand.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "aslpd/config/config.hpp"
+#include "config_backend.hpp"
+#include "serial_study.hpp"
+
+namespace {
+
+aslpd::config::LoadResult load_example() {
+  return aslpd::config::load_config(std::string(ASLPD_SOURCE_DIR) + "/examples/paper-serial-cia402.yaml");
+}
+
+TEST(ConfigBackend, TheDrivesExampleIsTheDriveConfigurationOfReproduceSerial) {
+  const aslpd::config::LoadResult res = load_example();
+  ASSERT_TRUE(res.ok());
+  const aslpd::tools::BackendSpec spec = aslpd::cli::backend_spec(res.config);
+  EXPECT_EQ(spec.backend, aslpd::tools::Backend::kCia402);
+  EXPECT_EQ(spec.iface, "vcan0");
+  const aslpd::cia402::Cia402Config& a = spec.cia402;
+  const aslpd::cia402::Cia402Config b = aslpd::tools::paper_cia402_config();
+  EXPECT_EQ(a.drives, b.drives);
+  EXPECT_EQ(a.master_node_id, b.master_node_id);
+  EXPECT_EQ(a.master_heartbeat_period_s, b.master_heartbeat_period_s);
+  EXPECT_EQ(a.drive_heartbeat_period_s, b.drive_heartbeat_period_s);
+  EXPECT_EQ(a.master_heartbeat_timeout_s, b.master_heartbeat_timeout_s);
+  EXPECT_EQ(a.rpdo_timeout_s, b.rpdo_timeout_s);
+  EXPECT_EQ(a.tpdo_timeout_s, b.tpdo_timeout_s);
+  EXPECT_EQ(a.safe_stop_confirm_s, b.safe_stop_confirm_s);
+  EXPECT_EQ(a.statusword_cyclic, b.statusword_cyclic);
+  EXPECT_EQ(a.bitrate_bps, b.bitrate_bps);
+  EXPECT_EQ(a.max_bus_load, b.max_bus_load);
+  EXPECT_EQ(a.simulation_reset, b.simulation_reset);
+  for (int i = 0; i < 2; ++i) {
+    const aslpd::cia402::DriveConfig& x = a.drive[i];
+    const aslpd::cia402::DriveConfig& y = b.drive[i];
+    EXPECT_EQ(x.node_id, y.node_id) << i;
+    EXPECT_EQ(x.scale.increments_per_rev, y.scale.increments_per_rev) << i;
+    EXPECT_EQ(x.scale.velocity_units_per_rev_s, y.scale.velocity_units_per_rev_s) << i;
+    EXPECT_EQ(x.scale.gear_ratio, y.scale.gear_ratio) << i;
+    EXPECT_EQ(x.scale.rated_torque_mNm, y.scale.rated_torque_mNm) << i;
+    EXPECT_EQ(x.scale.sign, y.scale.sign) << i;
+    EXPECT_EQ(x.scale.position_offset_rad, y.scale.position_offset_rad) << i;
+    EXPECT_EQ(x.max_torque_Nm, y.max_torque_Nm) << i;
+    EXPECT_EQ(x.max_velocity_rad_s, y.max_velocity_rad_s) << i;
+    EXPECT_EQ(x.min_position_rad, y.min_position_rad) << i;
+    EXPECT_EQ(x.max_position_rad, y.max_position_rad) << i;
+    EXPECT_EQ(x.sdo_timeout_s, y.sdo_timeout_s) << i;
+    EXPECT_EQ(x.sdo_retries, y.sdo_retries) << i;
+    EXPECT_EQ(x.boot_timeout_s, y.boot_timeout_s) << i;
+    EXPECT_EQ(x.heartbeat_timeout_s, y.heartbeat_timeout_s) << i;
+    EXPECT_EQ(x.state_timeout_s, y.state_timeout_s) << i;
+    EXPECT_EQ(x.reaction, y.reaction) << i;
+    EXPECT_EQ(x.quick_stop_option, y.quick_stop_option) << i;
+    EXPECT_EQ(x.abort_connection_option, y.abort_connection_option) << i;
+    EXPECT_EQ(x.velocity_from_position, y.velocity_from_position) << i;
+  }
+}
+
+TEST(ConfigBackend, UnitsAndDefaultsOfTheDriveKeys) {
+  std::string text = R"(format_version: 1
+backend:
+  kind: cia402
+  bus: { interface: can1, pdo_layout: statusword-cyclic, max_load: 0.9 }
+joints:
+  - { node_id: 5, encoder_counts_per_rev: 4096, gear_ratio: 50, sign: -1, offset_rad: 0.25,
+      motor_rated_torque_Nm: 0.64, max_torque_Nm: 30, velocity_units_per_rev_s: 60,
+      safe_stop: disable-voltage, velocity_from_position: true }
+  - { node_id: 6, encoder_counts_per_rev: 131072, motor_rated_torque_Nm: 2.5, max_torque_Nm: 2 }
+controller: {kp0_Nm_per_rad: [20, 10], kd0_Nm_s_per_rad: [20, 10], schedule: {kind: paper},
+  limits: [{min_position_rad: -1.5, max_position_rad: 2.0}, {}]}
+task: {reference: {kind: paper-serial}, rate_hz: 500, iterations: 2}
+)";
+  const aslpd::config::LoadResult res = aslpd::config::load_config_text(text, "u.yaml");
+  ASSERT_TRUE(res.ok());
+  const aslpd::tools::BackendSpec spec = aslpd::cli::backend_spec(res.config);
+  EXPECT_EQ(spec.iface, "can1");
+  const aslpd::cia402::Cia402Config& k = spec.cia402;
+  EXPECT_TRUE(k.statusword_cyclic);
+  EXPECT_EQ(k.max_bus_load, 0.9);
+  EXPECT_EQ(k.bitrate_bps, 1e6);  // the cia402 default
+  const aslpd::cia402::DriveConfig& d = k.drive[0];
+  EXPECT_EQ(d.node_id, 5);
+  EXPECT_EQ(d.scale.increments_per_rev, 4096.0);
+  EXPECT_EQ(d.scale.velocity_units_per_rev_s, 60.0);  // 0x606C in rpm
+  EXPECT_EQ(d.scale.gear_ratio, 50.0);
+  EXPECT_EQ(d.scale.sign, -1);
+  EXPECT_EQ(d.scale.position_offset_rad, 0.25);
+  EXPECT_EQ(d.scale.rated_torque_mNm, 640.0);  // 0.64 N m = 640 mN m (0x6076)
+  EXPECT_EQ(d.max_torque_Nm, 30.0);
+  EXPECT_EQ(d.min_position_rad, -1.5);  // the controller's position guards
+  EXPECT_EQ(d.max_position_rad, 2.0);
+  EXPECT_EQ(d.reaction, aslpd::cia402::SafeStopReaction::kDisableVoltage);
+  EXPECT_TRUE(d.velocity_from_position);
+  const aslpd::cia402::DriveConfig& e = k.drive[1];
+  EXPECT_EQ(e.scale.velocity_units_per_rev_s, 131072.0);  // absent: increments/s
+  EXPECT_EQ(e.scale.gear_ratio, 1.0);
+  EXPECT_EQ(e.scale.rated_torque_mNm, 2500.0);
+  EXPECT_EQ(e.max_velocity_rad_s, 20.0);  // hal/cia402's defaults where the file says nothing
+  EXPECT_EQ(e.sdo_timeout_s, 1.0);
+  EXPECT_EQ(e.sdo_retries, 2);
+  EXPECT_EQ(e.quick_stop_option, 2);
+  EXPECT_EQ(e.abort_connection_option, 1);
+  EXPECT_EQ(e.reaction, aslpd::cia402::SafeStopReaction::kQuickStop);
+  EXPECT_EQ(e.min_position_rad, -1e9);  // no guard: the drive's wide default
+  // A torque step of the second drive: 2.5 N m rated x 1 per mille = 2.5 mN m.
+  EXPECT_DOUBLE_EQ(e.scale.torque_lsb_Nm(), 0.0025);
+}
+
+}  // namespace
