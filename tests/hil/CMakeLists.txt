@@ -34,13 +34,14 @@ add_test(NAME hil.cia402 COMMAND ${ASLPD_WITH_VCAN} -- $<TARGET_FILE:test_hil_ci
 set_tests_properties(hil.cia402 PROPERTIES LABELS hil TIMEOUT 1800 RUN_SERIAL TRUE
   ENVIRONMENT "ASLPD_VM_TIMEOUT=1500")
 
-# `aslpd run examples/paper-serial-cia402.yaml` vs `aslpd reproduce serial --backend cia402`,
-# each against fresh virtual drives: the same iterations.csv (two 9-iteration runs at 1 kHz).
-add_executable(test_hil_run_cia402 test_hil_run_cia402.cpp)
-target_link_libraries(test_hil_run_cia402 PRIVATE GTest::gtest_main aslpd_warnings)
-target_compile_definitions(test_hil_run_cia402 PRIVATE ASLPD_CLI="$<TARGET_FILE:aslpd>"
+# `aslpd run CONFIG` vs `aslpd reproduce serial --backend cia402|sim-can`, each against a fresh
+# virtual plant process: the same iterations.csv (drives: the example, 2 x 9 iterations at 1 kHz;
+# sim-can: 2 x 3 iterations at 1 kHz).
+add_executable(test_hil_run_config test_hil_run_config.cpp)
+target_link_libraries(test_hil_run_config PRIVATE GTest::gtest_main aslpd_warnings)
+target_compile_definitions(test_hil_run_config PRIVATE ASLPD_CLI="$<TARGET_FILE:aslpd>"
   ASLPD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-add_dependencies(test_hil_run_cia402 aslpd)
-add_test(NAME hil.run_cia402 COMMAND ${ASLPD_WITH_VCAN} -- $<TARGET_FILE:test_hil_run_cia402>)
-set_tests_properties(hil.run_cia402 PROPERTIES LABELS hil TIMEOUT 1800 RUN_SERIAL TRUE
+add_dependencies(test_hil_run_config aslpd)
+add_test(NAME hil.run_config COMMAND ${ASLPD_WITH_VCAN} -- $<TARGET_FILE:test_hil_run_config>)
+set_tests_properties(hil.run_config PROPERTIES LABELS hil TIMEOUT 1800 RUN_SERIAL TRUE
   ENVIRONMENT "ASLPD_VM_TIMEOUT=1500")

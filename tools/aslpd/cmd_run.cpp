@@ -261,7 +261,9 @@ int run_body(const Options& opt, JsonLines& json) {
   }
   if (const Code k = hal.activate(); !ok(k)) {
     const std::string why = backend.describe_activate_failure(k);
-    return fail(json, backend.bus_unavailable() ? 4 : 3, opt.path + ": " + why);
+    // As `reproduce serial`: a drive that never booted is not there (4); one that refused
+    // its configuration or its power state machine is a configuration problem (2).
+    return fail(json, backend.bus_unavailable() ? 4 : 2, opt.path + ": " + why);
   }
   LearningSupervisor supervisor;
   std::vector<double> supervisor_scratch;

@@ -3,7 +3,8 @@
 // --protocol cia402 --nodes 1,2`, its own process) writes the same iterations.csv, byte for
 // byte, as `aslpd reproduce serial --backend cia402` with the same settings: the
 // configuration file reaches the drives exactly as the built-in drive configuration does.
-// Both programs run as a user runs them; a fresh set of virtual drives for each.
+// The same for a sim-can configuration against `aslpd plant` (sim protocol).
+// Both programs run as a user runs them; a fresh plant process for each.
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -65,12 +66,14 @@ int wait_exit(pid_t pid) {
 
 // Two virtual CiA 402 drives with the default resolutions (200 N m rated, 2^20
 // increments, 0x606C in increments/s): the drives of the example and of
-// `reproduce serial --backend cia402`.
+// `reproduce serial --backend cia402`; or any other `aslpd plant` (e.g. {"--robot",
+// "serial"}: the sim protocol).
 class Drives {
  public:
-  Drives() {
-    pid_ =
-        spawn({ASLPD_CLI, "plant", "--iface", iface(), "--protocol", "cia402", "--nodes", "1,2"});
+  explicit Drives(std::vector<std::string> options = {"--protocol", "cia402", "--nodes", "1,2"}) {
+    std::vector<std::string> a = {ASLPD_CLI, "plant", "--iface", iface()};
+    a.insert(a.end(), options.begin(), options.end());
+    pid_ = spawn(a);
     std::this_thread::sleep_for(std::chrono::milliseconds(300));
   }
   ~Drives() {
@@ -100,7 +103,7 @@ Outcome run(const std::vector<std::string>& args, const fs::path& dir, const cha
   return {code, slurp(out), slurp(err)};
 }
 
-TEST(HilRunCia402, ExampleConfigEqualsReproduceSerialOverTheDrives) {
+TEST(HilRunConfig, DrivesExampleEqualsReproduceSerialOverCia402) {
   const fs::path d = "/tmp/aslpd_hil_run_cia402";
   fs::remove_all(d);
   fs::create_directories(d);
@@ -140,6 +143,46 @@ TEST(HilRunCia402, ExampleConfigEqualsReproduceSerialOverTheDrives) {
   std::printf("reproduce serial --backend cia402: %.1f s; run %s: %.1f s\n%s",
               std::chrono::duration<double>(t1 - t0).count(), "examples/paper-serial-cia402.yaml",
               std::chrono::duration<double>(t2 - t1).count(), a.c_str());
+}
+
+TEST(HilRunConfig, SimCanConfigEqualsReproduceSerialOverTheVirtualPlant) {
+  const fs::path d = "/tmp/aslpd_hil_run_sim_can";
+  fs::remove_all(d);
+  fs::create_directories(d);
+  // The in-process example moved onto the bus (the sim protocol has no delay option).
+  std::string cfg_text = slurp(std::string(ASLPD_SOURCE_DIR) + "/examples/paper-serial.yaml");
+  for (const auto& [from, to] :
+       {std::pair<std::string, std::string>{"kind: in-process", "kind: sim-can"},
+        {"  actuation_delay_ticks: 0", std::string("  bus: { interface: ") + iface() + " }"},
+        {"rate_hz: 4000", "rate_hz: 1000"},
+        {"iterations: 9", "iterations: 3"},
+        {"trace_iterations: [0, 6, 8]", "trace_iterations: []"}}) {
+    const auto at = cfg_text.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    cfg_text.replace(at, from.size(), to);
+  }
+  std::ofstream(d / "sim-can.yaml") << cfg_text;
+  Outcome rep{};
+  {
+    Drives plant(std::vector<std::string>{"--robot", "serial"});
+    ASSERT_GT(plant.pid(), 0);
+    rep = run({ASLPD_CLI, "reproduce", "serial", "--backend", "sim-can", "--iface", iface(),
+               "--rate-hz", "1000", "--iterations", "3", "--out", (d / "rep").string()},
+              d, "reproduce");
+  }
+  ASSERT_EQ(rep.code, 0) << rep.err;
+  Outcome cfg{};
+  {
+    Drives plant(std::vector<std::string>{"--robot", "serial"});
+    ASSERT_GT(plant.pid(), 0);
+    cfg = run({ASLPD_CLI, "run", (d / "sim-can.yaml").string(), "--out", (d / "run").string()}, d,
+              "run");
+  }
+  ASSERT_EQ(cfg.code, 0) << cfg.err;
+  const std::string a = slurp(d / "run" / "iterations.csv");
+  EXPECT_EQ(std::count(a.begin(), a.end(), '\n'), 1 + 3 * 2);
+  EXPECT_EQ(a, slurp(d / "rep" / "iterations.csv"));
+  EXPECT_NE(cfg.out.find("sim-can: "), std::string::npos) << cfg.out;  // over the bus
 }
 
 }  // namespace
