@@ -153,7 +153,10 @@ TEST(HilRunConfig, SimCanConfigEqualsReproduceSerialOverTheVirtualPlant) {
   std::string cfg_text = slurp(std::string(ASLPD_SOURCE_DIR) + "/examples/paper-serial.yaml");
   for (const auto& [from, to] :
        {std::pair<std::string, std::string>{"kind: in-process", "kind: sim-can"},
-        {"  actuation_delay_ticks: 0", std::string("  bus: { interface: ") + iface() + " }"},
+        // A generous reply timeout: the software-emulated VM under load stalls for
+        // over 0.5 s at times (it does not change the numbers, only when to give up).
+        {"  actuation_delay_ticks: 0",
+         std::string("  bus: { interface: ") + iface() + ", reply_timeout_s: 10 }"},
         {"rate_hz: 4000", "rate_hz: 1000"},
         {"iterations: 9", "iterations: 3"},
         {"trace_iterations: [0, 6, 8]", "trace_iterations: []"}}) {
@@ -167,7 +170,8 @@ TEST(HilRunConfig, SimCanConfigEqualsReproduceSerialOverTheVirtualPlant) {
     Drives plant(std::vector<std::string>{"--robot", "serial"});
     ASSERT_GT(plant.pid(), 0);
     rep = run({ASLPD_CLI, "reproduce", "serial", "--backend", "sim-can", "--iface", iface(),
-               "--rate-hz", "1000", "--iterations", "3", "--out", (d / "rep").string()},
+               "--rate-hz", "1000", "--iterations", "3", "--reply-timeout-s", "10", "--out",
+               (d / "rep").string()},
               d, "reproduce");
   }
   ASSERT_EQ(rep.code, 0) << rep.err;
