@@ -5,6 +5,8 @@ add_library(aslpd_firmware STATIC
   src/gain_schedule.cpp
   src/feedforward_store.cpp
   src/reference.cpp
+  src/run_up_reference.cpp
+  src/return_move.cpp
   src/metrics.cpp
   src/limits.cpp
   src/controller.cpp

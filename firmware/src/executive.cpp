@@ -34,6 +34,88 @@ Code TickExecutive::configure(AslPdController& controller, const Reference& refe
   out_.e_rad.setZero(n);
   out_.edot_rad_s.setZero(n);
   out_.feedforward_Nm.setZero(n);
+  q0_rad_.setZero(n);
+  rest_rad_s_.setZero(n);
+  hold_Nm_.setZero(n);
+  move_torque_Nm_.setZero(n);
+  return_move_ = nullptr;
+  return Code::kOk;
+}
+
+Code TickExecutive::set_return_move(ReturnMove* move) {
+  if (controller_ == nullptr) return Code::kConfigNotConfigured;
+  if (move == nullptr) {
+    return_move_ = nullptr;
+    return Code::kOk;
+  }
+  if (move->joints() == 0) return Code::kConfigNotConfigured;
+  if (move->joints() != controller_->joints()) return Code::kConfigReference;
+  reference_->sample(0.0, ref_);
+  for (int i = 0; i < controller_->joints(); ++i) {
+    if (!(std::fabs(ref_.qdot_rad_s(i)) <= 1e-9) || !(std::fabs(ref_.qddot_rad_s2(i)) <= 1e-9)) {
+      return Code::kConfigReference;
+    }
+  }
+  return_move_ = move;
+  return Code::kOk;
+}
+
+std::int64_t TickExecutive::pace(Tick k, std::int64_t t0_ns, IterationReport& rep) {
+  const std::int64_t deadline_ns = t0_ns + k * period_ns_;
+  clock_->sleep_until_ns(deadline_ns);
+  const std::int64_t late_ns = clock_->now_ns() - deadline_ns;
+  if (late_ns > rep.max_wake_late_ns) rep.max_wake_late_ns = late_ns;
+  return deadline_ns;
+}
+
+// The move runs on the HAL's ticks 0, 1, ... after its own prepare_iteration (the backend
+// must not reset a real arm); every tick is one read_state + write_torque, like the task's.
+Code TickExecutive::return_to_start(IterationReport& rep, FaultDetail& fault) {
+  rep.return_move.ran = true;
+  if (const Code c = hal_->prepare_iteration(q0_rad_, rest_rad_s_); !ok(c)) {
+    fault = FaultDetail{c, 0, -1, 0.0};
+    return c;
+  }
+  // Fallback hold torque: the learned feedforward at the task's first tick (zero before the
+  // first commit), which holds the arm at the start when the task starts at rest.
+  controller_->store().read(0, hold_Nm_);
+  const bool paced = cfg_.pacing == Pacing::kPaced;
+  const std::int64_t t0_ns = paced ? clock_->now_ns() + period_ns_ : 0;
+  for (Tick k = 0;; ++k) {
+    if (paced) {
+      const std::int64_t deadline_ns = pace(k, t0_ns, rep);
+      (void)deadline_ns;
+    }
+    if (const Code c = hal_->read_state(k, state_); !ok(c)) {
+      fault = FaultDetail{c, k, -1, 0.0};
+      return c;
+    }
+    if (state_.sample_tick != k) {
+      fault = FaultDetail{Code::kStaleFeedback, k, -1, static_cast<double>(state_.sample_tick)};
+      return fault.code;
+    }
+    if (k == 0) {
+      if (const Code c = return_move_->begin(state_.q_rad, q0_rad_, &hold_Nm_); !ok(c)) {
+        fault = return_move_->last_fault();
+        return c;
+      }
+      rep.return_move.move_s = return_move_->move_duration_s();
+    }
+    bool settled = false;
+    if (const Code c = return_move_->step(state_, move_torque_Nm_, settled); !ok(c)) {
+      fault = return_move_->last_fault();
+      if (fault.code == Code::kOk) fault = FaultDetail{c, k, -1, 0.0};
+      return c;
+    }
+    if (const Code c = hal_->write_torque(k, move_torque_Nm_); !ok(c)) {
+      fault = FaultDetail{c, k, -1, 0.0};
+      return c;
+    }
+    rep.return_move.ticks = k + 1;
+    if (settled) break;
+  }
+  rep.return_move.saturated_ticks = return_move_->saturated_ticks();
+  have_move_torque_ = true;
   return Code::kOk;
 }
 
@@ -53,10 +135,20 @@ IterationReport TickExecutive::run_iteration(int iteration, TickObserver* observ
   rep.metrics.reset(controller_->joints());
 
   reference_->sample(0.0, ref_);
+  q0_rad_ = ref_.q_rad;
+  have_move_torque_ = false;
+  if (return_move_ != nullptr) {
+    FaultDetail fault{};
+    if (const Code c = return_to_start(rep, fault); !ok(c)) return fail(rep, fault);
+    reference_->sample(0.0, ref_);
+  }
   if (const Code c = hal_->prepare_iteration(ref_.q_rad, ref_.qdot_rad_s); !ok(c)) {
     return fail(rep, FaultDetail{c, 0, -1, 0.0});
   }
-  if (const Code c = controller_->begin_iteration(iteration, static_cast<std::size_t>(ticks_));
+  // After a return move the actuators hold its last command: the slew limit of tick 0 is
+  // taken against it.
+  if (const Code c = controller_->begin_iteration(iteration, static_cast<std::size_t>(ticks_),
+                                                  have_move_torque_ ? &move_torque_Nm_ : nullptr);
       !ok(c)) {
     return fail(rep, FaultDetail{c, 0, -1, 0.0});
   }
@@ -80,6 +172,14 @@ IterationReport TickExecutive::run_iteration(int iteration, TickObserver* observ
     reference_->sample(t_s, ref_);
     if (const Code c = hal_->read_state(k, state_); !ok(c)) {
       return fail(rep, FaultDetail{c, k, -1, 0.0});
+    }
+    if (k == 0 && rep.return_move.ran) {
+      for (int i = 0; i < state_.q_rad.size(); ++i) {
+        rep.return_move.start_error_rad =
+            std::fmax(rep.return_move.start_error_rad, std::fabs(state_.q_rad(i) - q0_rad_(i)));
+        rep.return_move.start_velocity_rad_s =
+            std::fmax(rep.return_move.start_velocity_rad_s, std::fabs(state_.qdot_rad_s(i)));
+      }
     }
     if (const Code c = controller_->step(k, ref_, state_, out_); !ok(c)) {
       return fail(rep, controller_->last_fault());

@@ -37,4 +37,14 @@ void SinusoidReference::sample(double t_s, ReferenceSample& out) const {
   }
 }
 
+bool SinusoidReference::sample_jerk(double t_s, JointVector& out_rad_s3) const {
+  out_rad_s3.resize(n_);
+  for (int i = 0; i < n_; ++i) {
+    const Joint& j = joints_[i];
+    const double w = j.omega_rad_s;
+    out_rad_s3(i) = -j.amplitude_rad * w * w * w * std::cos(w * t_s + j.phase_rad);
+  }
+  return true;
+}
+
 }  // namespace aslpd

@@ -36,9 +36,14 @@ Code InProcessHal::prepare_iteration(const JointVector& q0_rad, const JointVecto
   if (!active_) return Code::kConfigState;
   const int n = plant_.dof();
   if (q0_rad.size() != n || qdot0_rad_s.size() != n) return Code::kConfigJointCount;
-  plant_.reset(std::span<const double>(q0_rad.data(), usize(n)),
-               std::span<const double>(qdot0_rad_s.data(), usize(n)), 0.0);
-  for (auto& v : delay_line_) v = hold_torque_Nm_;
+  if (reset_on_prepare_ || !prepared_) {
+    if (reset_on_prepare_) {
+      plant_.reset(std::span<const double>(q0_rad.data(), usize(n)),
+                   std::span<const double>(qdot0_rad_s.data(), usize(n)), 0.0);
+    }
+    for (auto& v : delay_line_) v = hold_torque_Nm_;
+    writes_ = 0;
+  }
   tick_ = 0;
   safe_stopped_ = false;
   prepared_ = true;
@@ -71,9 +76,10 @@ Code InProcessHal::write_torque(Tick k, const JointVector& torque_Nm) {
   // Delay line: slot (k mod (d+1)) receives tick k's command; the plant gets
   // the command written d ticks ago.
   const int slots = delay_ticks_ + 1;
-  const auto slot_in = static_cast<int>(k % slots);
+  const auto slot_in = static_cast<int>(writes_ % slots);
   delay_line_[slot_in] = torque_Nm;
-  const auto slot_out = static_cast<int>((k + 1) % slots);
+  const auto slot_out = static_cast<int>((writes_ + 1) % slots);
+  ++writes_;
   const JointVector& applied = delay_ticks_ == 0 ? torque_Nm : delay_line_[slot_out];
   for (int i = 0; i < n; ++i) tau_[i] = applied(i);
   plant_.step(std::span<const double>(tau_, usize(n)), period_s_);

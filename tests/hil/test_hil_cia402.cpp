@@ -274,12 +274,16 @@ TEST(HilCia402, DriveFaultMidRunStopsEveryDriveAndTheCliFailsNamingIt) {
   EXPECT_NE(err.find("drive 1 (node 1, joint 1): EMCY 0x2310 (continuous over-current"), std::string::npos) << err;
   EXPECT_NE(err.find("the feedforward of iteration 0 is kept"), std::string::npos) << err;
   // On the wire: EMCY 0x2310 of node 1, node 1's statusword fault (0x0208), node 2's quick
-  // stop (RPDO 0x202, controlword 0x0002) with at most one SYNC between, then 0x0240.
+  // stop (RPDO 0x202, controlword 0x0002; its target torque is the holding torque, not 0)
+  // with at most one SYNC between, then 0x0240.
   const auto recs = mon.snapshot();
   std::size_t emcy = recs.size(), stop = recs.size();
   for (std::size_t i = 0; i < recs.size(); ++i) {
     if (emcy == recs.size() && is(recs[i].f, 0x081, {0x10, 0x23, 0x03, 0, 0, 0, 0, 0})) emcy = i;
-    if (emcy < recs.size() && stop == recs.size() && is(recs[i].f, 0x202, {0x02, 0x00, 0x00, 0x00})) stop = i;
+    if (emcy < recs.size() && stop == recs.size() && recs[i].f.id == 0x202 && recs[i].f.len == 4 &&
+        recs[i].f.data[0] == 0x02 && recs[i].f.data[1] == 0x00) {
+      stop = i;
+    }
   }
   ASSERT_LT(emcy, recs.size()) << "no EMCY on the bus";
   ASSERT_LT(stop, recs.size()) << "no quick stop for node 2";

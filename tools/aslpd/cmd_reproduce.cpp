@@ -131,6 +131,14 @@ int run_serial_variant(const SerialStudyConfig& cfg, const std::string& out_dir,
       break;
     }
     reports.push_back(r);
+    if (r.return_move.ran) {
+      std::printf("     return move: %lld ticks (%.3f s; move %.3f s), start |q-q0| %.3g rad, "
+                  "|q'| %.3g rad/s%s\n",
+                  static_cast<long long>(r.return_move.ticks),
+                  static_cast<double>(r.return_move.ticks) / cfg.rate_hz, r.return_move.move_s,
+                  r.return_move.start_error_rad, r.return_move.start_velocity_rad_s,
+                  r.return_move.saturated_ticks > 0 ? " (torque saturated)" : "");
+    }
     const auto& m = r.metrics;
     const char* event = r.learning.rolled_back      ? "rollback"
                         : r.learning.learning_stopped ? "stop"
@@ -272,13 +280,39 @@ void register_reproduce(CLI::App& app, Action& action) {
       ->check(CLI::Range(0.01, 1.0));
   serial->add_option("--beta-cap", cfg->beta_cap, "explicit cap on beta (either mode)")
       ->check(CLI::Range(1.0, 1e6));
+  // A real arm between iterations (issue 5): run-up/run-out and the return move.
+  serial->add_option("--run-up", cfg->run_up_s,
+                     "seconds of run-up from rest into the sinusoid (0: none)")
+      ->check(CLI::Range(0.0, 60.0));
+  serial->add_option("--run-out", cfg->run_out_s,
+                     "seconds of run-out from the sinusoid to rest (0: none)")
+      ->check(CLI::Range(0.0, 60.0));
+  serial->add_flag("--return-move", cfg->return_move,
+                   "no plant reset: drive the arm back to the start and settle before every "
+                   "iteration (needs --run-up)");
+  auto no_gravity = std::make_shared<bool>(false);
+  serial->add_flag("--return-no-gravity", *no_gravity,
+                   "return move with the learned holding torque instead of the gravity model");
+  serial->add_option("--return-tolerance-rad", cfg->return_position_tolerance_rad,
+                     "return move: settled within this of the start, rad")
+      ->check(kFinitePositive);
+  serial->add_option("--return-velocity-tolerance", cfg->return_velocity_tolerance_rad_s,
+                     "return move: settled below this speed, rad/s")
+      ->check(kFinitePositive);
+  serial->add_option("--return-max-velocity", cfg->return_max_velocity_rad_s,
+                     "return move: velocity bound of its reference, rad/s")
+      ->check(kFinitePositive);
+  serial->add_option("--return-timeout-s", cfg->return_timeout_s,
+                     "return move: fault if not settled within this, s")
+      ->check(kFinitePositive);
   auto no_filter = std::make_shared<bool>(false);
   serial->add_flag("--no-q-filter", *no_filter, "robust variant without the Q-filter (cap only)");
   auto compare = std::make_shared<bool>(false);
   serial->add_flag("--compare", *compare,
                    "run the paper's law and the robust variant into OUT/paper-law and OUT/robust");
-  serial->callback([&action, cfg, out_dir, compare, no_filter, cia_res] {
+  serial->callback([&action, cfg, out_dir, compare, no_filter, cia_res, no_gravity] {
     cfg->q_filter = !*no_filter;
+    cfg->return_gravity = !*no_gravity;
     if (*cia_res) {
       cfg->actuation_delay_ticks = 1;
       cfg->sensor = aslpd::tools::cia402_equivalent_sensor(cfg->cia402);

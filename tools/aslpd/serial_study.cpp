@@ -1,5 +1,7 @@
 #include "serial_study.hpp"
 
+#include "serial_arm_gravity.hpp"
+
 #include <cmath>
 #include <cstdio>
 
@@ -68,6 +70,24 @@ std::string SerialStudy::configure(const SerialStudyConfig& cfg) {
   if (!std::isfinite(cfg.disturbance)) return "disturbance must be finite";
   cfg_ = cfg;
   SinusoidReference::make_paper_serial(reference_);
+  task_ = &reference_;
+  if (cfg.run_up_s != 0.0 || cfg.run_out_s != 0.0) {
+    if (!ok(extended_.configure(reference_, cfg.run_up_s, cfg.run_out_s))) {
+      return "run-up / run-out durations must be >= 0 and finite";
+    }
+    task_ = &extended_;
+  }
+  if (cfg.return_move && cfg.backend == Backend::kSimCan) {
+    return "the sim-can backend resets its plant every iteration: the return move is for the "
+           "in-process and cia402 backends";
+  }
+  if (cfg.return_move && !(cfg.run_up_s > 0.0)) {
+    return "the return move needs a task that starts at rest: give a run-up (the paper's "
+           "sinusoid starts at 3 rad/s)";
+  }
+  // The loop's model of the arm's gravity (the nominal parameters): the drives' preload at
+  // enable and the return move's compensation.
+  gravity_ = std::make_unique<SerialArmGravity>(sim::SerialArmParams{});
   sim::SerialArmParams p{};
   p.disturbance_scale = cfg.disturbance;
   hal_.reset();
@@ -95,12 +115,24 @@ std::string SerialStudy::configure(const SerialStudyConfig& cfg) {
       }
       bus = cia_bus_.get();
     }
-    cia_hal_ = std::make_unique<cia402::Cia402Hal>(*bus, cfg.cia402);
+    cia402::Cia402Config cc = cfg.cia402;
+    if (cfg.return_move) cc.simulation_reset = false;  // a real arm: the return move brings it back
+    cia_hal_ = std::make_unique<cia402::Cia402Hal>(*bus, cc);
+    cia_hal_->set_gravity_model(gravity_.get());  // the power stage comes on holding the arm
     active_hal_ = cia_hal_.get();
   } else if (cfg.backend == Backend::kInProcess) {
     plant_ = std::make_unique<sim::SerialArmPlant>(p, cfg.substeps);
     measured_ = std::make_unique<sim::MeasuredPlant>(*plant_, cfg.sensor);
     hal_ = std::make_unique<hal::InProcessHal>(*measured_, cfg.actuation_delay_ticks);
+    if (cfg.return_move) {
+      // A real arm: never reset. It starts at rest where the plant was made (both links
+      // horizontal), held by the drives' preload (the holding torque there).
+      hal_->set_reset_on_prepare(false);
+      JointVector q(2), hold(2);
+      q.setZero();
+      gravity_->holding_torque(q, hold);
+      hal_->set_hold_torque(hold);
+    }
     active_hal_ = hal_.get();
   } else {
     // The sim protocol is zero-order hold with the plant's own ideal sensors.
@@ -136,7 +168,7 @@ std::string SerialStudy::configure(const SerialStudyConfig& cfg) {
   gb.delay_ticks = cfg_.actuation_delay_ticks;
   gb.safety_factor = cfg.bound_safety;
   const SerialArmInertia nominal(sim::SerialArmParams{});
-  if (const Code c = compute_gain_bound(gb, cc.kd0, reference_, nominal, bound_); !ok(c)) {
+  if (const Code c = compute_gain_bound(gb, cc.kd0, *task_, nominal, bound_); !ok(c)) {
     return std::string("gain bound: ") + to_string(c);
   }
   capped_ = false;
@@ -150,7 +182,8 @@ std::string SerialStudy::configure(const SerialStudyConfig& cfg) {
     cap_ = cc.schedule.cap;
     cc.learn_from_tick = cfg_.actuation_delay_ticks > 0 ? cfg_.actuation_delay_ticks + 1 : 0;
   }
-  const auto ticks = static_cast<std::size_t>(std::llround(reference_.duration_s() * cfg.rate_hz));
+  // Feedforward capacity for the whole task (run-up and run-out included).
+  const auto ticks = static_cast<std::size_t>(std::llround(task_->duration_s() * cfg.rate_hz));
   constexpr int kBanks = 2;
   store_storage_.assign(FeedforwardStore::required_doubles(ticks, 2, kBanks), 0.0);
   if (const Code c = controller_.configure(cc, store_storage_, ticks, kBanks);
@@ -159,7 +192,7 @@ std::string SerialStudy::configure(const SerialStudyConfig& cfg) {
   }
   ExecutiveConfig ec{};
   ec.rate_hz = cfg.rate_hz;
-  if (const Code c = executive_.configure(controller_, reference_, *active_hal_, nullptr, ec);
+  if (const Code c = executive_.configure(controller_, *task_, *active_hal_, nullptr, ec);
       !ok(c)) {
     if (cfg.backend == Backend::kCia402) {
       char text[256];
@@ -184,6 +217,31 @@ std::string SerialStudy::configure(const SerialStudyConfig& cfg) {
       return std::string("CiA 402 bring-up on ") + cfg.iface + ": " + text;
     }
     return std::string("hal: ") + to_string(c);
+  }
+  if (cfg.return_move) {
+    ReturnMoveConfig rc{};
+    rc.joints = 2;
+    rc.kp_Nm_rad.resize(2);
+    rc.kd_Nms_rad.resize(2);
+    // Stiffer than the learning law's Kp0 = (20, 10): the move holds the arm against the
+    // disturbance within the tolerance (0.3 N m / 400 N m/rad < 1e-3 rad).
+    rc.kp_Nm_rad << 400.0, 200.0;
+    rc.kd_Nms_rad << 80.0, 40.0;
+    rc.max_velocity_rad_s.setConstant(2, cfg.return_max_velocity_rad_s);
+    rc.max_acceleration_rad_s2.setConstant(2, cfg.return_max_acceleration_rad_s2);
+    rc.max_torque_Nm.setConstant(2, 500.0);
+    rc.position_tolerance_rad = cfg.return_position_tolerance_rad;
+    rc.velocity_tolerance_rad_s = cfg.return_velocity_tolerance_rad_s;
+    rc.settle_s = cfg.return_settle_s;
+    rc.timeout_s = cfg.return_timeout_s;
+    rc.rate_hz = cfg.rate_hz;
+    if (const Code c = return_move_.configure(rc, cfg.return_gravity ? gravity_.get() : nullptr);
+        !ok(c)) {
+      return std::string("return move: ") + to_string(c);
+    }
+    if (const Code c = executive_.set_return_move(&return_move_); !ok(c)) {
+      return std::string("return move: ") + to_string(c);
+    }
   }
   executive_.set_supervisor(nullptr);
   if (cfg.robust) {

@@ -15,6 +15,8 @@
 #include "aslpd/hal/sim_can_hal.hpp"
 #include "aslpd/hal/socket_frame_io.hpp"
 #include "aslpd/learning_supervisor.hpp"
+#include "aslpd/return_move.hpp"
+#include "aslpd/run_up_reference.hpp"
 #include "aslpd/sim/measured_plant.hpp"
 #include "aslpd/sim/serial_arm.hpp"
 
@@ -50,6 +52,22 @@ struct SerialStudyConfig {
   double beta_cap = __builtin_huge_val();  // explicit cap on beta, either mode
   double bound_safety = 0.5;   // fraction of the stability limit
   LearningConfig learning{};   // used when robust (q_filter_enabled set by robust)
+  // A real arm between iterations (issue 5). run_up_s / run_out_s > 0: the sinusoid gets a
+  // run-up from rest and a run-out to rest (RunUpReference) and the task is learned over
+  // all of it. return_move: the backend no longer resets the plant (in-process: no reset;
+  // cia402: no 0x2F00); the executive drives the arm back to the start and waits until it
+  // settles, with PD + the serial arm's gravity (return_gravity = false: the learned hold
+  // torque instead). Needs a task that starts at rest (a run-up).
+  double run_up_s = 0.0;
+  double run_out_s = 0.0;
+  bool return_move = false;
+  bool return_gravity = true;
+  double return_max_velocity_rad_s = 1.0;
+  double return_max_acceleration_rad_s2 = 4.0;
+  double return_position_tolerance_rad = 2e-3;
+  double return_velocity_tolerance_rad_s = 1e-2;
+  double return_settle_s = 0.2;
+  double return_timeout_s = 15.0;
 };
 
 // One per-tick row of a trace, for Figs. 2 and 3.
@@ -92,12 +110,18 @@ class SerialStudy final : private TickObserver {
   bool beta_capped() const { return capped_; }
   double beta_cap() const { return cap_; }
   AslPdController& controller() { return controller_; }
+  // The task the loop runs (the sinusoid, or it with run-up and run-out).
+  const Reference& reference() const { return *task_; }
 
  private:
   void on_tick(const TickRecord& r) override;
 
   SerialStudyConfig cfg_{};
   SinusoidReference reference_{};
+  RunUpReference extended_{};
+  const Reference* task_ = &reference_;
+  std::unique_ptr<hal::GravityModel> gravity_;
+  ReturnMove return_move_{};
   std::unique_ptr<sim::SerialArmPlant> plant_;
   std::unique_ptr<sim::MeasuredPlant> measured_;
   std::unique_ptr<hal::InProcessHal> hal_;

@@ -6,6 +6,12 @@
 //    by tick) and never shift the grid, so the loop does not drift.
 // Per tick: sample reference, read state, controller step, metrics, write
 // torque, optional observer. Any fault: request_safe_stop(), abort (no swap).
+// With a return move (set_return_move; for a real arm, whose backend does not reset the
+// plant): before every iteration the arm is driven back to the task's start and must
+// settle there (ReturnMove), through the same read_state/write_torque ticks at the loop
+// rate (paced like the task); prepare_iteration() is called before the move and again
+// after it (the HAL then counts the task's ticks from 0). Without one: as before, the
+// backend's prepare_iteration() puts the plant at the start (simulated reset).
 // Memory: the object (a few KiB); no allocation in run_iteration().
 #pragma once
 
@@ -15,6 +21,7 @@
 #include "aslpd/hal/clock.hpp"
 #include "aslpd/learning_supervisor.hpp"
 #include "aslpd/metrics.hpp"
+#include "aslpd/return_move.hpp"
 
 namespace aslpd {
 
@@ -35,6 +42,15 @@ struct IterationReport {
   std::int64_t overruns = 0;     // paced only
   std::int64_t max_wake_late_ns = 0;  // paced only
   LearningEvent learning{};           // what the supervisor did after commit
+  // The return move before this iteration (ran = false without one).
+  struct {
+    bool ran = false;
+    Tick ticks = 0;                     // move + settling, ticks
+    double move_s = 0.0;                // planned duration of the move itself
+    double start_error_rad = 0.0;       // max |q - q0| at the first tick of the task
+    double start_velocity_rad_s = 0.0;  // max |q'| there
+    std::int64_t saturated_ticks = 0;
+  } return_move;
 };
 
 // Everything the loop knew at one tick; the observer must not allocate or
@@ -94,6 +110,11 @@ class TickExecutive {
   void set_supervisor(LearningSupervisor* supervisor) { supervisor_ = supervisor; }
   // Optional per-cycle timing sink (paced mode only).
   void set_cycle_observer(CycleObserver* observer) { cycle_observer_ = observer; }
+  // Optional return move before every iteration (nullptr: none). Call after configure().
+  // kConfigReference: the reference does not start at rest (|q_d'(0)| or |q_d''(0)| above
+  // 1e-9: the iteration could not start at the desired state from rest; use a run-up,
+  // RunUpReference), or joint counts differ; kConfigNotConfigured: move not configured.
+  Code set_return_move(ReturnMove* move);
 
   // Runs iteration j from prepare_iteration() to commit (or abort).
   IterationReport run_iteration(int iteration, TickObserver* observer = nullptr);
@@ -103,6 +124,9 @@ class TickExecutive {
 
  private:
   IterationReport fail(IterationReport& rep, const FaultDetail& fault);
+  // Drives the arm to q0 and waits until it settles; kOk or the fault (in `fault`).
+  Code return_to_start(IterationReport& rep, FaultDetail& fault);
+  std::int64_t pace(Tick k, std::int64_t t0_ns, IterationReport& rep);
 
   AslPdController* controller_ = nullptr;
   const Reference* reference_ = nullptr;
@@ -110,6 +134,7 @@ class TickExecutive {
   hal::Clock* clock_ = nullptr;
   LearningSupervisor* supervisor_ = nullptr;
   CycleObserver* cycle_observer_ = nullptr;
+  ReturnMove* return_move_ = nullptr;
   ExecutiveConfig cfg_{};
   double period_s_ = 0.0;
   std::int64_t period_ns_ = 0;
@@ -118,6 +143,8 @@ class TickExecutive {
   ReferenceSample ref_{};
   hal::JointState state_{};
   StepOutput out_{};
+  JointVector q0_rad_, rest_rad_s_, hold_Nm_, move_torque_Nm_;
+  bool have_move_torque_ = false;
 };
 
 }  // namespace aslpd

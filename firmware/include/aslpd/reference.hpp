@@ -26,6 +26,13 @@ class Reference {
   virtual double duration_s() const = 0;
   // Fills out (resized to joints()) with the reference at time t_s.
   virtual void sample(double t_s, ReferenceSample& out) const = 0;
+  // Third derivative at t_s, where the reference knows it exactly (out resized to joints());
+  // false: unknown (RunUpReference then differentiates q'' numerically at its joins).
+  virtual bool sample_jerk(double t_s, JointVector& out_rad_s3) const {
+    (void)t_s;
+    (void)out_rad_s3;
+    return false;
+  }
 };
 
 // q_i(t) = offset_i + amplitude_i sin(omega_i t + phase_i), exact derivatives.
@@ -48,6 +55,7 @@ class SinusoidReference final : public Reference {
   int joints() const override { return n_; }
   double duration_s() const override { return duration_s_; }
   void sample(double t_s, ReferenceSample& out) const override;
+  bool sample_jerk(double t_s, JointVector& out_rad_s3) const override;
 
  private:
   Joint joints_[kMaxJoints]{};

@@ -225,6 +225,11 @@ Code Cia402Hal::configure(double period_s) {
     }
   }
   fault_ = {};
+  if (gravity_ != nullptr && gravity_->joints() != cfg_.drives) {
+    return bad(Error::kConfigDriveCount);
+  }
+  g_q_rad_.setZero(cfg_.drives);
+  g_torque_Nm_.setZero(cfg_.drives);
   load_ = cia402::bus_load(cfg_.drives, cfg_.statusword_cyclic, period_s, cfg_.bitrate_bps,
                            cfg_.master_heartbeat_period_s);
   if (load_.load > cfg_.max_bus_load) {
@@ -626,6 +631,54 @@ Error Cia402Hal::wait_state(int d, PowerState wanted) {
   }
 }
 
+// Per mille that holds the arm at q_rad (one entry per drive) for drive d, round to nearest;
+// ok = false when the model gives a non-finite torque or one beyond max_torque_Nm.
+std::int16_t Cia402Hal::hold_pm(int d, const double* q_rad, bool& ok) {
+  ok = true;
+  if (gravity_ == nullptr) return 0;
+  for (int i = 0; i < cfg_.drives; ++i) g_q_rad_(i) = q_rad[i];
+  gravity_->holding_torque(g_q_rad_, g_torque_Nm_);
+  const JointVector& t = g_torque_Nm_;
+  const DriveConfig& dc = cfg_.drive[d];
+  const double torque = t.size() == cfg_.drives ? t(d) : std::nan("");
+  if (!(std::fabs(torque) <= dc.max_torque_Nm)) {
+    ok = false;
+    return 0;
+  }
+  return static_cast<std::int16_t>(
+      std::llround(static_cast<double>(dc.scale.sign) * torque / dc.scale.torque_lsb_Nm()));
+}
+
+// The power stage must come on holding the arm: read where every joint is (0x6064; the
+// brakes hold it at rest), ask the model, write the holding torque to 0x6071 by SDO. SDO,
+// not RPDO: it is confirmed and ordered with the controlword writes on the same channel,
+// whereas an RPDO acts only at a SYNC, which would also step every synchronous drive.
+Error Cia402Hal::preload_torque(int d) {
+  preload_pm_[d] = 0;
+  if (gravity_ == nullptr) return Error::kNone;
+  double q[kMaxDrives]{};
+  for (int i = 0; i < cfg_.drives; ++i) {
+    std::uint32_t counts = 0;
+    ASLPD_TRY(sdo_read(i, 0x6064, 0, counts));
+    const JointScale& s = cfg_.drive[i].scale;
+    q[i] = static_cast<double>(s.sign) * static_cast<double>(static_cast<std::int32_t>(counts)) *
+               s.position_lsb_rad() +
+           s.position_offset_rad;
+  }
+  bool ok = true;
+  const std::int16_t pm = hold_pm(d, q, ok);
+  if (!ok) {
+    fail(Error::kTorqueLimit, d);
+    fault_.value = g_torque_Nm_.size() == cfg_.drives ? g_torque_Nm_(d) : 0.0;
+    fault_.limit = cfg_.drive[d].max_torque_Nm;
+    return Error::kTorqueLimit;
+  }
+  ASLPD_TRY(sdo_write(d, 0x6071, 0, static_cast<std::uint16_t>(pm), 2));
+  preload_pm_[d] = pm;
+  last_pm_[d] = pm;
+  return Error::kNone;
+}
+
 Error Cia402Hal::enable_drive(int d) {
   std::uint32_t sw = 0;
   ASLPD_TRY(sdo_read(d, 0x6041, 0, sw));
@@ -640,8 +693,8 @@ Error Cia402Hal::enable_drive(int d) {
     st = PowerState::kSwitchOnDisabled;
   }
   if (st != PowerState::kOperationEnabled) {
-    // Target torque zero before the power stage comes on. On a real vertical arm the
-    // holding torque must be preloaded here before the brake opens (docs/cia402.md).
+    // No torque from an earlier run may act when the power stage comes on; the holding
+    // torque is written just before "enable operation" (preload_torque).
     ASLPD_TRY(sdo_write(d, 0x6071, 0, 0, 2));
     ASLPD_TRY(sdo_write(d, 0x6060, 0, static_cast<std::uint8_t>(kModeCst), 1));
     if (st == PowerState::kQuickStopActive) {
@@ -652,6 +705,7 @@ Error Cia402Hal::enable_drive(int d) {
     ASLPD_TRY(wait_state(d, PowerState::kReadyToSwitchOn));
     ASLPD_TRY(sdo_write(d, 0x6040, 0, controlword::kSwitchOn, 2));
     ASLPD_TRY(wait_state(d, PowerState::kSwitchedOn));
+    ASLPD_TRY(preload_torque(d));
     ASLPD_TRY(sdo_write(d, 0x6040, 0, controlword::kEnableOperation, 2));
     ASLPD_TRY(wait_state(d, PowerState::kOperationEnabled));
   }
@@ -704,10 +758,22 @@ Code Cia402Hal::prepare_iteration(const JointVector& q0_rad, const JointVector& 
   if (!active_) return Code::kConfigState;
   const int n = cfg_.drives;
   if (q0_rad.size() != n || qdot0_rad_s.size() != n) return Code::kConfigJointCount;
+  const bool was_prepared = prepared_;
   running_ = false;
   prepared_ = false;
   fault_ = {};
-  // Drain what the last SYNC left (its TPDOs), noting statuswords and EMCYs.
+  // The TPDOs of the last SYNC (write_torque sent it) may still be on their way (over a
+  // real bus they are): wait for them (bounded), or they would pass for SYNC 0's below.
+  // Back to back iterations without a reset (the return move) have no SDO traffic here
+  // that would otherwise give them time to arrive.
+  if (was_prepared && !safe_stopped_ && sync_sent_ >= 0) {
+    const std::uint32_t all = (n >= 32) ? 0xFFFFFFFFu : ((1u << n) - 1u);
+    const std::int64_t until = bus_.now_ns() + ns(cfg_.tpdo_timeout_s);
+    while (got_mask_ != all && bus_.receive(rx_, until) == BusResult::kOk) {
+      dispatch(rx_, bus_.now_ns());
+    }
+  }
+  // Drain what else arrived, noting statuswords and EMCYs.
   while (bus_.receive(rx_, bus_.now_ns()) == BusResult::kOk) dispatch(rx_, bus_.now_ns());
   if (fault_.error != Error::kNone) return to_code(fault_.error);
   for (int d = 0; d < n; ++d) {
@@ -830,6 +896,7 @@ Code Cia402Hal::write_torque(Tick k, const JointVector& torque_Nm) {
     return c;
   }
   Frame frames[kMaxDrives];
+  std::int16_t pms[kMaxDrives]{};
   for (int d = 0; d < n; ++d) {
     const DriveConfig& dc = cfg_.drive[d];
     const double t = torque_Nm(d);
@@ -842,8 +909,10 @@ Code Cia402Hal::write_torque(Tick k, const JointVector& torque_Nm) {
     }
     // Round to nearest: truncation would bias every command towards zero by half a step.
     const long long pm = std::llround(static_cast<double>(dc.scale.sign) * t / dc.scale.torque_lsb_Nm());
-    frames[d] = rpdo1(dc.node_id, controlword::kEnableOperation, static_cast<std::int16_t>(pm));
+    pms[d] = static_cast<std::int16_t>(pm);
+    frames[d] = rpdo1(dc.node_id, controlword::kEnableOperation, pms[d]);
   }
+  for (int d = 0; d < n; ++d) last_pm_[d] = pms[d];
   for (int d = 0; d < n; ++d) {
     if (const Error e = send(frames[d]); e != Error::kNone) {
       const Code c = fail(e, d);
@@ -877,7 +946,13 @@ Code Cia402Hal::request_safe_stop(const FaultDetail& why) {
     const std::uint16_t cw = cfg_.drive[d].reaction == SafeStopReaction::kQuickStop
                                  ? controlword::kQuickStop
                                  : controlword::kDisableVoltage;
-    (void)send(rpdo1(cfg_.drive[d].node_id, cw, 0));
+    // Not zero with the quick stop: a drive that keeps applying 0x6071 while it ramps (or
+    // in "quick stop active", options 5..8) must keep holding the arm. The holding torque at
+    // the last measured position, else the last command (docs/cia402.md, safe stop).
+    bool hold_ok = false;
+    std::int16_t pm = have_tick_ >= 0 ? hold_pm(d, q_rad_, hold_ok) : 0;
+    if (!hold_ok || gravity_ == nullptr) pm = last_pm_[d];
+    (void)send(rpdo1(cfg_.drive[d].node_id, cw, pm));
   }
   // The SYNC makes the synchronous RPDO act now, not one period later than needed.
   (void)send(sync());

@@ -50,6 +50,8 @@ struct VirtualDrives::Node {
   bool tpdo_sent[kPdos]{};
   std::uint32_t tpdo_sync_count[kPdos]{};
   std::int16_t active_torque_pm = 0;
+  std::int16_t enable_torque_pm = 0;  // 0x6071 in force at the last entry to operation enabled
+  std::uint32_t enables = 0;
   std::int64_t next_heartbeat_ns = 0;
   std::int64_t last_master_hb_ns = 0;   // 0: consumer not started
   bool hb_expired = false;
@@ -151,6 +153,9 @@ struct VirtualDrives::Node {
     add(0x2F00, 1, 4, kRW, false, 0);
     add(0x2F00, 2, 4, kRW, false, 0);
     add(0x2F00, 3, 1, kRW, false, 0);
+    // Simulation only: the torque (per mille) in force when the node last entered operation
+    // enabled, for the tests of the master's preload.
+    add(0x2F01, 0, 2, kRO, false, 0);
   }
   double gear() const { return static_cast<double>(p.gear_motor_revs) / static_cast<double>(p.gear_shaft_revs); }
   double torque_lsb_Nm() const { return static_cast<double>(p.rated_torque_mNm) * 1e-6 * gear(); }
@@ -202,6 +207,13 @@ VirtualDrives::VirtualDrives(const VirtualDrivesConfig& cfg) : cfg_(cfg) {
 }
 
 VirtualDrives::~VirtualDrives() = default;
+
+std::int16_t VirtualDrives::enable_torque_pm(int i) const {
+  return nodes_[static_cast<std::size_t>(i)].enable_torque_pm;
+}
+std::uint32_t VirtualDrives::enables(int i) const {
+  return nodes_[static_cast<std::size_t>(i)].enables;
+}
 
 DriveState VirtualDrives::state(int i) const { return nodes_[static_cast<std::size_t>(i)].state; }
 std::uint8_t VirtualDrives::nmt_state(int i) const { return nodes_[static_cast<std::size_t>(i)].nmt; }
@@ -270,9 +282,21 @@ void VirtualDrives::emit_events(int i) {
 
 void VirtualDrives::set_state(int i, DriveState s) {
   Node& n = nodes_[static_cast<std::size_t>(i)];
+  const bool entering = s == DriveState::kOperationEnabled && n.state != s;
   n.state = s;
   n.set(0x6041, 0, n.statusword());
   if (s != DriveState::kOperationEnabled) n.active_torque_pm = 0;
+  if (entering) {
+    // The power stage comes on with the target torque in force now (limited by 0x6072):
+    // what a vertical arm gets in the first instant. Recorded for the tests (and 0x2F01).
+    auto pm = static_cast<std::int32_t>(static_cast<std::int16_t>(n.get(0x6071, 0)));
+    const auto max = static_cast<std::int32_t>(n.get(0x6072, 0));
+    pm = pm > max ? max : (pm < -max ? -max : pm);
+    n.active_torque_pm = static_cast<std::int16_t>(pm);
+    n.enable_torque_pm = n.active_torque_pm;
+    ++n.enables;
+    n.set(0x2F01, 0, static_cast<std::uint16_t>(n.enable_torque_pm));
+  }
   update_hold();
   emit_events(i);
 }

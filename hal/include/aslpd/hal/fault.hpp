@@ -28,6 +28,7 @@ enum class Code : std::uint16_t {
   kPositionBound = 204,
   kStaleFeedback = 205,
   kStoreOverflow = 206,  // tick beyond the feedforward capacity
+  kReturnTimeout = 207,  // the return move did not settle at the start within its timeout
 
   // 3xx: hardware abstraction layer
   kHalReadFailed = 300,
@@ -57,6 +58,8 @@ constexpr const char* to_string(Code code) {
     case Code::kPositionBound: return "joint position bound exceeded";
     case Code::kStaleFeedback: return "stale feedback (state not refreshed for this tick)";
     case Code::kStoreOverflow: return "tick beyond feedforward capacity";
+    case Code::kReturnTimeout:
+      return "return move did not settle at the start position within its timeout";
     case Code::kHalReadFailed: return "HAL read failed";
     case Code::kHalWriteFailed: return "HAL write failed";
     case Code::kHalTimeout: return "HAL timeout";

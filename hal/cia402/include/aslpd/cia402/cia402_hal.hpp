@@ -15,8 +15,12 @@
 //    SYNC costs 75 bits per drive per cycle), unused PDOs invalidated, 0x1006 / 0x60C2 = the
 //    period, 0x6072 / 0x6080 from the limits, 0x605A, 0x6007, 0x1016 (consume our
 //    heartbeat), 0x1017 (produce theirs); NMT start; then the power state machine over SDO:
-//    fault reset if needed, mode 10, shutdown -> switch on -> enable operation, each step
-//    checked through 0x6041 within state_timeout_s, and 0x6061 == 10 at the end.
+//    fault reset if needed, mode 10, shutdown -> switch on -> (preload) -> enable operation,
+//    each step checked through 0x6041 within state_timeout_s, and 0x6061 == 10 at the end.
+//    Preload: before "enable operation" the master reads every drive's position (0x6064),
+//    asks the gravity model (set_gravity_model) for the holding torque there and writes it
+//    to 0x6071, so the power stage comes on holding the arm instead of letting it drop
+//    (without a model: 0, the old behaviour, fine only for an arm without gravity load).
 //  prepare_iteration(q0, q0'): for the virtual plant: writes the simulation-only object
 //    0x2F00 (initial state; reset) and sends SYNC 0. (A real arm needs a return move: not
 //    implemented, see docs/cia402.md.)
@@ -46,6 +50,7 @@
 
 #include "aslpd/cia402/can_bus.hpp"
 #include "aslpd/cia402/canopen.hpp"
+#include "aslpd/hal/gravity_model.hpp"
 #include "aslpd/hal/hal.hpp"
 
 namespace aslpd::cia402 {
@@ -231,6 +236,13 @@ class Cia402Hal final : public hal::Hal {
   int safe_confirmed() const { return safe_confirmed_; }
   const Cia402Config& config() const { return cfg_; }
 
+  // The holding-torque model for the preload at enable and the torque sent with the safe
+  // stop (nullptr: zero preload; the safe stop repeats the last command). Not owned; must
+  // outlive the HAL and have joints() == drives. Set before activate().
+  void set_gravity_model(const hal::GravityModel* model) { gravity_ = model; }
+  // Per mille written to 0x6071 just before drive d's last "enable operation".
+  std::int16_t preload_pm(int drive) const { return preload_pm_[drive]; }
+
   // Building blocks, public for the bring-up tests.
   Error sdo_write(int drive, std::uint16_t index, std::uint8_t sub, std::uint32_t value,
                   std::uint8_t size);
@@ -242,6 +254,8 @@ class Cia402Hal final : public hal::Hal {
   Error configure_pdo(int d, std::uint16_t comm, std::uint16_t map, std::uint32_t cob_id,
                       std::uint8_t type, const std::uint32_t* entries, int count);
   Error enable_drive(int d);
+  Error preload_torque(int d);
+  std::int16_t hold_pm(int d, const double* q_rad, bool& ok);
   Error wait_state(int d, PowerState wanted);
   Error wait_boot_ups();
   Error send(const Frame& f);
@@ -281,6 +295,11 @@ class Cia402Hal final : public hal::Hal {
   std::int64_t last_heartbeat_ns_[kMaxDrives]{};
   DriveInfo info_[kMaxDrives]{};
   std::int16_t max_torque_pm_[kMaxDrives]{};
+  std::int16_t preload_pm_[kMaxDrives]{};
+  std::int16_t last_pm_[kMaxDrives]{};   // last target torque sent by RPDO
+  const hal::GravityModel* gravity_ = nullptr;
+  JointVector g_q_rad_;                  // gravity model in/out, sized at configure
+  JointVector g_torque_Nm_;
 
   // SDO client: one transfer in flight at a time.
   bool sdo_pending_ = false;

@@ -34,6 +34,12 @@ class InProcessHal final : public Hal {
   Code deactivate() override;
 
   void set_hold_torque(const JointVector& torque_Nm) { hold_torque_Nm_ = torque_Nm; }
+  // false: prepare_iteration() leaves the plant where it is, moving or not, with the torque
+  // in force still acting (the delay line runs on), and only restarts the tick count - a
+  // real arm, brought back by the executive's return move. The plant's clock runs on too
+  // (its disturbance d(t) is then not repeated exactly from one iteration to the next).
+  // true (default): reset to the iteration's initial state (assumption A2, Table 1).
+  void set_reset_on_prepare(bool reset) { reset_on_prepare_ = reset; }
   bool safe_stopped() const { return safe_stopped_; }
   int safe_stop_count() const { return safe_stops_; }
   const FaultDetail& last_safe_stop_cause() const { return last_cause_; }
@@ -50,6 +56,8 @@ class InProcessHal final : public Hal {
   int safe_stops_ = 0;
   FaultDetail last_cause_{};
   Tick tick_ = 0;
+  bool reset_on_prepare_ = true;
+  std::int64_t writes_ = 0;  // delay-line position: torque writes since the last reset
   JointVector hold_torque_Nm_;
   JointVector delay_line_[kMaxDelayTicks + 1];
   double q_[sim::kMaxPlantDof]{};

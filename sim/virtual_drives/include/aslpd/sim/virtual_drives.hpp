@@ -25,7 +25,8 @@
 // since the previous SYNC. So a torque received after SYNC k acts from SYNC k+1. The first
 // SYNC after a reset (object 0x2F00, simulation only) only samples. While any node is not
 // in "operation enabled" in mode 10 the arm is held (modelled brakes: position frozen,
-// velocity zero) - the simulation's rendering of every drive's safe stop.
+// velocity zero) - the simulation's rendering of every drive's safe stop. A node entering
+// "operation enabled" applies its 0x6071 at once (recorded: enable_torque_pm, 0x2F01).
 // Resolutions: torque 0.1 % of 0x6076 (round to nearest), position 1 increment of 0x608F,
 // velocity 1 unit of 0x606C (velocity_units_per_rev_s per motor rev/s), all configurable.
 //
@@ -126,6 +127,10 @@ class VirtualDrives {
   std::uint8_t nmt_state(int i) const;  // 0x00 boot, 0x04 stopped, 0x05 operational, 0x7F pre-op
   bool held() const { return held_; }
   std::uint16_t last_emcy(int i) const;
+  // Target torque (per mille, after the 0x6072 limit) in force at the instant node i last
+  // entered "operation enabled" (also readable as object 0x2F01), and how often it did.
+  std::int16_t enable_torque_pm(int i) const;
+  std::uint32_t enables(int i) const;
   // The arm's true state (for tests).
   void plant_state(double* q_rad, double* qdot_rad_s) const;
 
