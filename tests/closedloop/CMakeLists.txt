@@ -25,3 +25,8 @@ gtest_discover_tests(test_report PROPERTIES LABELS closedloop DISCOVERY_TIMEOUT 
 add_executable(test_robust_learning test_robust_learning.cpp)
 target_link_libraries(test_robust_learning PRIVATE aslpd_studies GTest::gtest_main aslpd_warnings)
 gtest_discover_tests(test_robust_learning PROPERTIES LABELS closedloop)
+
+# A real arm between iterations (issue 5): return move, its timeout, run-up + return loop.
+add_executable(test_return_move test_return_move.cpp)
+target_link_libraries(test_return_move PRIVATE aslpd_studies GTest::gtest_main aslpd_warnings)
+gtest_discover_tests(test_return_move PROPERTIES LABELS closedloop)

@@ -10,7 +10,8 @@ set(unit_tests
   test_q_filter
   test_gain_bound
   test_learning_supervisor
-  test_measured_plant)
+  test_measured_plant
+  test_run_up_reference)
 foreach(t ${unit_tests})
   add_executable(${t} ${t}.cpp)
   target_link_libraries(${t} PRIVATE aslpd_firmware aslpd_hal_inprocess aslpd_hal_posix aslpd_sim
