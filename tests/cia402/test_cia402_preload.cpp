@@ -155,5 +155,38 @@ TEST(Cia402Preload, HoldingTorqueBeyondTheLimitIsRefusedAndNamed) {
       << text(hal.fault());
 }
 
+// The real-arm path over the drives in memory: no simulation reset (0x2F00 never written),
+// the power stage came on holding the arm, and every iteration starts settled at q0.
+TEST(Cia402Preload, RunUpAndReturnMoveOverTheDrivesWithoutAnyReset) {
+  Rig r;
+  tools::SerialStudyConfig c{};
+  c.backend = tools::Backend::kCia402;
+  c.cia402 = r.cfg;
+  c.cia402_bus = r.bus.get();
+  c.rate_hz = 1000.0;
+  c.iterations = 3;
+  c.run_up_s = 1.0;
+  c.run_out_s = 1.0;
+  c.return_move = true;
+  c.trace_iterations.clear();
+  tools::SerialStudy s;
+  ASSERT_EQ(s.configure(c), "");
+  EXPECT_EQ(r.vd->enable_torque_pm(0), 552);
+  EXPECT_EQ(r.vd->enable_torque_pm(1), 61);
+  for (int j = 0; j < 3; ++j) {
+    const IterationReport rep = s.run_iteration(j);
+    ASSERT_EQ(rep.result, Code::kOk) << j << ": " << text(s.cia402_hal()->fault());
+    EXPECT_LE(rep.return_move.start_error_rad, 2e-3) << j;
+    EXPECT_LE(rep.return_move.start_velocity_rad_s, 1e-2) << j;
+    if (j == 0) {
+      EXPECT_NEAR(rep.return_move.move_s, 2.390625, 1e-4);  // from the boot position (0, 0)
+    }
+  }
+  EXPECT_EQ(r.vd->counters().resets, 0u);
+  EXPECT_EQ(r.vd->enables(0), 1u);  // enabled once, never dropped
+  EXPECT_EQ(s.cia402_hal()->counters().stale_or_duplicate, 0u);
+  EXPECT_EQ(s.cia402_hal()->deactivate(), Code::kOk);
+}
+
 }  // namespace
 }  // namespace aslpd::cia402

@@ -33,3 +33,14 @@ add_dependencies(test_hil_cia402 aslpd)
 add_test(NAME hil.cia402 COMMAND ${ASLPD_WITH_VCAN} -- $<TARGET_FILE:test_hil_cia402>)
 set_tests_properties(hil.cia402 PROPERTIES LABELS hil TIMEOUT 1800 RUN_SERIAL TRUE
   ENVIRONMENT "ASLPD_VM_TIMEOUT=1500")
+
+# The real-arm path (issue 5): preload at enable, run-up + return move, no simulation reset.
+add_executable(test_hil_cia402_real_arm test_hil_cia402_real_arm.cpp)
+target_link_libraries(test_hil_cia402_real_arm PRIVATE aslpd_socketcan GTest::gtest_main
+  Threads::Threads aslpd_warnings)
+target_compile_definitions(test_hil_cia402_real_arm PRIVATE ASLPD_CLI="$<TARGET_FILE:aslpd>")
+add_dependencies(test_hil_cia402_real_arm aslpd)
+add_test(NAME hil.cia402_real_arm
+         COMMAND ${ASLPD_WITH_VCAN} -- $<TARGET_FILE:test_hil_cia402_real_arm>)
+set_tests_properties(hil.cia402_real_arm PROPERTIES LABELS hil TIMEOUT 1800 RUN_SERIAL TRUE
+  ENVIRONMENT "ASLPD_VM_TIMEOUT=1500")
