@@ -123,3 +123,34 @@ TEST(NoAllocation, RobustVariantWithNoiseAndDelayAllocatesNothing) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(NoAllocation, RunUpAndReturnMoveAllocateNothing) {
+  // The real-arm path: run-up/run-out task, the return move before every iteration
+  // (gravity model, no plant reset), one-tick delay.
+  aslpd::tools::SerialStudy study;
+  aslpd::tools::SerialStudyConfig cfg{};
+  cfg.rate_hz = 1000.0;
+  cfg.iterations = 3;
+  cfg.run_up_s = 1.0;
+  cfg.run_out_s = 1.0;
+  cfg.return_move = true;
+  cfg.actuation_delay_ticks = 1;
+  ASSERT_EQ(study.configure(cfg), "");
+  long ticks = 0, move_ticks = 0;
+  g_allocations = 0;
+  g_counting = true;
+  for (int j = 0; j < cfg.iterations; ++j) {
+    const aslpd::IterationReport r = study.run_iteration(j);
+    if (!aslpd::ok(r.result)) break;
+    ticks += r.ticks_run;
+    move_ticks += r.return_move.ticks;
+  }
+  g_counting = false;
+  EXPECT_EQ(ticks, 21000);
+  EXPECT_GT(move_ticks, 3 * 1000);
+  EXPECT_EQ(g_allocations.load(), 0);
+}
+
+}  // namespace
