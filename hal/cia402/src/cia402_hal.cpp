@@ -10,6 +10,7 @@ namespace aslpd::cia402 {
 namespace {
 
 constexpr std::uint16_t kSimResetIndex = 0x2F00;  // virtual plant only (sim/virtual_drives)
+constexpr std::uint32_t kBrakeBit = 0x1u;          // 0x60FE:1/2 bit 0, "set brake" (CiA 402)
 
 std::uint32_t float_bits(double v) {
   const float f = static_cast<float>(v);
@@ -218,6 +219,10 @@ Code Cia402Hal::configure(double period_s) {
       return bad(Error::kConfigLimit);
     }
     max_torque_pm_[d] = static_cast<std::int16_t>(pm);
+    if (!(dc.brake_release_s >= 0.0 && dc.brake_release_s <= 10.0) ||
+        !(dc.brake_apply_s >= 0.0 && dc.brake_apply_s <= 10.0)) {
+      return bad(Error::kConfigTimeout);
+    }
     if (!pos(dc.sdo_timeout_s) || dc.sdo_retries < 0 || dc.sdo_retries > 10 ||
         !pos(dc.boot_timeout_s) || !pos(dc.heartbeat_timeout_s) || !pos(dc.state_timeout_s) ||
         dc.heartbeat_timeout_s <= cfg_.drive_heartbeat_period_s) {
@@ -604,6 +609,12 @@ Error Cia402Hal::configure_drive(int d) {
   ASLPD_TRY(sdo_write(d, 0x6080, 0, static_cast<std::uint32_t>(std::ceil(rpm)), 4));
   ASLPD_TRY(sdo_write(d, 0x605A, 0, static_cast<std::uint16_t>(dc.quick_stop_option), 2));
   ASLPD_TRY(sdo_write(d, 0x6007, 0, static_cast<std::uint16_t>(dc.abort_connection_option), 2));
+  if (dc.brake_control) {
+    // Brake output under our control, and applied: it stays so until operation enabled.
+    // "Set brake" first, then the mask that hands the output to us: never open in between.
+    ASLPD_TRY(sdo_write(d, 0x60FE, 1, kBrakeBit, 4));
+    ASLPD_TRY(sdo_write(d, 0x60FE, 2, kBrakeBit, 4));
+  }
   // Watchdogs: the drive consumes our heartbeat, and produces its own.
   const auto hb_ms = static_cast<std::uint32_t>(std::lround(cfg_.master_heartbeat_timeout_s * 1e3));
   ASLPD_TRY(sdo_write(d, 0x1016, 1, (static_cast<std::uint32_t>(cfg_.master_node_id) << 16) | hb_ms, 4));
@@ -679,6 +690,19 @@ Error Cia402Hal::preload_torque(int d) {
   return Error::kNone;
 }
 
+// 0x60FE:1 bit 0 ("set brake"): 1 applies the holding brake. Then waits wait_s (the brake's
+// mechanical time) with the heartbeat served, so nothing moves before it has acted.
+Error Cia402Hal::set_brake(int d, bool applied, double wait_s) {
+  if (!cfg_.drive[d].brake_control) return Error::kNone;
+  ASLPD_TRY(sdo_write(d, 0x60FE, 1, applied ? kBrakeBit : 0u, 4));
+  if (wait_s > 0.0) {
+    const Cia402Fault keep = fault_;
+    (void)service(wait_s);
+    fault_ = keep;
+  }
+  return Error::kNone;
+}
+
 Error Cia402Hal::enable_drive(int d) {
   std::uint32_t sw = 0;
   ASLPD_TRY(sdo_read(d, 0x6041, 0, sw));
@@ -717,7 +741,8 @@ Error Cia402Hal::enable_drive(int d) {
     fault_.value = static_cast<double>(info_[d].mode_display);
     return Error::kModeNotReached;
   }
-  return Error::kNone;
+  // Only now, with the power stage on and the holding torque in force, may the brake open.
+  return set_brake(d, false, cfg_.drive[d].brake_release_s);
 }
 
 Error Cia402Hal::bring_up() {
@@ -940,6 +965,14 @@ Code Cia402Hal::request_safe_stop(const FaultDetail& why) {
   running_ = false;
   ++counters_.safe_stops;
   const int n = cfg_.drives;
+  // Master-controlled brakes are applied first (one SDO round trip per such drive): the stop
+  // below may take the power stage off, and an open brake then drops the arm.
+  for (int d = 0; d < n; ++d) {
+    if (!cfg_.drive[d].brake_control) continue;
+    const Cia402Fault keep = fault_;
+    (void)sdo_write(d, 0x60FE, 1, kBrakeBit, 4);
+    fault_ = keep;
+  }
   for (int d = 0; d < n; ++d) {
     const PowerState st = decode_statusword(statusword_[d]);
     if (st == PowerState::kFault || st == PowerState::kFaultReactionActive) continue;
@@ -1022,6 +1055,11 @@ Code Cia402Hal::deactivate() {
       continue;
     }
     PowerState st = decode_statusword(static_cast<std::uint16_t>(sw));
+    // The brake holds the arm before the power stage goes off (and stays applied).
+    if (set_brake(d, true, st == PowerState::kOperationEnabled ? cfg_.drive[d].brake_apply_s : 0.0) !=
+        Error::kNone) {
+      result = Code::kHalTimeout;
+    }
     if (st == PowerState::kOperationEnabled) {
       // Orderly: the configured stop reaction first, then the power stage off.
       const std::uint16_t cw = cfg_.drive[d].reaction == SafeStopReaction::kQuickStop

@@ -52,6 +52,8 @@ struct VirtualDrives::Node {
   std::int16_t active_torque_pm = 0;
   std::int16_t enable_torque_pm = 0;  // 0x6071 in force at the last entry to operation enabled
   std::uint32_t enables = 0;
+  std::uint32_t brake_drops = 0;  // moments the arm had neither power stage nor brake
+  bool dropping = false;
   std::int64_t next_heartbeat_ns = 0;
   std::int64_t last_master_hb_ns = 0;   // 0: consumer not started
   bool hb_expired = false;
@@ -148,6 +150,10 @@ struct VirtualDrives::Node {
     add(0x60C2, 1, 1, kRW, false, 1);
     add(0x60C2, 2, 1, kRW, false, 0xFD);
     add(0x6502, 0, 4, kRO, false, 0x00000380u);  // CSP, CSV, CST (bits 7, 8, 9)
+    // Digital outputs: bit 0 "set brake"; the mask (sub 2) hands the bit to the master.
+    add(0x60FE, 0, 1, kRO, false, 2);
+    add(0x60FE, 1, 4, kRW, true, 0);
+    add(0x60FE, 2, 4, kRW, false, 0);
     // Simulation only: the initial state of the next iteration (REAL32) and the reset.
     add(0x2F00, 0, 1, kRO, false, 3);
     add(0x2F00, 1, 4, kRW, false, 0);
@@ -165,6 +171,12 @@ struct VirtualDrives::Node {
   }
   double velocity_lsb_rad_s() const { return 2.0 * std::numbers::pi / (p.velocity_units_per_rev_s * gear()); }
   bool pdo_valid(std::uint16_t comm) { return (get(comm, 1) & 0x80000000u) == 0; }
+  bool master_brake() { return (get(0x60FE, 2) & 1u) != 0; }
+  // Applied: the master's output bit when it owns the brake, else the drive's own logic
+  // (applied whenever the power stage is not in operation enabled).
+  bool brake_applied() {
+    return master_brake() ? (get(0x60FE, 1) & 1u) != 0 : state != DriveState::kOperationEnabled;
+  }
   std::uint16_t statusword() const {
     switch (state) {
       case DriveState::kNotReady: return 0x0000;
@@ -210,6 +222,10 @@ VirtualDrives::~VirtualDrives() = default;
 
 std::int16_t VirtualDrives::enable_torque_pm(int i) const {
   return nodes_[static_cast<std::size_t>(i)].enable_torque_pm;
+}
+bool VirtualDrives::brake_applied(int i) const { return nodes_[static_cast<std::size_t>(i)].brake_applied(); }
+std::uint32_t VirtualDrives::brake_drops(int i) const {
+  return nodes_[static_cast<std::size_t>(i)].brake_drops;
 }
 std::uint32_t VirtualDrives::enables(int i) const {
   return nodes_[static_cast<std::size_t>(i)].enables;
@@ -286,6 +302,7 @@ void VirtualDrives::set_state(int i, DriveState s) {
   n.state = s;
   n.set(0x6041, 0, n.statusword());
   if (s != DriveState::kOperationEnabled) n.active_torque_pm = 0;
+  check_brake(i);
   if (entering) {
     // The power stage comes on with the target torque in force now (limited by 0x6072):
     // what a vertical arm gets in the first instant. Recorded for the tests (and 0x2F01).
@@ -301,12 +318,21 @@ void VirtualDrives::set_state(int i, DriveState s) {
   emit_events(i);
 }
 
+// An open master-controlled brake on a node whose power stage is not on: the arm would
+// fall (the simulation still holds it, but counts the moment for the tests).
+void VirtualDrives::check_brake(int i) {
+  Node& n = nodes_[static_cast<std::size_t>(i)];
+  const bool drop = n.master_brake() && !n.brake_applied() && n.state != DriveState::kOperationEnabled;
+  if (drop && !n.dropping) ++n.brake_drops;
+  n.dropping = drop;
+}
+
 void VirtualDrives::update_hold() {
   bool run = true;
   for (int i = 0; i < cfg_.count; ++i) {
     Node& n = nodes_[static_cast<std::size_t>(i)];
     run = run && n.state == DriveState::kOperationEnabled &&
-          nodes_[static_cast<std::size_t>(i)].get(0x6061, 0) == 10;
+          nodes_[static_cast<std::size_t>(i)].get(0x6061, 0) == 10 && !n.brake_applied();
   }
   if (!run && !held_) {
     // Modelled brakes: the arm stops where it is.
@@ -583,6 +609,10 @@ void VirtualDrives::on_sdo(int i, const CanFrame& in, std::int64_t now_ns) {
   if (index == 0x2F00 && sub == 2) std::memcpy(&n.qdot0, &value, 4);
   if (index == 0x2F00 && sub == 3 && value == 1) reset_plant();
   if (index == 0x1017) n.next_heartbeat_ns = 0;
+  if (index == 0x60FE) {
+    check_brake(i);
+    update_hold();
+  }
 }
 
 void VirtualDrives::on_sync(std::int64_t now_ns) {

@@ -137,6 +137,15 @@ struct DriveConfig {
   std::int16_t quick_stop_option = 2;    // 0x605A: 2 = quick-stop ramp, then switch on disabled
   std::int16_t abort_connection_option = 1;  // 0x6007: 1 = fault on heartbeat loss / RPDO timeout
   bool velocity_from_position = false;   // derive q' from position differences (coarse 0x606C)
+  // Holding brake under the master's control through 0x60FE digital outputs (bit 0 of
+  // 0x60FE:1 "set brake", enabled by the same bit of the mask 0x60FE:2). false: the drive's
+  // own brake logic (nothing written). Released only once the drive is in "operation
+  // enabled" with the preload in force, then brake_release_s waited (mechanical release
+  // time); applied before any power-stage-off (orderly shutdown, safe stop), then
+  // brake_apply_s waited (engage time) before disabling. Each 0..10 s.
+  bool brake_control = false;
+  double brake_release_s = 0.05;
+  double brake_apply_s = 0.05;
 };
 
 struct Cia402Config {
@@ -254,6 +263,7 @@ class Cia402Hal final : public hal::Hal {
   Error configure_pdo(int d, std::uint16_t comm, std::uint16_t map, std::uint32_t cob_id,
                       std::uint8_t type, const std::uint32_t* entries, int count);
   Error enable_drive(int d);
+  Error set_brake(int d, bool applied, double wait_s);
   Error preload_torque(int d);
   std::int16_t hold_pm(int d, const double* q_rad, bool& ok);
   Error wait_state(int d, PowerState wanted);

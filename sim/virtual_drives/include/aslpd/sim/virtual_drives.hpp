@@ -131,6 +131,12 @@ class VirtualDrives {
   // entered "operation enabled" (also readable as object 0x2F01), and how often it did.
   std::int16_t enable_torque_pm(int i) const;
   std::uint32_t enables(int i) const;
+  // Holding brake (0x60FE bit 0 when the master owns it via the mask 0x60FE:2, else the
+  // drive's own logic: applied whenever not in operation enabled). The arm is held while any
+  // brake is applied. brake_drops: how often node i had its brake open while its power stage
+  // was not in operation enabled (a real arm would have fallen).
+  bool brake_applied(int i) const;
+  std::uint32_t brake_drops(int i) const;
   // The arm's true state (for tests).
   void plant_state(double* q_rad, double* qdot_rad_s) const;
 
@@ -148,6 +154,7 @@ class VirtualDrives {
   void enter_fault(int i, std::uint16_t code);
   void abort_connection(int i, std::uint16_t code);
   void update_hold();
+  void check_brake(int i);
   void reset_plant();
   void boot_node(int i, bool whole_node, std::int64_t now_ns);
 
