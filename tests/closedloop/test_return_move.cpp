@@ -190,8 +190,8 @@ TEST(ReturnMove, ExecutiveRefusesItForATaskThatStartsMoving) {
 // The real-arm loop end to end: 1 s run-up and run-out around the paper's sinusoid,
 // learned over the 7 s task; before every iteration the return move (PD + gravity) brings
 // the never-reset arm back to the start and waits for it to settle; one-tick delay as on
-// the drives. Figures (1 kHz): iteration 0 max|e1| 1.62, max|e2| 0.58 rad; iteration 8
-// 0.0020, 0.00022 rad; every iteration starts within 1.5e-3 rad of q0, below 1e-2 rad/s.
+// the drives. Figures (1 kHz, delay 1): iteration 0 max|e1| 1.62, max|e2| 0.58 rad; iteration
+// 8 0.0020, 0.00023 rad; every iteration starts within 1.5e-3 rad of q0, below 1e-2 rad/s.
 TEST(RealArmLoop, NineIterationsWithRunUpAndReturnMoveConverge) {
   tools::SerialStudyConfig c{};
   c.rate_hz = 1000.0;
