@@ -83,6 +83,7 @@ std::string BackendHolder::open(const BackendSpec& spec, sim::Plant* plant) {
         bus = cia_bus_.get();
       }
       cia_hal_ = std::make_unique<cia402::Cia402Hal>(*bus, spec.cia402);
+      if (spec.gravity != nullptr) cia_hal_->set_gravity_model(spec.gravity);
       active_ = cia_hal_.get();
       return {};
     }

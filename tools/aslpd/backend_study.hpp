@@ -14,6 +14,7 @@
 #include <string>
 
 #include "aslpd/cia402/cia402_hal.hpp"
+#include "aslpd/hal/gravity_model.hpp"
 #include "aslpd/hal/inprocess_hal.hpp"
 #include "aslpd/hal/sim_can_hal.hpp"
 #include "aslpd/hal/socket_frame_io.hpp"
@@ -39,6 +40,9 @@ struct BackendSpec {
   // cia402: the drives; cia402_bus: use this bus instead of opening `iface` (tests).
   cia402::Cia402Config cia402{};
   cia402::CanBus* cia402_bus = nullptr;
+  // cia402: the loop's gravity model, for the holding-torque preload before enable and the
+  // safe stop's holding torque (must outlive the backend); nullptr: no preload (0 N m).
+  const hal::GravityModel* gravity = nullptr;
 };
 
 class BackendHolder {

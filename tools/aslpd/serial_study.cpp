@@ -1,5 +1,7 @@
 #include "serial_study.hpp"
 
+#include "serial_arm_gravity.hpp"
+
 #include <cmath>
 #include <cstdio>
 
@@ -68,6 +70,24 @@ std::string SerialStudy::configure(const SerialStudyConfig& cfg) {
   if (!std::isfinite(cfg.disturbance)) return "disturbance must be finite";
   cfg_ = cfg;
   SinusoidReference::make_paper_serial(reference_);
+  task_ = &reference_;
+  if (cfg.run_up_s != 0.0 || cfg.run_out_s != 0.0) {
+    if (!ok(extended_.configure(reference_, cfg.run_up_s, cfg.run_out_s))) {
+      return "run-up / run-out durations must be >= 0 and finite";
+    }
+    task_ = &extended_;
+  }
+  if (cfg.return_move && cfg.backend == Backend::kSimCan) {
+    return "the sim-can backend resets its plant every iteration: the return move is for the "
+           "in-process and cia402 backends";
+  }
+  if (cfg.return_move && !(cfg.run_up_s > 0.0)) {
+    return "the return move needs a task that starts at rest: give a run-up (the paper's "
+           "sinusoid starts at 3 rad/s)";
+  }
+  // The loop's model of the arm's gravity (the nominal parameters): the drives' preload at
+  // enable and the return move's compensation.
+  gravity_ = std::make_unique<SerialArmGravity>(sim::SerialArmParams{});
   sim::SerialArmParams p{};
   p.disturbance_scale = cfg.disturbance;
   BackendSpec spec{};
@@ -82,6 +102,9 @@ std::string SerialStudy::configure(const SerialStudyConfig& cfg) {
   spec.sim_can.reply_timeout_s = cfg.reply_timeout_s;
   spec.cia402 = cfg.cia402;
   spec.cia402_bus = cfg.cia402_bus;
+  spec.gravity = gravity_.get();  // the drives' power stage comes on holding the arm
+  // A real arm: the return move brings it back, no simulator-only reset object.
+  if (cfg.return_move) spec.cia402.simulation_reset = false;
   backend_.close();  // before the plant it may refer to is replaced
   if (cfg.backend == Backend::kInProcess) {
     plant_ = std::make_unique<sim::SerialArmPlant>(p, cfg.substeps);
@@ -92,6 +115,15 @@ std::string SerialStudy::configure(const SerialStudyConfig& cfg) {
   }
   cfg_.actuation_delay_ticks = backend_.delay_ticks();
   hal::Hal* active_hal = &backend_.hal();
+  if (cfg.return_move && backend_.inprocess_hal() != nullptr) {
+    // A real arm: never reset. It starts at rest where the plant was made (both links
+    // horizontal), held by the drives' preload (the holding torque there).
+    backend_.inprocess_hal()->set_reset_on_prepare(false);
+    JointVector q(2), hold(2);
+    q.setZero();
+    gravity_->holding_torque(q, hold);
+    backend_.inprocess_hal()->set_hold_torque(hold);
+  }
 
   const double period_s = 1.0 / cfg.rate_hz;
   ControllerConfig cc = paper_serial_controller(period_s, cfg.feedforward);
@@ -102,7 +134,7 @@ std::string SerialStudy::configure(const SerialStudyConfig& cfg) {
   gb.delay_ticks = cfg_.actuation_delay_ticks;
   gb.safety_factor = cfg.bound_safety;
   const SerialArmInertia nominal(sim::SerialArmParams{});
-  if (const Code c = compute_gain_bound(gb, cc.kd0, reference_, nominal, bound_); !ok(c)) {
+  if (const Code c = compute_gain_bound(gb, cc.kd0, *task_, nominal, bound_); !ok(c)) {
     return std::string("gain bound: ") + to_string(c);
   }
   capped_ = false;
@@ -116,7 +148,8 @@ std::string SerialStudy::configure(const SerialStudyConfig& cfg) {
     cap_ = cc.schedule.cap;
     cc.learn_from_tick = cfg_.actuation_delay_ticks > 0 ? cfg_.actuation_delay_ticks + 1 : 0;
   }
-  const auto ticks = static_cast<std::size_t>(std::llround(reference_.duration_s() * cfg.rate_hz));
+  // Feedforward capacity for the whole task (run-up and run-out included).
+  const auto ticks = static_cast<std::size_t>(std::llround(task_->duration_s() * cfg.rate_hz));
   constexpr int kBanks = 2;
   store_storage_.assign(FeedforwardStore::required_doubles(ticks, 2, kBanks), 0.0);
   if (const Code c = controller_.configure(cc, store_storage_, ticks, kBanks);
@@ -125,7 +158,7 @@ std::string SerialStudy::configure(const SerialStudyConfig& cfg) {
   }
   ExecutiveConfig ec{};
   ec.rate_hz = cfg.rate_hz;
-  if (const Code c = executive_.configure(controller_, reference_, *active_hal, nullptr, ec);
+  if (const Code c = executive_.configure(controller_, *task_, *active_hal, nullptr, ec);
       !ok(c)) {
     std::string err = backend_.describe_configure_failure(c);
     bus_unavailable_ = backend_.bus_unavailable();
@@ -135,6 +168,31 @@ std::string SerialStudy::configure(const SerialStudyConfig& cfg) {
     std::string err = backend_.describe_activate_failure(c);
     bus_unavailable_ = backend_.bus_unavailable();
     return err;
+  }
+  if (cfg.return_move) {
+    ReturnMoveConfig rc{};
+    rc.joints = 2;
+    rc.kp_Nm_rad.resize(2);
+    rc.kd_Nms_rad.resize(2);
+    // Stiffer than the learning law's Kp0 = (20, 10): the move holds the arm against the
+    // disturbance within the tolerance (0.3 N m / 400 N m/rad < 1e-3 rad).
+    rc.kp_Nm_rad << 400.0, 200.0;
+    rc.kd_Nms_rad << 80.0, 40.0;
+    rc.max_velocity_rad_s.setConstant(2, cfg.return_max_velocity_rad_s);
+    rc.max_acceleration_rad_s2.setConstant(2, cfg.return_max_acceleration_rad_s2);
+    rc.max_torque_Nm.setConstant(2, 500.0);
+    rc.position_tolerance_rad = cfg.return_position_tolerance_rad;
+    rc.velocity_tolerance_rad_s = cfg.return_velocity_tolerance_rad_s;
+    rc.settle_s = cfg.return_settle_s;
+    rc.timeout_s = cfg.return_timeout_s;
+    rc.rate_hz = cfg.rate_hz;
+    if (const Code c = return_move_.configure(rc, cfg.return_gravity ? gravity_.get() : nullptr);
+        !ok(c)) {
+      return std::string("return move: ") + to_string(c);
+    }
+    if (const Code c = executive_.set_return_move(&return_move_); !ok(c)) {
+      return std::string("return move: ") + to_string(c);
+    }
   }
   executive_.set_supervisor(nullptr);
   if (cfg.robust) {

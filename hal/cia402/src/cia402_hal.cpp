@@ -10,6 +10,7 @@ namespace aslpd::cia402 {
 namespace {
 
 constexpr std::uint16_t kSimResetIndex = 0x2F00;  // virtual plant only (sim/virtual_drives)
+constexpr std::uint32_t kBrakeBit = 0x1u;          // 0x60FE:1/2 bit 0, "set brake" (CiA 402)
 
 std::uint32_t float_bits(double v) {
   const float f = static_cast<float>(v);
@@ -244,6 +245,10 @@ Code Cia402Hal::configure(double period_s) {
     max_step_rad_[d] = dc.max_position_step_rad > 0.0
                            ? dc.max_position_step_rad
                            : 1.5 * dc.max_velocity_rad_s * period_s + 2.0 * s.position_lsb_rad();
+    if (!(dc.brake_release_s >= 0.0 && dc.brake_release_s <= 10.0) ||
+        !(dc.brake_apply_s >= 0.0 && dc.brake_apply_s <= 10.0)) {
+      return bad(Error::kConfigTimeout);
+    }
     if (!pos(dc.sdo_timeout_s) || dc.sdo_retries < 0 || dc.sdo_retries > 10 ||
         !pos(dc.boot_timeout_s) || !pos(dc.heartbeat_timeout_s) || !pos(dc.state_timeout_s) ||
         dc.heartbeat_timeout_s <= cfg_.drive_heartbeat_period_s) {
@@ -251,6 +256,11 @@ Code Cia402Hal::configure(double period_s) {
     }
   }
   fault_ = {};
+  if (gravity_ != nullptr && gravity_->joints() != cfg_.drives) {
+    return bad(Error::kConfigDriveCount);
+  }
+  g_q_rad_.setZero(cfg_.drives);
+  g_torque_Nm_.setZero(cfg_.drives);
   load_ = cia402::bus_load(cfg_.drives, cfg_.statusword_cyclic, period_s, cfg_.bitrate_bps,
                            cfg_.master_heartbeat_period_s);
   if (load_.load > cfg_.max_bus_load) {
@@ -669,6 +679,12 @@ Error Cia402Hal::configure_drive(int d) {
   ASLPD_TRY(sdo_write(d, 0x6080, 0, static_cast<std::uint32_t>(std::ceil(rpm)), 4));
   ASLPD_TRY(sdo_write(d, 0x605A, 0, static_cast<std::uint16_t>(dc.quick_stop_option), 2));
   ASLPD_TRY(sdo_write(d, 0x6007, 0, static_cast<std::uint16_t>(dc.abort_connection_option), 2));
+  if (dc.brake_control) {
+    // Brake output under our control, and applied: it stays so until operation enabled.
+    // "Set brake" first, then the mask that hands the output to us: never open in between.
+    ASLPD_TRY(sdo_write(d, 0x60FE, 1, kBrakeBit, 4));
+    ASLPD_TRY(sdo_write(d, 0x60FE, 2, kBrakeBit, 4));
+  }
   // Watchdogs: the drive consumes our heartbeat, and produces its own.
   const auto hb_ms = static_cast<std::uint32_t>(std::lround(cfg_.master_heartbeat_timeout_s * 1e3));
   ASLPD_TRY(sdo_write(d, 0x1016, 1, (static_cast<std::uint32_t>(cfg_.master_node_id) << 16) | hb_ms, 4));
@@ -696,6 +712,67 @@ Error Cia402Hal::wait_state(int d, PowerState wanted) {
   }
 }
 
+// Per mille that holds the arm at q_rad (one entry per drive) for drive d, round to nearest;
+// ok = false when the model gives a non-finite torque or one beyond max_torque_Nm.
+std::int16_t Cia402Hal::hold_pm(int d, const double* q_rad, bool& ok) {
+  ok = true;
+  if (gravity_ == nullptr) return 0;
+  for (int i = 0; i < cfg_.drives; ++i) g_q_rad_(i) = q_rad[i];
+  gravity_->holding_torque(g_q_rad_, g_torque_Nm_);
+  const JointVector& t = g_torque_Nm_;
+  const DriveConfig& dc = cfg_.drive[d];
+  const double torque = t.size() == cfg_.drives ? t(d) : std::nan("");
+  if (!(std::fabs(torque) <= dc.max_torque_Nm)) {
+    ok = false;
+    return 0;
+  }
+  return static_cast<std::int16_t>(
+      std::llround(static_cast<double>(dc.scale.sign) * torque / dc.scale.torque_lsb_Nm()));
+}
+
+// The power stage must come on holding the arm: read where every joint is (0x6064; the
+// brakes hold it at rest), ask the model, write the holding torque to 0x6071 by SDO. SDO,
+// not RPDO: it is confirmed and ordered with the controlword writes on the same channel,
+// whereas an RPDO acts only at a SYNC, which would also step every synchronous drive.
+Error Cia402Hal::preload_torque(int d) {
+  preload_pm_[d] = 0;
+  if (gravity_ == nullptr) return Error::kNone;
+  double q[kMaxDrives]{};
+  for (int i = 0; i < cfg_.drives; ++i) {
+    std::uint32_t counts = 0;
+    ASLPD_TRY(sdo_read(i, 0x6064, 0, counts));
+    const JointScale& s = cfg_.drive[i].scale;
+    q[i] = static_cast<double>(s.sign) * static_cast<double>(static_cast<std::int32_t>(counts)) *
+               s.position_lsb_rad() +
+           s.position_offset_rad;
+  }
+  bool ok = true;
+  const std::int16_t pm = hold_pm(d, q, ok);
+  if (!ok) {
+    fail(Error::kTorqueLimit, d);
+    fault_.value = g_torque_Nm_.size() == cfg_.drives ? g_torque_Nm_(d) : 0.0;
+    fault_.limit = cfg_.drive[d].max_torque_Nm;
+    return Error::kTorqueLimit;
+  }
+  ASLPD_TRY(sdo_write(d, 0x6071, 0, static_cast<std::uint16_t>(pm), 2));
+  preload_pm_[d] = pm;
+  last_pm_[d] = pm;
+  return Error::kNone;
+}
+
+// 0x60FE:1 bit 0 ("set brake"): 1 applies the holding brake. Then waits wait_s (the brake's
+// mechanical time) with the heartbeat served, so nothing moves before it has acted.
+Error Cia402Hal::set_brake(int d, bool applied, double wait_s) {
+  if (!cfg_.drive[d].brake_control) return Error::kNone;
+  ASLPD_TRY(sdo_write(d, 0x60FE, 1, applied ? kBrakeBit : 0u, 4));
+  if (wait_s > 0.0) {
+    const Cia402Fault keep = fault_;
+    (void)service(wait_s);
+    fault_ = keep;
+  }
+  return Error::kNone;
+}
+
 Error Cia402Hal::enable_drive(int d) {
   std::uint32_t sw = 0;
   ASLPD_TRY(sdo_read(d, 0x6041, 0, sw));
@@ -710,8 +787,8 @@ Error Cia402Hal::enable_drive(int d) {
     st = PowerState::kSwitchOnDisabled;
   }
   if (st != PowerState::kOperationEnabled) {
-    // Target torque zero before the power stage comes on. On a real vertical arm the
-    // holding torque must be preloaded here before the brake opens (docs/cia402.md).
+    // No torque from an earlier run may act when the power stage comes on; the holding
+    // torque is written just before "enable operation" (preload_torque).
     ASLPD_TRY(sdo_write(d, 0x6071, 0, 0, 2));
     ASLPD_TRY(sdo_write(d, 0x6060, 0, static_cast<std::uint8_t>(kModeCst), 1));
     if (st == PowerState::kQuickStopActive) {
@@ -722,6 +799,7 @@ Error Cia402Hal::enable_drive(int d) {
     ASLPD_TRY(wait_state(d, PowerState::kReadyToSwitchOn));
     ASLPD_TRY(sdo_write(d, 0x6040, 0, controlword::kSwitchOn, 2));
     ASLPD_TRY(wait_state(d, PowerState::kSwitchedOn));
+    ASLPD_TRY(preload_torque(d));
     ASLPD_TRY(sdo_write(d, 0x6040, 0, controlword::kEnableOperation, 2));
     ASLPD_TRY(wait_state(d, PowerState::kOperationEnabled));
   }
@@ -733,7 +811,8 @@ Error Cia402Hal::enable_drive(int d) {
     fault_.value = static_cast<double>(info_[d].mode_display);
     return Error::kModeNotReached;
   }
-  return Error::kNone;
+  // Only now, with the power stage on and the holding torque in force, may the brake open.
+  return set_brake(d, false, cfg_.drive[d].brake_release_s);
 }
 
 Error Cia402Hal::bring_up() {
@@ -774,10 +853,22 @@ Code Cia402Hal::prepare_iteration(const JointVector& q0_rad, const JointVector& 
   if (!active_) return Code::kConfigState;
   const int n = cfg_.drives;
   if (q0_rad.size() != n || qdot0_rad_s.size() != n) return Code::kConfigJointCount;
+  const bool was_prepared = prepared_;
   running_ = false;
   prepared_ = false;
   fault_ = {};
-  // Drain what the last SYNC left (its TPDOs), noting statuswords and EMCYs.
+  // The TPDOs of the last SYNC (write_torque sent it) may still be on their way (over a
+  // real bus they are): wait for them (bounded), or they would pass for SYNC 0's below.
+  // Back to back iterations without a reset (the return move) have no SDO traffic here
+  // that would otherwise give them time to arrive.
+  if (was_prepared && !safe_stopped_ && sync_sent_ >= 0) {
+    const std::uint32_t all = (n >= 32) ? 0xFFFFFFFFu : ((1u << n) - 1u);
+    const std::int64_t until = bus_.now_ns() + ns(cfg_.tpdo_timeout_s);
+    while (got_mask_ != all && bus_.receive(rx_, until) == BusResult::kOk) {
+      dispatch(rx_, bus_.now_ns());
+    }
+  }
+  // Drain what else arrived, noting statuswords and EMCYs.
   while (bus_.receive(rx_, bus_.now_ns()) == BusResult::kOk) dispatch(rx_, bus_.now_ns());
   if (fault_.error != Error::kNone) return to_code(fault_.error);
   for (int d = 0; d < n; ++d) {
@@ -924,6 +1015,7 @@ Code Cia402Hal::write_torque(Tick k, const JointVector& torque_Nm) {
   const std::int64_t t_cmd = bus_.now_ns();
   if (stalled(t_cmd, k)) return to_code(fault_.error);
   Frame frames[kMaxDrives];
+  std::int16_t pms[kMaxDrives]{};
   for (int d = 0; d < n; ++d) {
     const DriveConfig& dc = cfg_.drive[d];
     const double t = torque_Nm(d);
@@ -936,8 +1028,10 @@ Code Cia402Hal::write_torque(Tick k, const JointVector& torque_Nm) {
     }
     // Round to nearest: truncation would bias every command towards zero by half a step.
     const long long pm = std::llround(static_cast<double>(dc.scale.sign) * t / dc.scale.torque_lsb_Nm());
-    frames[d] = rpdo1(dc.node_id, controlword::kEnableOperation, static_cast<std::int16_t>(pm));
+    pms[d] = static_cast<std::int16_t>(pm);
+    frames[d] = rpdo1(dc.node_id, controlword::kEnableOperation, pms[d]);
   }
+  for (int d = 0; d < n; ++d) last_pm_[d] = pms[d];
   for (int d = 0; d < n; ++d) {
     if (const Error e = send(frames[d]); e != Error::kNone) {
       const Code c = fail(e, d);
@@ -966,6 +1060,14 @@ Code Cia402Hal::request_safe_stop(const FaultDetail& why) {
   running_ = false;
   ++counters_.safe_stops;
   const int n = cfg_.drives;
+  // Master-controlled brakes are applied first (one SDO round trip per such drive): the stop
+  // below may take the power stage off, and an open brake then drops the arm.
+  for (int d = 0; d < n; ++d) {
+    if (!cfg_.drive[d].brake_control) continue;
+    const Cia402Fault keep = fault_;
+    (void)sdo_write(d, 0x60FE, 1, kBrakeBit, 4);
+    fault_ = keep;
+  }
   // A refused frame (TX queue full) is retried within safe_stop_confirm_s: the stop must
   // get out if the bus can carry it at all.
   const std::int64_t until = bus_.now_ns() + ns(cfg_.safe_stop_confirm_s);
@@ -975,7 +1077,13 @@ Code Cia402Hal::request_safe_stop(const FaultDetail& why) {
     const std::uint16_t cw = cfg_.drive[d].reaction == SafeStopReaction::kQuickStop
                                  ? controlword::kQuickStop
                                  : controlword::kDisableVoltage;
-    (void)send_until(rpdo1(cfg_.drive[d].node_id, cw, 0), until);
+    // Not zero with the quick stop: a drive that keeps applying 0x6071 while it ramps (or
+    // in "quick stop active", options 5..8) must keep holding the arm. The holding torque at
+    // the last measured position, else the last command (docs/cia402.md, safe stop).
+    bool hold_ok = false;
+    std::int16_t pm = have_tick_ >= 0 ? hold_pm(d, q_rad_, hold_ok) : 0;
+    if (!hold_ok || gravity_ == nullptr) pm = last_pm_[d];
+    (void)send_until(rpdo1(cfg_.drive[d].node_id, cw, pm), until);
   }
   // The SYNC makes the synchronous RPDO act now, not one period later than needed.
   (void)send_until(sync(), until);
@@ -1045,6 +1153,11 @@ Code Cia402Hal::deactivate() {
       continue;
     }
     PowerState st = decode_statusword(static_cast<std::uint16_t>(sw));
+    // The brake holds the arm before the power stage goes off (and stays applied).
+    if (set_brake(d, true, st == PowerState::kOperationEnabled ? cfg_.drive[d].brake_apply_s : 0.0) !=
+        Error::kNone) {
+      result = Code::kHalTimeout;
+    }
     if (st == PowerState::kOperationEnabled) {
       // Orderly: the configured stop reaction first, then the power stage off.
       const std::uint16_t cw = cfg_.drive[d].reaction == SafeStopReaction::kQuickStop

@@ -27,7 +27,8 @@
 // since the previous SYNC. So a torque received after SYNC k acts from SYNC k+1. The first
 // SYNC after a reset (object 0x2F00, simulation only) only samples. While any node is not
 // in "operation enabled" in mode 10 the arm is held (modelled brakes: position frozen,
-// velocity zero) - the simulation's rendering of every drive's safe stop.
+// velocity zero) - the simulation's rendering of every drive's safe stop. A node entering
+// "operation enabled" applies its 0x6071 at once (recorded: enable_torque_pm, 0x2F01).
 // Resolutions: torque 0.1 % of 0x6076 (round to nearest), position 1 increment of 0x608F,
 // velocity 1 unit of 0x606C (velocity_units_per_rev_s per motor rev/s), all configurable.
 //
@@ -133,6 +134,16 @@ class VirtualDrives {
   std::uint8_t nmt_state(int i) const;  // 0x00 boot, 0x04 stopped, 0x05 operational, 0x7F pre-op
   bool held() const { return held_; }
   std::uint16_t last_emcy(int i) const;
+  // Target torque (per mille, after the 0x6072 limit) in force at the instant node i last
+  // entered "operation enabled" (also readable as object 0x2F01), and how often it did.
+  std::int16_t enable_torque_pm(int i) const;
+  std::uint32_t enables(int i) const;
+  // Holding brake (0x60FE bit 0 when the master owns it via the mask 0x60FE:2, else the
+  // drive's own logic: applied whenever not in operation enabled). The arm is held while any
+  // brake is applied. brake_drops: how often node i had its brake open while its power stage
+  // was not in operation enabled (a real arm would have fallen).
+  bool brake_applied(int i) const;
+  std::uint32_t brake_drops(int i) const;
   // The arm's true state (for tests).
   void plant_state(double* q_rad, double* qdot_rad_s) const;
 
@@ -150,6 +161,7 @@ class VirtualDrives {
   void enter_fault(int i, std::uint16_t code);
   void abort_connection(int i, std::uint16_t code);
   void update_hold();
+  void check_brake(int i);
   void reset_plant();
   void boot_node(int i, bool whole_node, std::int64_t now_ns);
   void hold_sdo_reply(int i, std::uint16_t index, int first, std::int64_t now_ns);
