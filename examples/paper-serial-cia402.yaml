@@ -5,7 +5,7 @@
 #   aslpd run examples/paper-serial-cia402.yaml
 # writes the same iterations.csv as
 #   aslpd reproduce serial --backend cia402 --iface vcan0 --rate-hz 1000
-# (tests/hil/test_hil_run_cia402.cpp checks it). The drive settings are those of
+# (tests/hil/test_hil_run_config.cpp checks it). The drive settings are those of
 # `reproduce serial --backend cia402` (tools/aslpd serial_study.cpp,
 # paper_cia402_config()); the watchdogs are generous for the software-emulated
 # test VM: real drives want them tighter. Every key: docs/config.md.

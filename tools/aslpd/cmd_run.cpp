@@ -24,6 +24,7 @@
 #include "config_backend.hpp"
 #include "json_lines.hpp"
 #include "run_support.hpp"
+#include "serial_arm_gravity.hpp"
 #include "serial_study.hpp"  // tools::SerialArmInertia, the nominal model of the gain bound
 #if __has_include("fivebar_study.hpp") && __has_include("aslpd/sim/fivebar_path.hpp")
 #include <cmath>
@@ -179,8 +180,17 @@ int run_body(const Options& opt, JsonLines& json) {
                              "' with reference '" + config::to_string(c.task.reference) +
                              "' is not available in this build");
   }
+  // On drives: the loop's model of the arm's gravity (the serial arm's nominal G(q) when
+  // the file says the drives move that arm, `backend.plant`, its default) for the
+  // holding-torque preload before enable and the safe stop's holding torque (issue 5).
+  tools::SerialArmGravity serial_gravity;
+  tools::BackendSpec spec = backend_spec(c);
+  if (c.backend.kind == config::BackendKind::kCia402 &&
+      c.backend.plant == config::PlantModel::kSerialArm) {
+    spec.gravity = &serial_gravity;
+  }
   tools::BackendHolder backend;
-  if (const std::string err = backend.open(backend_spec(c), plant.get()); !err.empty()) {
+  if (const std::string err = backend.open(spec, plant.get()); !err.empty()) {
     return fail(json, backend.bus_unavailable() ? 4 : 2, err);
   }
   SignalStopHal hal(backend.hal());
