@@ -205,9 +205,11 @@ void PrintTo(const Row& r, std::ostream* os) {
   *os << r.name;
 }
 
+// Matched by the controlword alone: the stop RPDO carries the holding torque (the gravity
+// model's, else the last command), never a drop to 0 N m (docs/cia402.md, safe stop).
 bool quick_stop(const Logged& l, std::uint32_t node) {
   return l.from_master && l.f.id == 0x200 + node && l.f.len == 4 && l.f.data[0] == 0x02 &&
-         l.f.data[1] == 0x00 && l.f.data[2] == 0x00 && l.f.data[3] == 0x00;
+         l.f.data[1] == 0x00;
 }
 
 class FaultSeam : public ::testing::TestWithParam<Row> {};
