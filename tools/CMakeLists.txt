@@ -19,7 +19,7 @@ if(TARGET aslpd_fivebar)
 endif()
 
 # Rooms of later work (configuration, learned profiles, ...) register here.
-foreach(room config profile)
+foreach(room config profile canlog)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${room}/CMakeLists.txt AND NOT room IN_LIST ASLPD_SKIP_ROOMS)
     add_subdirectory(${room})
   endif()
@@ -34,7 +34,7 @@ add_executable(aslpd aslpd/main.cpp ${aslpd_cmd_sources})
 target_link_libraries(aslpd PRIVATE aslpd_studies CLI11::CLI11 aslpd_warnings)
 target_compile_definitions(aslpd PRIVATE ASLPD_VERSION="${PROJECT_VERSION}")
 # Libraries of the optional rooms, when present.
-foreach(lib aslpd_config aslpd_profile aslpd_fivebar)
+foreach(lib aslpd_config aslpd_profile aslpd_fivebar aslpd_canlog_decode)
   if(TARGET ${lib})
     target_link_libraries(aslpd PRIVATE ${lib})
   endif()

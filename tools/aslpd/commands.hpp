@@ -20,5 +20,7 @@ void register_run(CLI::App& app, Action& action);
 void register_reproduce_parallel(CLI::App& reproduce, Action& action);
 // `report`: runs both studies and writes the paper's figures and tables.
 void register_report(CLI::App& app, Action& action);
+// `decode LOG`: a candump -L log as CANopen / CiA 402 and sim-protocol text (docs/decode.md).
+void register_decode(CLI::App& app, Action& action);
 
 }  // namespace aslpd::cli

@@ -2,6 +2,7 @@
 //   reproduce serial   the paper's Table 1 (Section 4.1) over the in-process plant
 //   reproduce parallel the five-bar study (Section 4.2, Figs. 6-8)
 //   report             both studies as figures (gnuplot) and tables in one folder
+//   decode LOG         a candump -L log as CANopen / CiA 402 text
 // Exit codes (commands.hpp): 0 ok, 1 I/O, 2 usage/config, 3 fault in a run, 4 no hardware.
 #include <CLI/CLI.hpp>
 #include <cstdio>
@@ -18,6 +19,7 @@ int main(int argc, char** argv) {
   aslpd::cli::register_report(app, action);
   aslpd::cli::register_validate(app, action);
   aslpd::cli::register_run(app, action);
+  aslpd::cli::register_decode(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
