@@ -28,8 +28,13 @@ set_tests_properties(hil.sim_can PROPERTIES LABELS hil TIMEOUT 1800 RUN_SERIAL T
 add_executable(test_hil_cia402 test_hil_cia402.cpp)
 target_link_libraries(test_hil_cia402 PRIVATE aslpd_studies aslpd_hal_cia402 GTest::gtest_main
   Threads::Threads aslpd_warnings)
-target_compile_definitions(test_hil_cia402 PRIVATE ASLPD_CLI="$<TARGET_FILE:aslpd>")
+# The candump artefact of the bus (docs/decode.md) goes to build/<preset>/artefacts, shared
+# read-write with the VM (ASLPD_VM_RW; the VM sees the rest of the host read-only).
+set(ASLPD_ARTEFACT_DIR ${CMAKE_BINARY_DIR}/artefacts)
+file(MAKE_DIRECTORY ${ASLPD_ARTEFACT_DIR})
+target_compile_definitions(test_hil_cia402 PRIVATE ASLPD_CLI="$<TARGET_FILE:aslpd>"
+  ASLPD_ARTEFACT_DIR="${ASLPD_ARTEFACT_DIR}")
 add_dependencies(test_hil_cia402 aslpd)
 add_test(NAME hil.cia402 COMMAND ${ASLPD_WITH_VCAN} -- $<TARGET_FILE:test_hil_cia402>)
 set_tests_properties(hil.cia402 PROPERTIES LABELS hil TIMEOUT 1800 RUN_SERIAL TRUE
-  ENVIRONMENT "ASLPD_VM_TIMEOUT=1500")
+  ENVIRONMENT "ASLPD_VM_TIMEOUT=1500;ASLPD_VM_RW=${ASLPD_ARTEFACT_DIR}")

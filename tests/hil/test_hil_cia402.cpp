@@ -1,7 +1,8 @@
 // HIL over a real vcan0 (natively or in the throwaway VM, via tools/vm/with-vcan.sh): the
 // CiA 402 master (this process, or `aslpd reproduce serial --backend cia402`) and two
 // virtual drives (`aslpd plant --protocol cia402 --nodes 1,2`, its own process).
-// A monitor socket records the bus; its checks decode the frames by hand.
+// A monitor socket records the bus; its checks decode the frames by hand. The last test keeps
+// a `candump -L` artefact of the bus in the build tree and checks `aslpd decode` reads it.
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -328,6 +329,93 @@ TEST(HilCia402, KillingTheMasterMakesTheDrivesStopByThemselves) {
   std::printf("master killed: drive 1 EMCY %.3f s after the last SYNC (RPDO event timer %.1f s)\n",
               t_emcy - t_last_sync, tools::paper_cia402_config().rpdo_timeout_s);
   EXPECT_GT(t_emcy - t_last_sync, 0.9 * tools::paper_cia402_config().rpdo_timeout_s);
+}
+
+
+// The artefact: the bus of a bring-up, a few lockstep ticks and a shutdown recorded with
+// `candump -L` (can-utils) into the build tree, and `aslpd decode` reading all of it.
+pid_t spawn_to(const std::vector<std::string>& args, const std::string& out,
+               const std::string& err) {
+  std::vector<char*> argv;
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&fa, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  pid_t pid = -1;
+  const int rc = posix_spawnp(&pid, argv[0], &fa, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  return rc == 0 ? pid : -1;
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+TEST(HilCia402, CandumpArtefactOfABringUpDecodesAsCanopen) {
+  const std::string dir = ASLPD_ARTEFACT_DIR;
+  const std::string log = dir + "/hil-cia402.candump.log";
+  const pid_t dump = spawn_to({"candump", "-L", iface()}, log, dir + "/hil-cia402.candump.stderr");
+  ASSERT_GT(dump, 0) << "cannot start candump (can-utils; tools/install-deps.sh installs it)";
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  {
+    Plant plant;
+    ASSERT_GT(plant.pid(), 0);
+    cia402::SocketCanBus bus;
+    socketcan::OpenText text{};
+    ASSERT_EQ(bus.open(iface(), cia402::SocketCanBus::Side::kMaster, &text), socketcan::Status::kOk)
+        << text.c_str();
+    cia402::Cia402Hal hal(bus, tools::paper_cia402_config());
+    ASSERT_EQ(hal.configure(1e-3), Code::kOk);
+    char msg[256];
+    ASSERT_EQ(hal.activate(), Code::kOk) << cia402::format_fault(hal.fault(), msg, sizeof msg);
+    JointVector q0, v0, tau;
+    q0.resize(2);
+    v0.resize(2);
+    tau.resize(2);
+    for (int i = 0; i < 2; ++i) q0(i) = v0(i) = tau(i) = 0.0;
+    ASSERT_EQ(hal.prepare_iteration(q0, v0), Code::kOk)
+        << cia402::format_fault(hal.fault(), msg, sizeof msg);
+    for (Tick k = 0; k < 20; ++k) {
+      hal::JointState s{};
+      ASSERT_EQ(hal.read_state(k, s), Code::kOk)
+          << k << ": " << cia402::format_fault(hal.fault(), msg, sizeof msg);
+      ASSERT_EQ(hal.write_torque(k, tau), Code::kOk) << k;
+    }
+    ASSERT_EQ(hal.deactivate(), Code::kOk);
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  }
+  kill(dump, SIGINT);
+  EXPECT_EQ(wait_exit(dump), 0) << slurp(dir + "/hil-cia402.candump.stderr");
+  const std::string decoded = dir + "/hil-cia402.decoded.txt";
+  const pid_t dec = spawn_to({ASLPD_CLI, "decode", log, "--nodes", "1,2"}, decoded,
+                             dir + "/hil-cia402.decode.stderr");
+  ASSERT_GT(dec, 0);
+  const int rc = wait_exit(dec);
+  const std::string summary = slurp(dir + "/hil-cia402.decode.stderr");
+  EXPECT_EQ(rc, 0) << summary;
+  EXPECT_NE(summary.find(" 0 malformed lines, 0 blank"), std::string::npos) << summary;
+  const std::string text = slurp(decoded);
+  for (
+      const char* want :
+      {"NMT reset communication all nodes", "boot-up node 1", "boot-up node 2", "NMT start node 1",
+       "NMT start node 2", "SDO request node 1: upload 0x1000:00 (device type)",
+       "SDO reply node 2: upload 0x1000:00 (device type) = 0x00020192 (131474)",
+       "SDO request node 1: download 0x1400:01 (RPDO communication parameter, COB-ID) = 0x80000201",
+       "SDO reply node 2: download ok 0x1A00:00 (TPDO mapping parameter, number of mapped objects)",
+       "SDO request node 2: download 0x6040:00 (controlword) = 0x000F (15) enable operation",
+       "TPDO2 node 1: statusword 0x1237 (operation enabled)", "SYNC\n",
+       "TPDO1 node 2: position actual value ",
+       "RPDO1 node 1: controlword 0x000F (enable operation), target torque 0 per mille",
+       "TPDO2 node 2: statusword 0x0240 (switch on disabled)", "NMT stop node 1",
+       "heartbeat node 1: stopped"}) {
+    EXPECT_NE(text.find(want), std::string::npos) << "not in " << decoded << ": " << want;
+  }
+  std::printf("artefact %s decoded into %s:\n%s", log.c_str(), decoded.c_str(), summary.c_str());
 }
 
 }  // namespace
