@@ -18,7 +18,8 @@ root=$PWD
 seconds=${1:-${FUZZ_SECONDS:-30}}
 shift || true
 targets=("$@")
-((${#targets[@]})) || targets=(plant_server sim_can_hal socketcan_error config trajectory profile)
+((${#targets[@]})) || targets=(plant_server sim_can_hal socketcan_error config trajectory profile cia402_master
+  virtual_drives canlog)
 build=${FUZZ_BUILD_DIR:-$root/build/fuzz}
 jobs=${FUZZ_JOBS:-2}
 

@@ -2,7 +2,9 @@
 // frames encoded with the sim protocol's own encoders, the HAL's stream with
 // the replies a real PlantServer gives, error frames as the kernel sends them,
 // the example configurations, a trajectory file and encoded profiles.
-// Usage: aslpd_fuzz_seeds <tests/fuzz/corpus> <examples dir>. Not part of the
+// The CANopen targets' seeds come from a real bus: the candump -L artefact of the CiA 402
+// HIL test (build/release/artefacts/hil-cia402.candump.log).
+// Usage: aslpd_fuzz_seeds <tests/fuzz/corpus> <examples dir> [candump log]. Not part of the
 // build's default targets: the corpus it wrote is in the repository.
 #include <cmath>
 #include <cstdio>
@@ -11,9 +13,11 @@
 #include <string>
 #include <vector>
 
+#include "aslpd/canlog/candump_reader.hpp"
 #include "aslpd/profile/profile.hpp"
 #include "aslpd/sim/plant_server.hpp"
 #include "aslpd/socketcan/frame.hpp"
+#include "fuzz_canopen.hpp"
 #include "fuzz_common.hpp"
 
 namespace {
@@ -63,8 +67,8 @@ std::vector<sp::Frame> controller_frames(sp::Robot robot, int joints, int ticks)
 }
 
 void plant_server_seeds(const fs::path& dir) {
-  for (const auto& [name, robot, joints] :
-       {std::tuple{"serial_run", sp::Robot::kSerialArm, 2}, std::tuple{"fivebar_run", sp::Robot::kFiveBar, 2}}) {
+  for (const auto& [name, robot, joints] : {std::tuple{"serial_run", sp::Robot::kSerialArm, 2},
+                                            std::tuple{"fivebar_run", sp::Robot::kFiveBar, 2}}) {
     Buf b{0x00};  // no pins
     for (const sp::Frame& f : controller_frames(robot, joints, 12)) aslpd::fuzz::write_frame(f, b);
     save(dir, name, b);
@@ -154,8 +158,9 @@ void socketcan_seeds(const fs::path& dir) {
 }
 
 std::string trajectory_csv(int rows, double dt) {
-  std::string s = "# (sin 3t, cos 3t) and exact derivatives\n"
-                  "t_s,q1_rad,qdot1_rad_s,qddot1_rad_s2,q2_rad,qdot2_rad_s,qddot2_rad_s2\n";
+  std::string s =
+      "# (sin 3t, cos 3t) and exact derivatives\n"
+      "t_s,q1_rad,qdot1_rad_s,qddot1_rad_s2,q2_rad,qdot2_rad_s,qddot2_rad_s2\n";
   char line[256];
   for (int r = 0; r < rows; ++r) {
     const double t = r * dt;
@@ -178,8 +183,8 @@ void trajectory_seeds(const fs::path& dir) {
 
 void config_seeds(const fs::path& dir, const fs::path& examples) {
   for (const auto& e : fs::directory_iterator(examples)) {
-    if (e.path().extension() == ".yaml") fs::copy_file(e.path(), dir / e.path().filename(),
-                                                       fs::copy_options::overwrite_existing);
+    if (e.path().extension() == ".yaml")
+      fs::copy_file(e.path(), dir / e.path().filename(), fs::copy_options::overwrite_existing);
   }
   save_text(dir, "sim_can_trajectory.yaml",
             "format_version: 1\n"
@@ -220,11 +225,139 @@ void profile_seeds(const fs::path& dir) {
   save(dir, "three_joints_other_backend.profile", Buf(out.begin(), out.end()));
 }
 
+struct LogLine {
+  std::string text;
+  aslpd::canlog::Record rec;
+};
+
+std::vector<LogLine> read_log(const fs::path& path) {
+  std::ifstream in(path);
+  std::vector<LogLine> out;
+  std::string line;
+  while (std::getline(in, line)) {
+    LogLine l{line, {}};
+    aslpd::canlog::ParseError e;
+    if (aslpd::canlog::parse_line(line, l.rec, e)) out.push_back(l);
+  }
+  return out;
+}
+
+bool from_master(const aslpd::socketcan::Frame& f) {
+  const std::uint32_t fc = f.id & 0x780u;
+  return f.id == 0x000 || f.id == 0x080 || fc == 0x200 || fc == 0x600 || f.id == 0x77F;
+}
+
+void canlog_seeds(const fs::path& dir, const std::vector<LogLine>& log) {
+  auto excerpt = [&](std::size_t from, std::size_t count) {
+    std::string s;
+    for (std::size_t i = from; i < log.size() && i < from + count; ++i) s += log[i].text + "\n";
+    return s;
+  };
+  std::size_t first_sync = 0;
+  while (first_sync < log.size() && log[first_sync].rec.frame.id != 0x080) ++first_sync;
+  save_text(dir, "hil_bring_up.log", excerpt(0, 60));
+  save_text(dir, "hil_lockstep.log", excerpt(first_sync, 40));
+  save_text(dir, "hil_shutdown.log", excerpt(log.size() > 24 ? log.size() - 24 : 0, 24));
+  save_text(dir, "every_syntax.log",
+            "(1700000000.000001) vcan0 12345678#00\n"
+            "(1700000000.000002) vcan0 701#R\n"
+            "(1700000000.000003) vcan0 701#R1\n"
+            "(1700000000.000004) can1 101##3000102030405060708090A0B\n"
+            "(1700000000.000005) vcan0 20000004#0020000000000080\n"
+            "(1700000000.000006) vcan0 123#1122334455667788_C\n"
+            "(1700000000.000007)  vcan0 123#11.22 T\r\n"
+            "(1700000000.000008) vcan0 105##4\n"
+            "\n"
+            "(1700000000.000009) vcan0 081#1023030000000000\n"
+            "(1700000000.000010) vcan0 582#8072600020000008\n");
+  save_text(dir, "malformed.log",
+            "(1700000000.5) vcan0 1234#00\n"
+            "(1700000000.5) vcan0 123##0000102030405060708\n"
+            "(17000000001.123456) vcan0 123#00\n"
+            "(1700000000.5) vcan0 123#00 extra\n"
+            "(1700000000.5) vcan0 123#R9\n"
+            "garbage\n");
+}
+
+void virtual_drives_seeds(const fs::path& dir, const std::vector<LogLine>& log) {
+  // What the master sent on the HIL bus, in order (ops 0 frame / 1 SYNC), with time passing
+  // at each heartbeat of the master; once without and once with an injected fault.
+  for (const auto& [name, setup] : {std::pair{"hil_master_frames", std::uint8_t{0x00}},
+                                    std::pair{"hil_master_frames_fault", std::uint8_t{0x04}}}) {
+    Buf b{setup};
+    for (const LogLine& l : log) {
+      const aslpd::socketcan::Frame& f = l.rec.frame;
+      if (!from_master(f)) continue;
+      if (f.id == 0x080 && f.len == 0) {
+        b.push_back(1);
+        continue;
+      }
+      b.push_back(0);
+      aslpd::fuzz::write_can_frame(f, b);
+      if (f.id == 0x77F) {
+        b.push_back(2);
+        b.push_back(5);  // 50 ms
+      }
+    }
+    save(dir, name, b);
+  }
+}
+
+void cia402_master_seeds(const fs::path& dir, const std::vector<LogLine>& log) {
+  // Ops: configure, activate, prepare, 20 x (read, write), service, deactivate.
+  Buf ops{0, 1, 2};
+  for (int k = 0; k < 20; ++k) {
+    ops.push_back(3);
+    ops.push_back(4);
+  }
+  ops.push_back(6);
+  ops.push_back(7);
+  auto seed = [&](const Buf& bus) {
+    Buf b{0x00, static_cast<std::uint8_t>(ops.size())};
+    b.insert(b.end(), ops.begin(), ops.end());
+    b.insert(b.end(), bus.begin(), bus.end());
+    return b;
+  };
+  // 1: every receive gets the virtual drives' own next frame.
+  save(dir, "bring_up_run_shutdown", seed(Buf(1500, 0x00)));
+  // 2: the drives' frames of the HIL bus after our NMT reset, replayed as bus input in their
+  // recorded order (a timeout first ends the master's drain of stale frames).
+  Buf replay{0xFE};
+  bool after_reset = false;
+  for (const LogLine& l : log) {
+    const aslpd::socketcan::Frame& f = l.rec.frame;
+    after_reset = after_reset || (f.id == 0x000 && f.len == 2 && f.data[0] == 0x82);
+    if (!after_reset || from_master(f)) continue;
+    replay.push_back(0xA0);
+    aslpd::fuzz::write_can_frame(f, replay);
+  }
+  save(dir, "hil_drive_frames_replayed", seed(replay));
+  // 3: real replies with an EMCY, a boot-up, an SDO abort and an absurd TPDO1 injected.
+  Buf inj(140, 0x00);  // bring-up takes ~125 receives, each tick ~2
+  const std::uint8_t frames[][11] = {
+      {0x81, 0x01, 8, 0x10, 0x23, 0x03, 0, 0, 0, 0, 0},           // EMCY 0x2310 node 1
+      {0x8E, 0x01, 1, 0x00},                                      // boot-up node 1
+      {0x8B, 0x02, 8, 0x80, 0x72, 0x60, 0x00, 0x20, 0, 0, 0x08},  // SDO abort node 2
+      {0x83, 0x01, 8, 0xFF, 0xFF, 0xFF, 0x7F, 0, 0, 0, 0x80},     // TPDO1 node 1 at the limits
+      {0x85, 0x02, 2, 0x08, 0x02},                                // statusword fault node 2
+  };
+  for (const auto& f : frames) {
+    inj.push_back(0xA0);
+    inj.insert(inj.end(), f, f + 3 + f[2]);
+    inj.insert(inj.end(), 6, 0x00);
+  }
+  inj.push_back(0xFC);  // a replay
+  inj.push_back(0xFE);  // a timeout
+  inj.push_back(0xFF);  // an I/O error
+  inj.push_back(0xFD);  // bus-off
+  save(dir, "injected_emcy_bootup_abort_tpdo", seed(inj));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 3) {
-    std::fprintf(stderr, "usage: %s <corpus dir> <examples dir>\n", argv[0]);
+  if (argc != 3 && argc != 4) {
+    std::fprintf(stderr, "usage: %s <corpus dir> <examples dir> [candump log]\n", argv[0]);
     return 2;
   }
   const fs::path c = argv[1];
@@ -235,5 +368,15 @@ int main(int argc, char** argv) {
   fs::create_directories(c / "config");
   config_seeds(c / "config", argv[2]);
   profile_seeds(c / "profile");
+  if (argc == 4) {
+    const std::vector<LogLine> log = read_log(argv[3]);
+    if (log.empty()) {
+      std::fprintf(stderr, "%s: no frames\n", argv[3]);
+      return 1;
+    }
+    canlog_seeds(c / "canlog", log);
+    virtual_drives_seeds(c / "virtual_drives", log);
+    cia402_master_seeds(c / "cia402_master", log);
+  }
   return 0;
 }
