@@ -544,6 +544,16 @@ void VirtualDrives::on_sdo(int i, const CanFrame& in, std::int64_t now_ns) {
   if (comm_obj && sub == 2 && !(value <= 240 || value >= 254)) return abort(kAbortRange);
   if (index == 0x6060 && value != 8 && value != 9 && value != 10) return abort(kAbortRange);
   if (index == 0x605A && static_cast<std::int16_t>(value) > 8) return abort(kAbortRange);
+  if (index == 0x2F00 && (sub == 1 || sub == 2)) {
+    // REAL32 initial state: refuse what the arm or the drive's INT32 0x6064 / 0x606C cannot
+    // hold (found by fuzzing: a NaN written here reset the arm to NaN).
+    float x = 0.0f;
+    std::memcpy(&x, &value, sizeof x);
+    const double lsb = sub == 1 ? n.position_lsb_rad() : n.velocity_lsb_rad_s();
+    if (!std::isfinite(x) || std::fabs(static_cast<double>(x)) / lsb >= 2147483647.0) {
+      return abort(kAbortRange);
+    }
+  }
   e->value = value;
   r.data[0] = 0x60;
   for (int b = 4; b < 8; ++b) r.data[static_cast<std::size_t>(b)] = 0;
