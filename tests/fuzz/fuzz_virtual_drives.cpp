@@ -5,7 +5,8 @@
 // Input: [u8 setup] then records [u8 op][...]: op % 4 = 0 a fuzzed frame, 1 a SYNC,
 // 2 time passes (u8 x 10 ms) and the watchdogs run, 3 an RPDO1 of node 1 or 2 from the input.
 // Invariants beyond "no sanitizer report": every reply fits the output buffer and is a
-// plausible classic frame from one of the configured nodes' ids; the arm's state is finite.
+// plausible classic frame at a configured node's EMCY / SDO / heartbeat id or a TPDO off the
+// CiA 301 restricted ids; the arm's state is finite.
 #include <cmath>
 
 #include "aslpd/sim/virtual_drives.hpp"
@@ -13,17 +14,24 @@
 
 namespace {
 
+// CiA 301 (7.3.5) restricted CAN-IDs: never a PDO's.
+bool restricted_can_id(std::uint32_t id) {
+  return id <= 0x7Fu || (id >= 0x101u && id <= 0x180u) || (id >= 0x581u && id <= 0x5FFu) ||
+         (id >= 0x601u && id <= 0x67Fu) || (id >= 0x6E0u && id <= 0x6FFu) || id >= 0x701u;
+}
+
 void check_out(const aslpd::sim::CanFrame* out, int n, int nodes) {
   ASLPD_FUZZ_CHECK(n >= 0 && n <= aslpd::sim::VirtualDrives::kMaxOut);
   for (int i = 0; i < n; ++i) {
     const aslpd::socketcan::Frame& f = out[i];
     ASLPD_FUZZ_CHECK(aslpd::fuzz::plausible_classic(f));
-    const std::uint32_t node = f.id & 0x7Fu;
-    const std::uint32_t fc = f.id & 0x780u;
-    ASLPD_FUZZ_CHECK(node >= 1 && static_cast<int>(node) <= nodes);
-    // EMCY, TPDO1-4, SDO reply, heartbeat: what a drive sends.
-    ASLPD_FUZZ_CHECK(fc == 0x080u || fc == 0x180u || fc == 0x280u || fc == 0x380u || fc == 0x480u ||
-                     fc == 0x580u || fc == 0x700u);
+    // EMCY, SDO reply and heartbeat at a configured node's own ids; anything else is a TPDO,
+    // whose COB-ID the master may move, but never onto a restricted id.
+    bool own = false;
+    for (std::uint32_t node = 1; node <= static_cast<std::uint32_t>(nodes); ++node) {
+      own = own || f.id == 0x080u + node || f.id == 0x580u + node || f.id == 0x700u + node;
+    }
+    ASLPD_FUZZ_CHECK(own || !restricted_can_id(f.id));
   }
 }
 

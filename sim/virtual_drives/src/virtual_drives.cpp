@@ -21,6 +21,12 @@ constexpr std::uint32_t kAbortLength = 0x06070010u;
 constexpr std::uint32_t kAbortNoSub = 0x06090011u;
 constexpr std::uint32_t kAbortRange = 0x06090030u;
 
+// CiA 301 (7.3.5) restricted CAN-IDs: not for SYNC, TIME, EMCY, PDO or SDO.
+constexpr bool restricted_can_id(std::uint32_t id) {
+  return id <= 0x7Fu || (id >= 0x101u && id <= 0x180u) || (id >= 0x581u && id <= 0x5FFu) ||
+         (id >= 0x601u && id <= 0x67Fu) || (id >= 0x6E0u && id <= 0x6FFu) || id >= 0x701u;
+}
+
 constexpr int kMaxEntries = 160;  // 9 + 4 x 26 communication + 28 application objects
 constexpr int kPdos = 4;
 
@@ -540,6 +546,9 @@ void VirtualDrives::on_sdo(int i, const CanFrame& in, std::int64_t now_ns) {
     const bool valid = (value & 0x80000000u) == 0;
     if (was_valid && valid && (value & 0x7FFu) != (e->value & 0x7FFu)) return abort(kAbortRange);
     if ((value & 0x7FFu) == 0 || (value & 0x20000000u) != 0) return abort(kAbortRange);
+    // CiA 301 restricted CAN-IDs (NMT, reserved, SDO, heartbeat, ...) are never a valid PDO's
+    // (a TPDO moved onto 0x701 would pass for node 1's heartbeat; seen while fuzzing).
+    if (valid && restricted_can_id(value & 0x7FFu)) return abort(kAbortRange);
   }
   if (comm_obj && sub == 2 && !(value <= 240 || value >= 254)) return abort(kAbortRange);
   if (index == 0x6060 && value != 8 && value != 9 && value != 10) return abort(kAbortRange);
