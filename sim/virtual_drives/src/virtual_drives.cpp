@@ -20,6 +20,7 @@ constexpr std::uint32_t kAbortMapTooLong = 0x06040042u;
 constexpr std::uint32_t kAbortLength = 0x06070010u;
 constexpr std::uint32_t kAbortNoSub = 0x06090011u;
 constexpr std::uint32_t kAbortRange = 0x06090030u;
+constexpr std::uint32_t kMaxCyclePeriodUs = 100000;  // 0x1006 upper bound (one RK4 step per SYNC)
 
 // CiA 301 (7.3.5) restricted CAN-IDs: not for SYNC, TIME, EMCY, PDO or SDO.
 constexpr bool restricted_can_id(std::uint32_t id) {
@@ -553,6 +554,9 @@ void VirtualDrives::on_sdo(int i, const CanFrame& in, std::int64_t now_ns) {
   if (comm_obj && sub == 2 && !(value <= 240 || value >= 254)) return abort(kAbortRange);
   if (index == 0x6060 && value != 8 && value != 9 && value != 10) return abort(kAbortRange);
   if (index == 0x605A && static_cast<std::int16_t>(value) > 8) return abort(kAbortRange);
+  // The arm takes one RK4 step per SYNC period: refuse periods it cannot integrate (found by
+  // fuzzing: 0x1006 = 50 s drove the arm to NaN). 100 ms is 100x the period we run at.
+  if (index == 0x1006 && value > kMaxCyclePeriodUs) return abort(kAbortRange);
   if (index == 0x2F00 && (sub == 1 || sub == 2)) {
     // REAL32 initial state: refuse what the arm or the drive's INT32 0x6064 / 0x606C cannot
     // hold (found by fuzzing: a NaN written here reset the arm to NaN).
