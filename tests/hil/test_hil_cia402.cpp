@@ -359,7 +359,11 @@ std::string slurp(const std::string& path) {
 TEST(HilCia402, CandumpArtefactOfABringUpDecodesAsCanopen) {
   const std::string dir = ASLPD_ARTEFACT_DIR;
   const std::string log = dir + "/hil-cia402.candump.log";
-  const pid_t dump = spawn_to({"candump", "-L", iface()}, log, dir + "/hil-cia402.candump.stderr");
+  // -r: a receive buffer for the whole run, so a VM starved by host load drops nothing;
+  // -T: candump ends by itself after 1 s of silence, once it has drained its socket (a signal
+  // would end it with frames still queued).
+  const pid_t dump = spawn_to({"candump", "-L", "-r", "8388608", "-T", "1000", iface()}, log,
+                              dir + "/hil-cia402.candump.stderr");
   ASSERT_GT(dump, 0) << "cannot start candump (can-utils; tools/install-deps.sh installs it)";
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   {
@@ -387,10 +391,20 @@ TEST(HilCia402, CandumpArtefactOfABringUpDecodesAsCanopen) {
       ASSERT_EQ(hal.write_torque(k, tau), Code::kOk) << k;
     }
     ASSERT_EQ(hal.deactivate(), Code::kOk);
-    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the drives' "stopped" heartbeats
+  }  // the plant ends: the bus goes quiet
+  int status = 0;
+  pid_t done = 0;
+  for (int i = 0; i < 600 && done == 0; ++i) {  // up to 60 s in a loaded VM
+    done = waitpid(dump, &status, WNOHANG);
+    if (done == 0) std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
-  kill(dump, SIGINT);
-  EXPECT_EQ(wait_exit(dump), 0) << slurp(dir + "/hil-cia402.candump.stderr");
+  if (done == 0) {
+    kill(dump, SIGINT);
+    waitpid(dump, &status, 0);
+  }
+  EXPECT_NE(done, 0) << "candump -T 1000 did not end by itself on a quiet bus";
+  EXPECT_TRUE(WIFEXITED(status)) << slurp(dir + "/hil-cia402.candump.stderr");
   const std::string decoded = dir + "/hil-cia402.decoded.txt";
   const pid_t dec = spawn_to({ASLPD_CLI, "decode", log, "--nodes", "1,2"}, decoded,
                              dir + "/hil-cia402.decode.stderr");
