@@ -20,6 +20,13 @@ constexpr std::uint32_t kAbortMapTooLong = 0x06040042u;
 constexpr std::uint32_t kAbortLength = 0x06070010u;
 constexpr std::uint32_t kAbortNoSub = 0x06090011u;
 constexpr std::uint32_t kAbortRange = 0x06090030u;
+constexpr std::uint32_t kMaxCyclePeriodUs = 100000;  // 0x1006 upper bound (one RK4 step per SYNC)
+
+// CiA 301 (7.3.5) restricted CAN-IDs: not for SYNC, TIME, EMCY, PDO or SDO.
+constexpr bool restricted_can_id(std::uint32_t id) {
+  return id <= 0x7Fu || (id >= 0x101u && id <= 0x180u) || (id >= 0x581u && id <= 0x5FFu) ||
+         (id >= 0x601u && id <= 0x67Fu) || (id >= 0x6E0u && id <= 0x6FFu) || id >= 0x701u;
+}
 
 constexpr int kMaxEntries = 160;  // 9 + 4 x 26 communication + 28 application objects
 constexpr int kPdos = 4;
@@ -594,10 +601,26 @@ void VirtualDrives::on_sdo(int i, const CanFrame& in, std::int64_t now_ns) {
     const bool valid = (value & 0x80000000u) == 0;
     if (was_valid && valid && (value & 0x7FFu) != (e->value & 0x7FFu)) return abort(kAbortRange);
     if ((value & 0x7FFu) == 0 || (value & 0x20000000u) != 0) return abort(kAbortRange);
+    // CiA 301 restricted CAN-IDs (NMT, reserved, SDO, heartbeat, ...) are never a valid PDO's
+    // (a TPDO moved onto 0x701 would pass for node 1's heartbeat; seen while fuzzing).
+    if (valid && restricted_can_id(value & 0x7FFu)) return abort(kAbortRange);
   }
   if (comm_obj && sub == 2 && !(value <= 240 || value >= 254)) return abort(kAbortRange);
   if (index == 0x6060 && value != 8 && value != 9 && value != 10) return abort(kAbortRange);
   if (index == 0x605A && static_cast<std::int16_t>(value) > 8) return abort(kAbortRange);
+  // The arm takes one RK4 step per SYNC period: refuse periods it cannot integrate (found by
+  // fuzzing: 0x1006 = 50 s drove the arm to NaN). 100 ms is 100x the period we run at.
+  if (index == 0x1006 && value > kMaxCyclePeriodUs) return abort(kAbortRange);
+  if (index == 0x2F00 && (sub == 1 || sub == 2)) {
+    // REAL32 initial state: refuse what the arm or the drive's INT32 0x6064 / 0x606C cannot
+    // hold (found by fuzzing: a NaN written here reset the arm to NaN).
+    float x = 0.0f;
+    std::memcpy(&x, &value, sizeof x);
+    const double lsb = sub == 1 ? n.position_lsb_rad() : n.velocity_lsb_rad_s();
+    if (!std::isfinite(x) || std::fabs(static_cast<double>(x)) / lsb >= 2147483647.0) {
+      return abort(kAbortRange);
+    }
+  }
   e->value = value;
   r.data[0] = 0x60;
   for (int b = 4; b < 8; ++b) r.data[static_cast<std::size_t>(b)] = 0;
