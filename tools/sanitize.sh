@@ -8,6 +8,7 @@
 #   tools/sanitize.sh [asan|tsan ...]        (default: asan tsan)
 #   SANITIZE_JOBS=2 SANITIZE_LABELS='unit|closedloop' tools/sanitize.sh asan
 #   SANITIZE_SKIP_ROOMS="cia402;hal/cia402" tools/sanitize.sh   (leave half-written rooms out)
+#   SANITIZE_ASAN_LABELS='unit|closedloop|hil' tools/sanitize.sh asan   (HIL in the VM under ASan too)
 #
 # Tests that interpose malloc/operator new are left out of sanitizer builds by
 # their CMakeLists (`if(NOT CMAKE_CXX_FLAGS MATCHES "sanitize")`); the list is
@@ -29,19 +30,24 @@ for p in "${presets[@]}"; do
   t0=$(date +%s)
   log=build/$p.sanitize.log
   mkdir -p build
-  extra=()
-  # The asan preset's flags, plus:
-  #  -fno-sanitize=vptr: UBSan's vptr check needs RTTI, which firmware/ and the tick
-  #   path of hal/ are built without (-fno-rtti); with it, tests calling into those
-  #   classes do not link (undefined typeinfo).
-  #  -Wno-error=maybe-uninitialized,conversion: g++ 12's instrumentation defeats its
-  #   own flow/range analysis ("sanitizers tend to increase the rate of false positive
-  #   warnings, most notably those around -Wmaybe-uninitialized", GCC manual): seen in
-  #   libstdc++'s <regex> (tests/closedloop/test_report.cpp) and at
-  #   sim/virtual_drives/src/virtual_drives.cpp:501. Still printed; still errors in
-  #   the release build, which is where -Werror is enforced.
-  [ "$p" = asan ] && extra=(-DCMAKE_CXX_FLAGS="-fsanitize=address,undefined -fno-sanitize=vptr -fno-sanitize-recover=all -fno-omit-frame-pointer -Wno-error=maybe-uninitialized -Wno-error=conversion")
-  cmake --preset "$p" "${extra[@]}" -DASLPD_SKIP_ROOMS="${SANITIZE_SKIP_ROOMS:-}" >"$log" 2>&1 ||
+  # The asan preset carries -fno-sanitize=vptr (UBSan's vptr check needs RTTI,
+  # which firmware/ and the tick path of hal/ are built without) and
+  # -Wno-error=maybe-uninitialized,conversion (g++ 12's instrumentation defeats
+  # its own flow/range analysis: seen in libstdc++'s <regex> and at
+  # sim/virtual_drives; still printed, still errors in the release build).
+  # Benchmarks are not tests and the install test re-builds a consumer:
+  # both are left out of sanitizer builds.
+  skip="install${SANITIZE_SKIP_ROOMS:+;$SANITIZE_SKIP_ROOMS}"
+  # Left out under TSan only, both run in the release stage:
+  #  RtSetupPosix.Pretouch...: counts this thread's page faults; TSan's runtime
+  #   maps shadow memory for a new thread on the creating thread (574 faults seen).
+  #  ProfileKill...: forks a saver from a multi-threaded process (TSan's own
+  #   background thread); TSan does not support work in such a child (it hung).
+  exclude=()
+  [ "$p" = tsan ] && exclude=(-E '^(RtSetupPosix\.PretouchFaultsPagesInAndTheCounterIsPerThread|ProfileKill\.FileIsAlwaysACompleteOldOrNewProfile)$')
+  plabels=$labels
+  [ "$p" = asan ] && plabels=${SANITIZE_ASAN_LABELS:-$labels}
+  cmake --preset "$p" -DASLPD_BUILD_BENCHMARKS=OFF -DASLPD_SKIP_ROOMS="$skip" >"$log" 2>&1 ||
     { cat "$log"; exit 1; }
   if ! cmake --build --preset "$p" -j"$jobs" >>"$log" 2>&1; then
     tail -40 "$log"
@@ -50,7 +56,7 @@ for p in "${presets[@]}"; do
   fi
   t1=$(date +%s)
   rc=0
-  ctest --preset "$p" -j"$jobs" -L "$labels" --output-log "build/$p.ctest.log" >>"$log" 2>&1 || rc=$?
+  ctest --preset "$p" -j"$jobs" -L "$plabels" "${exclude[@]}" --output-log "build/$p.ctest.log" >>"$log" 2>&1 || rc=$?
   t2=$(date +%s)
   reports=$(grep -cE 'ERROR: (AddressSanitizer|LeakSanitizer)|WARNING: ThreadSanitizer|runtime error:|SUMMARY: (Address|Undefined|Thread|Leak)Sanitizer' \
     "build/$p.ctest.log" || true)
