@@ -3,7 +3,8 @@
 # (serial arm, Section 4.1) with the controller and the virtual plant as two
 # processes talking the sim protocol over vcan0 -- natively where the kernel
 # has vcan, otherwise inside a throwaway VM (tools/vm/with-vcan.sh). It says
-# which path it took. Extra arguments go to `aslpd reproduce serial`
+# which path it took. Then the five-bar of Section 4.2 (in-process plant).
+# Extra arguments go to `aslpd reproduce serial`
 # (e.g. --rate-hz 8000, --disturbance 10). --in-process skips CAN entirely.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -14,7 +15,10 @@ mkdir -p out
 if [ "${1:-}" = "--in-process" ]; then
   shift
   echo "path: in-process plant (controller and serial-arm plant in one process)"
-  exec build/release/tools/aslpd reproduce serial --out out/serial "$@"
+  build/release/tools/aslpd reproduce serial --out out/serial "$@"
+  echo
+  echo "five-bar (Section 4.2): in-process plant"
+  exec build/release/tools/aslpd reproduce parallel --out out/parallel
 fi
 # The VM mounts the host read-only: share the output folder read-write.
 out="$PWD/out/serial"
@@ -28,5 +32,10 @@ has_out=0
 for a in "$@"; do [ "$a" = "--out" ] && has_out=1; done
 extra=()
 [ "$has_out" = 1 ] || extra=(--out "$out")
-ASLPD_VM_RW="$out${ASLPD_VM_RW:+:$ASLPD_VM_RW}" exec tools/vm/with-vcan.sh -- \
+ASLPD_VM_RW="$out${ASLPD_VM_RW:+:$ASLPD_VM_RW}" tools/vm/with-vcan.sh -- \
   tools/reproduce-vcan.sh "${extra[@]}" "$@"
+# Section 4.2 next: the five-bar on the in-process plant (the sim protocol's virtual plant
+# closes the five-bar in one assembly only; docs/fivebar.md). Under a second.
+echo
+echo "five-bar (Section 4.2): in-process plant"
+exec build/release/tools/aslpd reproduce parallel --out "$PWD/out/parallel"
