@@ -276,7 +276,10 @@ std::vector<Row> rows() {
       {"silent_heartbeat",
        {"--fault", "silent-heartbeat", "--fault-node", "2", "--fault-step", step},
        Act::kNone,
-       8,
+       // Enough iterations that 3 s of wall clock pass after the injection even in a fast VM
+       // (~2000 free-running cycles/s seen: 8 iterations ended 2.8 s after it); the fault
+       // ends the run, so a slow VM runs no longer.
+       24,
        3,
        R"(drive 2 \(node 2, joint 2\): heartbeat lost)",
        true,
@@ -381,10 +384,15 @@ TEST_P(FaultMatrix, Row) {
   ASSERT_GT(plant, 0);
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   const double t_start = now_s();
-  const pid_t cli = spawn(
-      {ASLPD_CLI, "reproduce", "serial", "--backend", "cia402", "--iface", iface(), "--rate-hz",
-       "250", "--iterations", std::to_string(row.iterations), "--out", out, "--profile", prof},
-      log);
+  std::vector<std::string> ca = {ASLPD_CLI, "reproduce", "serial", "--backend", "cia402",
+                                 "--iface", iface(), "--rate-hz", "250", "--iterations",
+                                 std::to_string(row.iterations), "--out", out, "--profile", prof};
+  // The heartbeat row waits 3 s of wall clock for the consumer timeout; the free-running loop
+  // in a fast VM is iterations further by then, and the paper's law with the drives' one-period
+  // delay at 250 Hz outgrows the torque limit from iteration 5 (docs/robust-learning.md). The
+  // robust variant (gain bound + Q-filter) keeps the run bounded until the heartbeat fault.
+  if (std::string(row.name) == "silent_heartbeat") ca.push_back("--robust");
+  const pid_t cli = spawn(ca, log);
   ASSERT_GT(cli, 0);
   pid_t extra = -1;
   if (row.act != Act::kNone) {

@@ -73,19 +73,36 @@ class Drives {
   explicit Drives(std::vector<std::string> options = {"--protocol", "cia402", "--nodes", "1,2"}) {
     std::vector<std::string> a = {ASLPD_CLI, "plant", "--iface", iface()};
     a.insert(a.end(), options.begin(), options.end());
-    pid_ = spawn(a);
-    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    // Wait for the plant's start-up line (printed once its socket is bound), not a fixed
+    // sleep: the sim protocol does not retransmit, so a first frame sent before the plant
+    // listens is lost and costs the whole reply timeout (seen in a loaded VM).
+    log_ = "/tmp/aslpd_hil_run_plant_" + std::to_string(getpid()) + "_" + std::to_string(++count_) +
+           ".log";
+    pid_ = spawn(a, {}, log_);
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+    while (std::chrono::steady_clock::now() < until) {
+      const std::string l = slurp(log_);
+      if (l.find("aslpd plant: serving on") != std::string::npos ||
+          l.find("virtual CiA 402 drive(s) on") != std::string::npos) {
+        break;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   ~Drives() {
     if (pid_ > 0) {
       kill(pid_, SIGTERM);
       wait_exit(pid_);
     }
+    std::fprintf(stderr, "%s", slurp(log_).c_str());
   }
   pid_t pid() const { return pid_; }
 
  private:
   pid_t pid_ = -1;
+  std::string log_;
+  static inline int count_ = 0;
 };
 
 struct Outcome {
