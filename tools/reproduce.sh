@@ -20,6 +20,10 @@ if [ "${1:-}" = "--in-process" ]; then
   echo "five-bar (Section 4.2): in-process plant"
   exec build/release/tools/aslpd reproduce parallel --out out/parallel
 fi
+# One vCPU for the VM: the two processes run in lockstep, and with two vCPUs on a busy
+# host every cross-vCPU wake-up waited for the guest's timer tick (a run that takes ~40 s
+# alone timed out at 600 s next to a second VM; with one vCPU it took 112 s next to a build).
+export ASLPD_VM_CPUS=${ASLPD_VM_CPUS:-1}
 # The VM mounts the host read-only: share the output folder read-write.
 out="$PWD/out/serial"
 args=("$@")
