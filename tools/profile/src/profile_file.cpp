@@ -169,7 +169,9 @@ ReadStatus read_profile_file(const std::string& path, ProfileHeader& h,
     return ReadStatus::kCorrupt;
   }
   samples.resize(doubles);
-  std::memcpy(samples.data(), buf.data() + kHeaderBytes, doubles * sizeof(double));
+  // A profile of zero samples leaves data() null: memcpy(nullptr, ..., 0) is undefined
+  // (found by fuzz_profile under UBSan).
+  if (doubles > 0) std::memcpy(samples.data(), buf.data() + kHeaderBytes, doubles * sizeof(double));
   return ReadStatus::kOk;
 }
 
