@@ -46,6 +46,21 @@ std::string BackendHolder::open(const BackendSpec& spec, sim::Plant* plant) {
       inproc_ = std::make_unique<hal::InProcessHal>(*measured_, spec.actuation_delay_ticks);
       delay_ticks_ = spec.actuation_delay_ticks;
       active_ = inproc_.get();
+      if (spec.real_arm) {
+        // Never reset: the plant starts at rest where it was made (both links horizontal),
+        // held there by the holding torque, as the drives' preload holds a real arm.
+        inproc_->set_reset_on_prepare(false);
+        const int n = plant->dof();
+        JointVector q(n), hold(n);
+        q.setZero();
+        hold.setZero();
+        if (spec.gravity != nullptr) {
+          if (spec.gravity->joints() != n)
+            return "the gravity model does not fit the plant's joints";
+          spec.gravity->holding_torque(q, hold);
+        }
+        inproc_->set_hold_torque(hold);
+      }
       return {};
     case Backend::kSimCan: {
       // The sim protocol is zero-order hold with the plant's own ideal sensors.
@@ -82,13 +97,53 @@ std::string BackendHolder::open(const BackendSpec& spec, sim::Plant* plant) {
         }
         bus = cia_bus_.get();
       }
-      cia_hal_ = std::make_unique<cia402::Cia402Hal>(*bus, spec.cia402);
+      cia402::Cia402Config cc = spec.cia402;
+      // A real drive has no simulation-reset object: the return move brings the arm back.
+      if (spec.real_arm) cc.simulation_reset = false;
+      cia_hal_ = std::make_unique<cia402::Cia402Hal>(*bus, cc);
       if (spec.gravity != nullptr) cia_hal_->set_gravity_model(spec.gravity);
       active_ = cia_hal_.get();
       return {};
     }
   }
   return "unknown backend";
+}
+
+std::string configure_return_move(const ReturnMoveSpec& spec, int joints, double rate_hz,
+                                  const hal::GravityModel* gravity, ReturnMove& move,
+                                  TickExecutive& executive) {
+  const auto n = static_cast<std::size_t>(joints);
+  if (spec.kp_Nm_per_rad.size() != n || spec.kd_Nm_s_per_rad.size() != n ||
+      spec.max_torque_Nm.size() != n) {
+    return "return move: expected one gain and torque bound per joint (" + std::to_string(joints) +
+           ")";
+  }
+  ReturnMoveConfig rc{};
+  rc.joints = joints;
+  rc.kp_Nm_rad.resize(joints);
+  rc.kd_Nms_rad.resize(joints);
+  rc.max_torque_Nm.resize(joints);
+  for (int i = 0; i < joints; ++i) {
+    const auto u = static_cast<std::size_t>(i);
+    rc.kp_Nm_rad(i) = spec.kp_Nm_per_rad[u];
+    rc.kd_Nms_rad(i) = spec.kd_Nm_s_per_rad[u];
+    rc.max_torque_Nm(i) = spec.max_torque_Nm[u];
+  }
+  rc.max_velocity_rad_s.setConstant(joints, spec.max_velocity_rad_s);
+  rc.max_acceleration_rad_s2.setConstant(joints, spec.max_acceleration_rad_s2);
+  rc.position_tolerance_rad = spec.position_tolerance_rad;
+  rc.velocity_tolerance_rad_s = spec.velocity_tolerance_rad_s;
+  rc.settle_s = spec.settle_s;
+  rc.timeout_s = spec.timeout_s;
+  rc.max_error_rad = spec.max_error_rad;
+  rc.rate_hz = rate_hz;
+  if (const Code c = move.configure(rc, spec.gravity ? gravity : nullptr); !ok(c)) {
+    return std::string("return move: ") + to_string(c);
+  }
+  if (const Code c = executive.set_return_move(&move); !ok(c)) {
+    return std::string("return move: ") + to_string(c);
+  }
+  return {};
 }
 
 std::string BackendHolder::fault_text() const {

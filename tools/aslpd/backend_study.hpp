@@ -12,12 +12,15 @@
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "aslpd/cia402/cia402_hal.hpp"
+#include "aslpd/executive.hpp"
 #include "aslpd/hal/gravity_model.hpp"
 #include "aslpd/hal/inprocess_hal.hpp"
 #include "aslpd/hal/sim_can_hal.hpp"
 #include "aslpd/hal/socket_frame_io.hpp"
+#include "aslpd/return_move.hpp"
 #include "aslpd/sim/measured_plant.hpp"
 
 namespace aslpd::tools {
@@ -43,7 +46,38 @@ struct BackendSpec {
   // cia402: the loop's gravity model, for the holding-torque preload before enable and the
   // safe stop's holding torque (must outlive the backend); nullptr: no preload (0 N m).
   const hal::GravityModel* gravity = nullptr;
+  // A real arm between iterations (issue 5): the backend never resets the plant, a return
+  // move brings it back. cia402: no simulation-reset object 0x2F00 (simulation_reset is
+  // cleared); in-process: no reset, and the plant (made at rest, both links horizontal) is
+  // held by `gravity`'s holding torque there before the first command, as the drives'
+  // preload holds it (zero without a model).
+  bool real_arm = false;
 };
+
+// The return move between iterations (firmware ReturnMove), as `reproduce serial
+// --return-move` (SerialStudyConfig) and `run CONFIG` (task.between_iterations) give it.
+// Defaults: the paper's two-link arm. The per-joint lists need one entry per joint.
+struct ReturnMoveSpec {
+  bool gravity = true;  // G(q) of the loop's model; false: the learned hold torque
+  double max_velocity_rad_s = 1.0;
+  double max_acceleration_rad_s2 = 4.0;
+  double position_tolerance_rad = 2e-3;
+  double velocity_tolerance_rad_s = 1e-2;
+  double settle_s = 0.2;
+  double timeout_s = 15.0;
+  double max_error_rad = 0.5;
+  // Stiffer than the learning law's Kp0 = (20, 10): the move holds the arm against the
+  // disturbance within the tolerance (0.3 N m / 400 N m/rad < 1e-3 rad).
+  std::vector<double> kp_Nm_per_rad{400.0, 200.0};
+  std::vector<double> kd_Nm_s_per_rad{80.0, 40.0};
+  std::vector<double> max_torque_Nm{500.0, 500.0};
+};
+
+// Configures `move` for `joints` joints at `rate_hz` (gravity: the loop's model, used when
+// spec.gravity, else nullptr) and hands it to the executive. Empty string on success.
+std::string configure_return_move(const ReturnMoveSpec& spec, int joints, double rate_hz,
+                                  const hal::GravityModel* gravity, ReturnMove& move,
+                                  TickExecutive& executive);
 
 class BackendHolder {
  public:

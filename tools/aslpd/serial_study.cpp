@@ -1,9 +1,9 @@
 #include "serial_study.hpp"
 
-#include "serial_arm_gravity.hpp"
-
 #include <cmath>
 #include <cstdio>
+
+#include "serial_arm_gravity.hpp"
 
 namespace aslpd::tools {
 
@@ -58,6 +58,22 @@ sim::SensorModel cia402_equivalent_sensor(const cia402::Cia402Config& c) {
   return m;
 }
 
+ReturnMoveSpec return_move_spec(const SerialStudyConfig& cfg) {
+  ReturnMoveSpec s{};
+  s.gravity = cfg.return_gravity;
+  s.max_velocity_rad_s = cfg.return_max_velocity_rad_s;
+  s.max_acceleration_rad_s2 = cfg.return_max_acceleration_rad_s2;
+  s.position_tolerance_rad = cfg.return_position_tolerance_rad;
+  s.velocity_tolerance_rad_s = cfg.return_velocity_tolerance_rad_s;
+  s.settle_s = cfg.return_settle_s;
+  s.timeout_s = cfg.return_timeout_s;
+  s.max_error_rad = cfg.return_max_error_rad;
+  s.kp_Nm_per_rad = cfg.return_kp_Nm_per_rad;
+  s.kd_Nm_s_per_rad = cfg.return_kd_Nm_s_per_rad;
+  s.max_torque_Nm = cfg.return_max_torque_Nm;
+  return s;
+}
+
 void SerialArmInertia::inertia(const JointVector& q_rad, JointMatrix& d_kgm2) const {
   const Eigen::Matrix2d d = model_.inertia(Eigen::Vector2d(q_rad(0), q_rad(1)));
   d_kgm2 = d;
@@ -103,8 +119,9 @@ std::string SerialStudy::configure(const SerialStudyConfig& cfg) {
   spec.cia402 = cfg.cia402;
   spec.cia402_bus = cfg.cia402_bus;
   spec.gravity = gravity_.get();  // the drives' power stage comes on holding the arm
-  // A real arm: the return move brings it back, no simulator-only reset object.
-  if (cfg.return_move) spec.cia402.simulation_reset = false;
+  // A real arm: the return move brings it back; no reset (in-process), no simulator-only
+  // reset object (cia402).
+  spec.real_arm = cfg.return_move;
   backend_.close();  // before the plant it may refer to is replaced
   if (cfg.backend == Backend::kInProcess) {
     plant_ = std::make_unique<sim::SerialArmPlant>(p, cfg.substeps);
@@ -115,15 +132,6 @@ std::string SerialStudy::configure(const SerialStudyConfig& cfg) {
   }
   cfg_.actuation_delay_ticks = backend_.delay_ticks();
   hal::Hal* active_hal = &backend_.hal();
-  if (cfg.return_move && backend_.inprocess_hal() != nullptr) {
-    // A real arm: never reset. It starts at rest where the plant was made (both links
-    // horizontal), held by the drives' preload (the holding torque there).
-    backend_.inprocess_hal()->set_reset_on_prepare(false);
-    JointVector q(2), hold(2);
-    q.setZero();
-    gravity_->holding_torque(q, hold);
-    backend_.inprocess_hal()->set_hold_torque(hold);
-  }
 
   const double period_s = 1.0 / cfg.rate_hz;
   ControllerConfig cc = paper_serial_controller(period_s, cfg.feedforward);
@@ -152,14 +160,12 @@ std::string SerialStudy::configure(const SerialStudyConfig& cfg) {
   const auto ticks = static_cast<std::size_t>(std::llround(task_->duration_s() * cfg.rate_hz));
   constexpr int kBanks = 2;
   store_storage_.assign(FeedforwardStore::required_doubles(ticks, 2, kBanks), 0.0);
-  if (const Code c = controller_.configure(cc, store_storage_, ticks, kBanks);
-      !ok(c)) {
+  if (const Code c = controller_.configure(cc, store_storage_, ticks, kBanks); !ok(c)) {
     return std::string("controller: ") + to_string(c);
   }
   ExecutiveConfig ec{};
   ec.rate_hz = cfg.rate_hz;
-  if (const Code c = executive_.configure(controller_, *task_, *active_hal, nullptr, ec);
-      !ok(c)) {
+  if (const Code c = executive_.configure(controller_, *task_, *active_hal, nullptr, ec); !ok(c)) {
     std::string err = backend_.describe_configure_failure(c);
     bus_unavailable_ = backend_.bus_unavailable();
     return err;
@@ -170,35 +176,18 @@ std::string SerialStudy::configure(const SerialStudyConfig& cfg) {
     return err;
   }
   if (cfg.return_move) {
-    ReturnMoveConfig rc{};
-    rc.joints = 2;
-    rc.kp_Nm_rad.resize(2);
-    rc.kd_Nms_rad.resize(2);
-    // Stiffer than the learning law's Kp0 = (20, 10): the move holds the arm against the
-    // disturbance within the tolerance (0.3 N m / 400 N m/rad < 1e-3 rad).
-    rc.kp_Nm_rad << 400.0, 200.0;
-    rc.kd_Nms_rad << 80.0, 40.0;
-    rc.max_velocity_rad_s.setConstant(2, cfg.return_max_velocity_rad_s);
-    rc.max_acceleration_rad_s2.setConstant(2, cfg.return_max_acceleration_rad_s2);
-    rc.max_torque_Nm.setConstant(2, 500.0);
-    rc.position_tolerance_rad = cfg.return_position_tolerance_rad;
-    rc.velocity_tolerance_rad_s = cfg.return_velocity_tolerance_rad_s;
-    rc.settle_s = cfg.return_settle_s;
-    rc.timeout_s = cfg.return_timeout_s;
-    rc.rate_hz = cfg.rate_hz;
-    if (const Code c = return_move_.configure(rc, cfg.return_gravity ? gravity_.get() : nullptr);
-        !ok(c)) {
-      return std::string("return move: ") + to_string(c);
-    }
-    if (const Code c = executive_.set_return_move(&return_move_); !ok(c)) {
-      return std::string("return move: ") + to_string(c);
+    if (std::string err = configure_return_move(return_move_spec(cfg), 2, cfg.rate_hz,
+                                                gravity_.get(), return_move_, executive_);
+        !err.empty()) {
+      return err;
     }
   }
   executive_.set_supervisor(nullptr);
   if (cfg.robust) {
     LearningConfig lc = cfg.learning;
     lc.q_filter_enabled = cfg.q_filter;
-    supervisor_scratch_.assign(LearningSupervisor::required_scratch(lc, ticks, 2, cfg.rate_hz), 0.0);
+    supervisor_scratch_.assign(LearningSupervisor::required_scratch(lc, ticks, 2, cfg.rate_hz),
+                               0.0);
     if (const Code c = supervisor_.configure(lc, 2, cfg.rate_hz, ticks, supervisor_scratch_);
         !ok(c)) {
       return std::string("learning: ") + to_string(c);

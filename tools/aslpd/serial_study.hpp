@@ -27,22 +27,22 @@ struct SerialStudyConfig {
   // cia402_bus: use this bus instead of opening `iface` (tests connect drives in memory).
   cia402::Cia402Config cia402{};
   cia402::CanBus* cia402_bus = nullptr;
-  int iterations = 9;          // numbered 0 .. iterations-1
-  double rate_hz = 4000.0;     // see README: 4 -> 8 kHz moves no cell > 2 %
-  double disturbance = 1.0;    // a in d1 = a 0.3 sin t, d2 = a 0.1 (1 - e^-t)
-  int substeps = 1;            // RK4 sub-steps per tick
+  int iterations = 9;        // numbered 0 .. iterations-1
+  double rate_hz = 4000.0;   // see README: 4 -> 8 kHz moves no cell > 2 %
+  double disturbance = 1.0;  // a in d1 = a 0.3 sin t, d2 = a 0.1 (1 - e^-t)
+  int substeps = 1;          // RK4 sub-steps per tick
   int actuation_delay_ticks = 0;
-  bool feedforward = true;     // false: plain PD with the same guards
+  bool feedforward = true;  // false: plain PD with the same guards
   std::vector<int> trace_iterations{0, 6, 8};
   // Encoder-like noise and quantisation in the simulated plant (off: ideal).
   sim::SensorModel sensor{};
   // The robust variant: beta capped at the computed gain bound and the stored
   // profile Q-filtered between iterations. Off: exactly the paper's law.
   bool robust = false;
-  bool q_filter = true;        // robust only: false leaves just the gain cap
+  bool q_filter = true;                    // robust only: false leaves just the gain cap
   double beta_cap = __builtin_huge_val();  // explicit cap on beta, either mode
-  double bound_safety = 0.5;   // fraction of the stability limit
-  LearningConfig learning{};   // used when robust (q_filter_enabled set by robust)
+  double bound_safety = 0.5;               // fraction of the stability limit
+  LearningConfig learning{};               // used when robust (q_filter_enabled set by robust)
   // A real arm between iterations (issue 5). run_up_s / run_out_s > 0: the sinusoid gets a
   // run-up from rest and a run-out to rest (RunUpReference) and the task is learned over
   // all of it. return_move: the backend no longer resets the plant (in-process: no reset;
@@ -59,7 +59,16 @@ struct SerialStudyConfig {
   double return_velocity_tolerance_rad_s = 1e-2;
   double return_settle_s = 0.2;
   double return_timeout_s = 15.0;
+  double return_max_error_rad = 0.5;
+  // Per joint: the move's PD gains and torque bound (the paper's arm; `run CONFIG` takes
+  // them from task.between_iterations).
+  std::vector<double> return_kp_Nm_per_rad{400.0, 200.0};
+  std::vector<double> return_kd_Nm_s_per_rad{80.0, 40.0};
+  std::vector<double> return_max_torque_Nm{500.0, 500.0};
 };
+
+// The return move of the study's settings (configure_return_move, shared with `run CONFIG`).
+ReturnMoveSpec return_move_spec(const SerialStudyConfig& cfg);
 
 // One per-tick row of a trace, for Figs. 2 and 3.
 struct TraceRow {
