@@ -17,6 +17,10 @@ format_version: 1
 
 backend:
   kind: cia402
+  # These are the virtual drives: between iterations the arm is put back by their
+  # simulation-reset object 0x2F00 (task.between_iterations.mode: reset, the default),
+  # which a real drive does not have. For a real arm: paper-serial-cia402-real-arm.yaml.
+  virtual_drives: true
   bus:
     interface: vcan0
     bitrate_bit_s: 1000000

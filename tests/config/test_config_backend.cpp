@@ -13,7 +13,8 @@
 namespace {
 
 aslpd::config::LoadResult load_example() {
-  return aslpd::config::load_config(std::string(ASLPD_SOURCE_DIR) + "/examples/paper-serial-cia402.yaml");
+  return aslpd::config::load_config(std::string(ASLPD_SOURCE_DIR) +
+                                    "/examples/paper-serial-cia402.yaml");
 }
 
 TEST(ConfigBackend, TheDrivesExampleIsTheDriveConfigurationOfReproduceSerial) {
@@ -66,6 +67,7 @@ TEST(ConfigBackend, UnitsAndDefaultsOfTheDriveKeys) {
   std::string text = R"(format_version: 1
 backend:
   kind: cia402
+  virtual_drives: true
   bus: { interface: can1, pdo_layout: statusword-cyclic, max_load: 0.9 }
 joints:
   - { node_id: 5, encoder_counts_per_rev: 4096, gear_ratio: 50, sign: -1, offset_rad: 0.25,

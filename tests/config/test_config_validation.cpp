@@ -50,11 +50,11 @@ const char* const kSerial[] = {
 
 // Two CiA 402 drives at 500 Hz: 665 bits per cycle, 33 % of 1 Mbit/s.
 const char* const kCan[] = {
-    "format_version: 1",  // 1
-    "backend:",           // 2
-    "  kind: cia402",     // 3
-    "  bus:",             // 4
-    "    interface: can0",  // 5
+    "format_version: 1",           // 1
+    "backend:",                    // 2
+    "  kind: cia402",              // 3
+    "  bus:",                      // 4
+    "    interface: can0",         // 5
     "    bitrate_bit_s: 1000000",  // 6
     "    max_load: 0.6",           // 7
     "joints:",                     // 8
@@ -70,10 +70,14 @@ const char* const kCan[] = {
     "  reference: { kind: paper-serial }",              // 16
     "  rate_hz: 500",                                   // 17
     "  iterations: 9",                                  // 18
+    // Real drives: no simulation reset between iterations, a return move from rest.
+    "  run_up_s: 1.0",  // 19
+    "  between_iterations: { mode: return-move, gravity_compensation: false, "
+    "max_torque_Nm: [100, 30] }",  // 20
 };
 
 // Line 9 of kCan without its closing brace, to append drive keys to.
-#define J1 \
+#define J1                                                                        \
   "  - { name: j1, node_id: 1, encoder_counts_per_rev: 524288, gear_ratio: 100, " \
   "motor_rated_torque_Nm: 1.0, max_torque_Nm: 150"
 
@@ -91,7 +95,9 @@ struct Case {
 };
 
 // gtest prints the case by name, not as bytes.
-void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
+void PrintTo(const Case& c, std::ostream* os) {
+  *os << c.name;
+}
 
 template <std::size_t N>
 std::string build(const char* const (&base)[N], const std::vector<Edit>& edits) {
@@ -143,7 +149,8 @@ TEST_P(Malformed, RefusedNamingKeyAndLine) {
     }
   }
   EXPECT_TRUE(found) << c.name << ": no error for key '" << c.key << "' at line " << c.line
-                     << "; got:\n" << dump(r);
+                     << "; got:\n"
+                     << dump(r);
 }
 
 const std::vector<Case> kCases = {
@@ -156,161 +163,570 @@ const std::vector<Case> kCases = {
     {"iterations fractional", false, {{26, "  iterations: 2.5"}}, "task.iterations", 26},
     {"iterations zero", false, {{26, "  iterations: 0"}}, "task.iterations", 26},
     {"iterations a list", false, {{26, "  iterations: [9]"}}, "task.iterations", 26},
-    {"unknown top-level key", false, {{29, "  trace_iterations: [0, 6, 8]\nextra: 1"}}, "extra", 30},
+    {"unknown top-level key",
+     false,
+     {{29, "  trace_iterations: [0, 6, 8]\nextra: 1"}},
+     "extra",
+     30},
     {"typo in a key", false, {{25, "  rate_Hz: 4000"}}, "task.rate_Hz", 25},
     {"typo leaves required key missing", false, {{25, "  rate_Hz: 4000"}}, "task.rate_hz", 23},
     {"missing kp0", false, {{14, ""}}, "controller.kp0_Nm_per_rad", 15},
     {"missing backend kind", false, {{3, ""}}, "backend.kind", 4},
-    {"duplicate key in task", false, {{26, "  iterations: 9\n  iterations: 12"}}, "task.iterations", 27},
-    {"duplicate top-level section", false, {{29, "  trace_iterations: [0]\nbackend: {kind: in-process}"}},
-     "backend", 30},
-    {"duplicate key in a joint", false, {{10, "    max_torque_Nm: 2000\n    max_torque_Nm: 10"}},
-     "joints[0].max_torque_Nm", 11},
-    {"duplicate key in a flow map", false,
+    {"duplicate key in task",
+     false,
+     {{26, "  iterations: 9\n  iterations: 12"}},
+     "task.iterations",
+     27},
+    {"duplicate top-level section",
+     false,
+     {{29, "  trace_iterations: [0]\nbackend: {kind: in-process}"}},
+     "backend",
+     30},
+    {"duplicate key in a joint",
+     false,
+     {{10, "    max_torque_Nm: 2000\n    max_torque_Nm: 10"}},
+     "joints[0].max_torque_Nm",
+     11},
+    {"duplicate key in a flow map",
+     false,
      {{20, "    - { max_abs_error_rad: 3.0, max_abs_error_rad: 1.0 }"}},
-     "controller.limits[0].max_abs_error_rad", 20},
-    {"negative gain", false, {{14, "  kp0_Nm_per_rad: [20, -1]"}}, "controller.kp0_Nm_per_rad[1]", 14},
-    {"gain count differs from joints", false, {{14, "  kp0_Nm_per_rad: [20]"}},
-     "controller.kp0_Nm_per_rad", 14},
-    {"gain list is a word", false, {{15, "  kd0_Nm_s_per_rad: twenty"}}, "controller.kd0_Nm_s_per_rad", 15},
-    {"unknown schedule kind", false, {{17, "    kind: exponential"}}, "controller.schedule.kind", 17},
-    {"schedule parameter of another kind", false, {{17, "    kind: paper\n    b: 2"}},
-     "controller.schedule.b", 18},
-    {"linear schedule without slope", false, {{17, "    kind: linear\n    a: 1"}},
-     "controller.schedule.b", 17},
-    {"geometric ratio below 1", false, {{17, "    kind: geometric\n    r: 0.5"}},
-     "controller.schedule.r", 18},
-    {"cap below beta(0)", false, {{17, "    kind: paper\n    cap: 0.5"}}, "controller.schedule.cap", 18},
+     "controller.limits[0].max_abs_error_rad",
+     20},
+    {"negative gain",
+     false,
+     {{14, "  kp0_Nm_per_rad: [20, -1]"}},
+     "controller.kp0_Nm_per_rad[1]",
+     14},
+    {"gain count differs from joints",
+     false,
+     {{14, "  kp0_Nm_per_rad: [20]"}},
+     "controller.kp0_Nm_per_rad",
+     14},
+    {"gain list is a word",
+     false,
+     {{15, "  kd0_Nm_s_per_rad: twenty"}},
+     "controller.kd0_Nm_s_per_rad",
+     15},
+    {"unknown schedule kind",
+     false,
+     {{17, "    kind: exponential"}},
+     "controller.schedule.kind",
+     17},
+    {"schedule parameter of another kind",
+     false,
+     {{17, "    kind: paper\n    b: 2"}},
+     "controller.schedule.b",
+     18},
+    {"linear schedule without slope",
+     false,
+     {{17, "    kind: linear\n    a: 1"}},
+     "controller.schedule.b",
+     17},
+    {"geometric ratio below 1",
+     false,
+     {{17, "    kind: geometric\n    r: 0.5"}},
+     "controller.schedule.r",
+     18},
+    {"cap below beta(0)",
+     false,
+     {{17, "    kind: paper\n    cap: 0.5"}},
+     "controller.schedule.cap",
+     18},
     {"yes is not a boolean", false, {{18, "  feedforward: yes"}}, "controller.feedforward", 18},
     {"limits for one joint only", false, {{21, ""}}, "controller.limits", 19},
-    {"negative error bound", false, {{20, "    - { max_abs_error_rad: -3.0 }"}},
-     "controller.limits[0].max_abs_error_rad", 20},
-    {"position bounds crossed", false, {{20, "    - { min_position_rad: 1.0, max_position_rad: -1.0 }"}},
-     "controller.limits[0].max_position_rad", 20},
+    {"negative error bound",
+     false,
+     {{20, "    - { max_abs_error_rad: -3.0 }"}},
+     "controller.limits[0].max_abs_error_rad",
+     20},
+    {"position bounds crossed",
+     false,
+     {{20, "    - { min_position_rad: 1.0, max_position_rad: -1.0 }"}},
+     "controller.limits[0].max_position_rad",
+     20},
     {"unknown backend", false, {{3, "  kind: ethercat"}}, "backend.kind", 3},
-    {"bus on the in-process backend", false, {{7, "  actuation_delay_ticks: 0\n  bus: {interface: can0}"}},
-     "backend.bus", 8},
-    {"delay beyond the delay line", false, {{7, "  actuation_delay_ticks: 9"}},
-     "backend.actuation_delay_ticks", 7},
+    {"bus on the in-process backend",
+     false,
+     {{7, "  actuation_delay_ticks: 0\n  bus: {interface: can0}"}},
+     "backend.bus",
+     8},
+    {"delay beyond the delay line",
+     false,
+     {{7, "  actuation_delay_ticks: 9"}},
+     "backend.actuation_delay_ticks",
+     7},
     {"zero substeps", false, {{6, "  substeps: 0"}}, "backend.substeps", 6},
-    {"three joints on a two-link arm", false, {{12, "    max_torque_Nm: 2000\n  - name: wrist"}}, "joints", 8},
-    {"node id out of range", false, {{9, "  - name: shoulder\n    node_id: 200"}}, "joints[0].node_id", 10},
-    {"duplicate node id (sim)", false,
+    {"three joints on a two-link arm",
+     false,
+     {{12, "    max_torque_Nm: 2000\n  - name: wrist"}},
+     "joints",
+     8},
+    {"node id out of range",
+     false,
+     {{9, "  - name: shoulder\n    node_id: 200"}},
+     "joints[0].node_id",
+     10},
+    {"duplicate node id (sim)",
+     false,
      {{9, "  - name: shoulder\n    node_id: 3"}, {11, "  - name: elbow\n    node_id: 3"}},
-     "joints[1].node_id", 13},
+     "joints[1].node_id",
+     13},
     {"sign zero", false, {{10, "    max_torque_Nm: 2000\n    sign: 0"}}, "joints[0].sign", 11},
-    {"negative torque limit", false, {{10, "    max_torque_Nm: -5"}}, "joints[0].max_torque_Nm", 10},
+    {"negative torque limit",
+     false,
+     {{10, "    max_torque_Nm: -5"}},
+     "joints[0].max_torque_Nm",
+     10},
     {"unknown reference", false, {{24, "    kind: circle"}}, "task.reference.kind", 24},
-    {"file key on the sinusoid", false, {{24, "    kind: paper-serial\n    file: x.csv"}},
-     "task.reference.file", 25},
-    {"five-bar path on the serial arm", false, {{24, "    kind: fivebar-abc"}}, "task.reference.kind", 24},
-    {"trace of an iteration not run", false, {{29, "  trace_iterations: [0, 6, 9]"}},
-     "logging.trace_iterations[2]", 29},
+    {"file key on the sinusoid",
+     false,
+     {{24, "    kind: paper-serial\n    file: x.csv"}},
+     "task.reference.file",
+     25},
+    {"five-bar path on the serial arm",
+     false,
+     {{24, "    kind: fivebar-abc"}},
+     "task.reference.kind",
+     24},
+    {"trace of an iteration not run",
+     false,
+     {{29, "  trace_iterations: [0, 6, 9]"}},
+     "logging.trace_iterations[2]",
+     29},
     {"format version from the future", false, {{1, "format_version: 2"}}, "format_version", 1},
-    {"ramp longer than the task", false,
-     {{29, "  trace_iterations: [0]\nprofile:\n  path: p.prof\n  ramp_in_s: 10"}}, "profile.ramp_in_s", 32},
-    {"typo in the profile section", false, {{29, "  trace_iterations: [0]\nprofile:\n  path: p\n  laod: false"}},
-     "profile.laod", 32},
-    {"iteration does not fit the feedforward capacity", false,
-     {{18, "  feedforward: true\n  feedforward_capacity_ticks: 1000"}}, "task.rate_hz", 26},
-    {"octal-looking integer is decimal, a float is refused", false, {{6, "  substeps: 1.0"}},
-     "backend.substeps", 6},
+    {"ramp longer than the task",
+     false,
+     {{29, "  trace_iterations: [0]\nprofile:\n  path: p.prof\n  ramp_in_s: 10"}},
+     "profile.ramp_in_s",
+     32},
+    {"typo in the profile section",
+     false,
+     {{29, "  trace_iterations: [0]\nprofile:\n  path: p\n  laod: false"}},
+     "profile.laod",
+     32},
+    {"iteration does not fit the feedforward capacity",
+     false,
+     {{18, "  feedforward: true\n  feedforward_capacity_ticks: 1000"}},
+     "task.rate_hz",
+     26},
+    {"octal-looking integer is decimal, a float is refused",
+     false,
+     {{6, "  substeps: 1.0"}},
+     "backend.substeps",
+     6},
     // CiA 402 drives on a bus.
     {"rate too high for the bus", true, {{17, "  rate_hz: 4000"}}, "task.rate_hz", 17},
-    {"duplicate node id", true,
-     {{10, "  - { name: j2, node_id: 1, encoder_counts_per_rev: 524288, motor_rated_torque_Nm: 0.5, "
-           "max_torque_Nm: 40 }"}},
-     "joints[1].node_id", 10},
-    {"drive without node id", true,
-     {{9, "  - { name: j1, encoder_counts_per_rev: 524288, motor_rated_torque_Nm: 1.0, max_torque_Nm: 150 }"}},
-     "joints[0].node_id", 9},
-    {"drive without a torque limit", true,
-     {{9, "  - { name: j1, node_id: 1, encoder_counts_per_rev: 524288, motor_rated_torque_Nm: 1.0 }"}},
-     "joints[0].max_torque_Nm", 9},
+    {"duplicate node id",
+     true,
+     {{10,
+       "  - { name: j2, node_id: 1, encoder_counts_per_rev: 524288, motor_rated_torque_Nm: 0.5, "
+       "max_torque_Nm: 40 }"}},
+     "joints[1].node_id",
+     10},
+    {"drive without node id",
+     true,
+     {{9,
+       "  - { name: j1, encoder_counts_per_rev: 524288, motor_rated_torque_Nm: 1.0, max_torque_Nm: "
+       "150 }"}},
+     "joints[0].node_id",
+     9},
+    {"drive without a torque limit",
+     true,
+     {{9,
+       "  - { name: j1, node_id: 1, encoder_counts_per_rev: 524288, motor_rated_torque_Nm: 1.0 }"}},
+     "joints[0].max_torque_Nm",
+     9},
     {"plant key on drives", true, {{3, "  kind: cia402\n  plant: serial-arm"}}, "backend.plant", 4},
     {"bus without interface", true, {{5, ""}}, "backend.bus.interface", 6},
     {"bus load share above 1", true, {{7, "    max_load: 1.5"}}, "backend.bus.max_load", 7},
-    {"unknown PDO layout", true, {{7, "    max_load: 0.6\n    pdo_layout: fast"}}, "backend.bus.pdo_layout", 8},
+    {"unknown PDO layout",
+     true,
+     {{7, "    max_load: 0.6\n    pdo_layout: fast"}},
+     "backend.bus.pdo_layout",
+     8},
     {"drives without a bus", true, {{4, ""}, {5, ""}, {6, ""}, {7, ""}}, "backend.bus", 3},
     // The drive settings of hal/cia402 (issue 5), per joint.
     {"SDO timeout zero", true, {{9, J1 ", sdo_timeout_s: 0 }"}}, "joints[0].sdo_timeout_s", 9},
     {"SDO retries negative", true, {{9, J1 ", sdo_retries: -1 }"}}, "joints[0].sdo_retries", 9},
     {"SDO retries fractional", true, {{9, J1 ", sdo_retries: 1.5 }"}}, "joints[0].sdo_retries", 9},
-    {"heartbeat timeout quoted", true, {{9, J1 ", heartbeat_timeout_s: \"1\" }"}},
-     "joints[0].heartbeat_timeout_s", 9},
+    {"heartbeat timeout quoted",
+     true,
+     {{9, J1 ", heartbeat_timeout_s: \"1\" }"}},
+     "joints[0].heartbeat_timeout_s",
+     9},
     {"boot timeout NaN", true, {{9, J1 ", boot_timeout_s: .nan }"}}, "joints[0].boot_timeout_s", 9},
-    {"state timeout above a minute", true, {{9, J1 ", state_timeout_s: 1000 }"}},
-     "joints[0].state_timeout_s", 9},
-    {"zero torque is not a safe stop", true, {{9, J1 ", safe_stop: zero-torque }"}},
-     "joints[0].safe_stop", 9},
-    {"quick-stop option out of range", true, {{9, J1 ", quick_stop_option: 9 }"}},
-     "joints[0].quick_stop_option", 9},
-    {"abort-connection option 'no action'", true, {{9, J1 ", abort_connection_option: 0 }"}},
-     "joints[0].abort_connection_option", 9},
-    {"velocity units zero", true, {{9, J1 ", velocity_units_per_rev_s: 0 }"}},
-     "joints[0].velocity_units_per_rev_s", 9},
-    {"velocity from position 'yes'", true, {{9, J1 ", velocity_from_position: yes }"}},
-     "joints[0].velocity_from_position", 9},
-    {"negative drive velocity limit", true, {{9, J1 ", max_velocity_rad_s: -1 }"}},
-     "joints[0].max_velocity_rad_s", 9},
+    {"state timeout above a minute",
+     true,
+     {{9, J1 ", state_timeout_s: 1000 }"}},
+     "joints[0].state_timeout_s",
+     9},
+    {"zero torque is not a safe stop",
+     true,
+     {{9, J1 ", safe_stop: zero-torque }"}},
+     "joints[0].safe_stop",
+     9},
+    {"quick-stop option out of range",
+     true,
+     {{9, J1 ", quick_stop_option: 9 }"}},
+     "joints[0].quick_stop_option",
+     9},
+    {"abort-connection option 'no action'",
+     true,
+     {{9, J1 ", abort_connection_option: 0 }"}},
+     "joints[0].abort_connection_option",
+     9},
+    {"velocity units zero",
+     true,
+     {{9, J1 ", velocity_units_per_rev_s: 0 }"}},
+     "joints[0].velocity_units_per_rev_s",
+     9},
+    {"velocity from position 'yes'",
+     true,
+     {{9, J1 ", velocity_from_position: yes }"}},
+     "joints[0].velocity_from_position",
+     9},
+    {"negative drive velocity limit",
+     true,
+     {{9, J1 ", max_velocity_rad_s: -1 }"}},
+     "joints[0].max_velocity_rad_s",
+     9},
     {"typo in a drive key", true, {{9, J1 ", sdo_timout_s: 1 }"}}, "joints[0].sdo_timout_s", 9},
-    {"drive setting on the in-process plant", false, {{10, "    max_torque_Nm: 2000\n    sdo_timeout_s: 1.0"}},
-     "joints[0].sdo_timeout_s", 11},
+    {"drive setting on the in-process plant",
+     false,
+     {{10, "    max_torque_Nm: 2000\n    sdo_timeout_s: 1.0"}},
+     "joints[0].sdo_timeout_s",
+     11},
     // The master on the bus.
-    {"node id is the master's", true, {{7, "    max_load: 0.6\n    master_node_id: 1"}},
-     "joints[0].node_id", 10},
-    {"master node id zero", true, {{7, "    max_load: 0.6\n    master_node_id: 0"}},
-     "backend.bus.master_node_id", 8},
-    {"RPDO timeout zero", true, {{7, "    max_load: 0.6\n    rpdo_timeout_s: 0"}},
-     "backend.bus.rpdo_timeout_s", 8},
-    {"TPDO wait not shorter than the RPDO timer", true,
+    {"node id is the master's",
+     true,
+     {{7, "    max_load: 0.6\n    master_node_id: 1"}},
+     "joints[0].node_id",
+     10},
+    {"master node id zero",
+     true,
+     {{7, "    max_load: 0.6\n    master_node_id: 0"}},
+     "backend.bus.master_node_id",
+     8},
+    {"RPDO timeout zero",
+     true,
+     {{7, "    max_load: 0.6\n    rpdo_timeout_s: 0"}},
+     "backend.bus.rpdo_timeout_s",
+     8},
+    {"TPDO wait not shorter than the RPDO timer",
+     true,
      {{7, "    max_load: 0.6\n    rpdo_timeout_s: 0.5\n    tpdo_timeout_s: 0.5"}},
-     "backend.bus.tpdo_timeout_s", 9},
-    {"sim-can reply timeout on drives", true, {{7, "    max_load: 0.6\n    reply_timeout_s: 1"}},
-     "backend.bus.reply_timeout_s", 8},
-    {"master watchdog on sim-can", false,
+     "backend.bus.tpdo_timeout_s",
+     9},
+    {"sim-can reply timeout on drives",
+     true,
+     {{7, "    max_load: 0.6\n    reply_timeout_s: 1"}},
+     "backend.bus.reply_timeout_s",
+     8},
+    {"master watchdog on sim-can",
+     false,
      {{3, "  kind: sim-can"}, {7, "  bus: { interface: vcan0, rpdo_timeout_s: 1.0 }"}},
-     "backend.bus.rpdo_timeout_s", 7},
-    {"sim-can reply timeout zero", false,
+     "backend.bus.rpdo_timeout_s",
+     7},
+    {"sim-can reply timeout zero",
+     false,
      {{3, "  kind: sim-can"}, {7, "  bus: { interface: vcan0, reply_timeout_s: 0 }"}},
-     "backend.bus.reply_timeout_s", 7},
+     "backend.bus.reply_timeout_s",
+     7},
     // The robust variant (issue 6).
-    {"robust is not a map", false, {{18, "  feedforward: true\n  robust: yes"}}, "controller.robust", 19},
-    {"typo in a robust key", false, {{18, "  feedforward: true\n  robust:\n    q_fliter: false"}},
-     "controller.robust.q_fliter", 20},
-    {"unknown gain-bound mode", false, {{18, "  feedforward: true\n  robust:\n    gain_bound: maybe"}},
-     "controller.robust.gain_bound", 20},
-    {"bound safety zero", false, {{18, "  feedforward: true\n  robust:\n    bound_safety: 0"}},
-     "controller.robust.bound_safety", 20},
-    {"bound safety above 1", false, {{18, "  feedforward: true\n  robust:\n    bound_safety: 1.5"}},
-     "controller.robust.bound_safety", 20},
-    {"bound safety with the bound off", false,
+    {"robust is not a map",
+     false,
+     {{18, "  feedforward: true\n  robust: yes"}},
+     "controller.robust",
+     19},
+    {"typo in a robust key",
+     false,
+     {{18, "  feedforward: true\n  robust:\n    q_fliter: false"}},
+     "controller.robust.q_fliter",
+     20},
+    {"unknown gain-bound mode",
+     false,
+     {{18, "  feedforward: true\n  robust:\n    gain_bound: maybe"}},
+     "controller.robust.gain_bound",
+     20},
+    {"bound safety zero",
+     false,
+     {{18, "  feedforward: true\n  robust:\n    bound_safety: 0"}},
+     "controller.robust.bound_safety",
+     20},
+    {"bound safety above 1",
+     false,
+     {{18, "  feedforward: true\n  robust:\n    bound_safety: 1.5"}},
+     "controller.robust.bound_safety",
+     20},
+    {"bound safety with the bound off",
+     false,
      {{18, "  feedforward: true\n  robust:\n    gain_bound: off\n    bound_safety: 0.5"}},
-     "controller.robust.bound_safety", 21},
-    {"odd Q-filter order", false, {{18, "  feedforward: true\n  robust:\n    q_filter_order: 3"}},
-     "controller.robust.q_filter_order", 20},
-    {"Q-filter order above 8", false, {{18, "  feedforward: true\n  robust:\n    q_filter_order: 10"}},
-     "controller.robust.q_filter_order", 20},
-    {"Q-filter cut-off zero", false, {{18, "  feedforward: true\n  robust:\n    q_filter_cutoff_hz: 0"}},
-     "controller.robust.q_filter_cutoff_hz", 20},
-    {"Q-filter cut-off above Nyquist", false,
+     "controller.robust.bound_safety",
+     21},
+    {"odd Q-filter order",
+     false,
+     {{18, "  feedforward: true\n  robust:\n    q_filter_order: 3"}},
+     "controller.robust.q_filter_order",
+     20},
+    {"Q-filter order above 8",
+     false,
+     {{18, "  feedforward: true\n  robust:\n    q_filter_order: 10"}},
+     "controller.robust.q_filter_order",
+     20},
+    {"Q-filter cut-off zero",
+     false,
+     {{18, "  feedforward: true\n  robust:\n    q_filter_cutoff_hz: 0"}},
+     "controller.robust.q_filter_cutoff_hz",
+     20},
+    {"Q-filter cut-off above Nyquist",
+     false,
      {{18, "  feedforward: true\n  robust:\n    q_filter_cutoff_hz: 2000"}},
-     "controller.robust.q_filter_cutoff_hz", 20},
-    {"Q-filter settings with the filter off", false,
+     "controller.robust.q_filter_cutoff_hz",
+     20},
+    {"Q-filter settings with the filter off",
+     false,
      {{18, "  feedforward: true\n  robust:\n    q_filter: false\n    q_filter_order: 4"}},
-     "controller.robust.q_filter_order", 21},
-    {"gain bound on drives (no nominal model)", true,
-     {{14, "  schedule: { kind: paper }\n  robust: { q_filter: true }"}}, "controller.robust.gain_bound", 15},
-    {"gain bound on the five-bar (no nominal model)", false,
-     {{4, "  plant: fivebar"}, {24, "    kind: fivebar-abc"},
+     "controller.robust.q_filter_order",
+     21},
+    {"gain bound on drives (no nominal model)",
+     true,
+     {{14, "  schedule: { kind: paper }\n  robust: { q_filter: true }"}},
+     "controller.robust.gain_bound",
+     15},
+    {"gain bound on the five-bar (no nominal model)",
+     false,
+     {{4, "  plant: fivebar"},
+      {24, "    kind: fivebar-abc"},
       {18, "  feedforward: true\n  robust:\n    gain_bound: refuse"}},
-     "controller.robust.gain_bound", 20},
+     "controller.robust.gain_bound",
+     20},
+    // A real arm between iterations: run-up, run-out, the return move (issue 5's keys).
+    {"run-up negative", false, {{26, "  iterations: 9\n  run_up_s: -1"}}, "task.run_up_s", 27},
+    {"run-out above a minute",
+     false,
+     {{26, "  iterations: 9\n  run_out_s: 61"}},
+     "task.run_out_s",
+     27},
+    {"run-up quoted", false, {{26, "  iterations: 9\n  run_up_s: \"1\""}}, "task.run_up_s", 27},
+    {"run-up does not fit the feedforward capacity",
+     false,
+     {{18, "  feedforward: true\n  feedforward_capacity_ticks: 21000"},
+      {26, "  iterations: 9\n  run_up_s: 1"}},
+     "task.rate_hz",
+     26},
+    {"unknown between-iterations mode",
+     false,
+     {{26, "  iterations: 9\n  run_up_s: 1\n  between_iterations: { mode: home }"}},
+     "task.between_iterations.mode",
+     28},
+    {"between iterations without a mode",
+     false,
+     {{26, "  iterations: 9\n  run_up_s: 1\n  between_iterations: { timeout_s: 5 }"}},
+     "task.between_iterations.mode",
+     28},
+    {"between iterations not a map",
+     false,
+     {{26, "  iterations: 9\n  between_iterations: return-move"}},
+     "task.between_iterations",
+     27},
+    {"return move without a run-up",
+     false,
+     {{26, "  iterations: 9\n  between_iterations:\n    mode: return-move"}},
+     "task.between_iterations.mode",
+     28},
+    {"return-move setting with mode reset",
+     false,
+     {{26, "  iterations: 9\n  between_iterations:\n    mode: reset\n    timeout_s: 5"}},
+     "task.between_iterations.timeout_s",
+     29},
+    {"typo in a return-move key",
+     false,
+     {{26,
+       "  iterations: 9\n  run_up_s: 1\n  between_iterations:\n    mode: return-move\n    setle_s: "
+       "1"}},
+     "task.between_iterations.setle_s",
+     30},
+    {"duplicate return-move key",
+     false,
+     {{26,
+       "  iterations: 9\n  run_up_s: 1\n  between_iterations:\n    mode: return-move\n"
+       "    timeout_s: 5\n    timeout_s: 6"}},
+     "task.between_iterations.timeout_s",
+     31},
+    {"return-move velocity zero",
+     false,
+     {{26,
+       "  iterations: 9\n  run_up_s: 1\n  between_iterations:\n    mode: return-move\n"
+       "    max_velocity_rad_s: 0"}},
+     "task.between_iterations.max_velocity_rad_s",
+     30},
+    {"return-move acceleration NaN",
+     false,
+     {{26,
+       "  iterations: 9\n  run_up_s: 1\n  between_iterations:\n    mode: return-move\n"
+       "    max_acceleration_rad_s2: .nan"}},
+     "task.between_iterations.max_acceleration_rad_s2",
+     30},
+    {"return-move tolerance above 1 rad",
+     false,
+     {{26,
+       "  iterations: 9\n  run_up_s: 1\n  between_iterations:\n    mode: return-move\n"
+       "    position_tolerance_rad: 2"}},
+     "task.between_iterations.position_tolerance_rad",
+     30},
+    {"gravity compensation 'on'",
+     false,
+     {{26,
+       "  iterations: 9\n  run_up_s: 1\n  between_iterations:\n    mode: return-move\n"
+       "    gravity_compensation: on"}},
+     "task.between_iterations.gravity_compensation",
+     30},
+    {"return gains for one joint",
+     false,
+     {{26,
+       "  iterations: 9\n  run_up_s: 1\n  between_iterations:\n    mode: return-move\n"
+       "    kp_Nm_per_rad: [400]"}},
+     "task.between_iterations.kp_Nm_per_rad",
+     30},
+    {"negative return gain",
+     false,
+     {{26,
+       "  iterations: 9\n  run_up_s: 1\n  between_iterations:\n    mode: return-move\n"
+       "    kd_Nm_s_per_rad: [80, -1]"}},
+     "task.between_iterations.kd_Nm_s_per_rad[1]",
+     30},
+    {"empty return torque list",
+     false,
+     {{26,
+       "  iterations: 9\n  run_up_s: 1\n  between_iterations:\n    mode: return-move\n"
+       "    max_torque_Nm: []"}},
+     "task.between_iterations.max_torque_Nm",
+     30},
+    {"return torque above the joint's limit",
+     false,
+     {{26,
+       "  iterations: 9\n  run_up_s: 1\n  between_iterations:\n    mode: return-move\n"
+       "    max_torque_Nm: [3000, 500]"}},
+     "task.between_iterations.max_torque_Nm[0]",
+     30},
+    {"return timeout not longer than the settle time",
+     false,
+     {{26,
+       "  iterations: 9\n  run_up_s: 1\n  between_iterations:\n    mode: return-move\n"
+       "    settle_s: 2\n    timeout_s: 1"}},
+     "task.between_iterations.timeout_s",
+     31},
+    {"return move on sim-can",
+     false,
+     {{3, "  kind: sim-can"},
+      {7, "  bus: { interface: vcan0 }"},
+      {26, "  iterations: 9\n  run_up_s: 1\n  between_iterations: { mode: return-move }"}},
+     "task.between_iterations.mode",
+     28},
+    {"return move on the in-process five-bar",
+     false,
+     {{4, "  plant: fivebar"},
+      {24, "    kind: fivebar-abc"},
+      {26,
+       "  iterations: 9\n  run_up_s: 1\n  between_iterations: { mode: return-move, "
+       "gravity_compensation: false }"}},
+     "task.between_iterations.mode",
+     28},
+    {"gravity compensation without the serial arm's model",
+     false,
+     {{4, "  plant: fivebar"},
+      {24, "    kind: fivebar-abc"},
+      {26,
+       "  iterations: 9\n  run_up_s: 1\n  between_iterations:\n    mode: return-move\n"
+       "    gravity_compensation: true"}},
+     "task.between_iterations.gravity_compensation",
+     30},
+    {"virtual drives on the in-process plant",
+     false,
+     {{7, "  actuation_delay_ticks: 0\n  virtual_drives: true"}},
+     "backend.virtual_drives",
+     8},
+    // ... on drives: no simulation reset unless the drives are said to be the virtual ones.
+    {"reset (the default) on real drives",
+     true,
+     {{19, ""}, {20, ""}},
+     "task.between_iterations.mode",
+     15},
+    {"explicit reset on real drives",
+     true,
+     {{20, "  between_iterations: { mode: reset }"}},
+     "task.between_iterations.mode",
+     20},
+    {"virtual drives not a boolean",
+     true,
+     {{3, "  kind: cia402\n  virtual_drives: 1"}},
+     "backend.virtual_drives",
+     4},
+    {"default return torque above the drive's limit",
+     true,
+     {{20, "  between_iterations: { mode: return-move, gravity_compensation: false }"}},
+     "task.between_iterations.max_torque_Nm[0]",
+     20},
+    // The holding brake through 0x60FE (hal/cia402 DriveConfig), per drive.
+    {"brake on the in-process plant",
+     false,
+     {{10, "    max_torque_Nm: 2000\n    brake: { control: true }"}},
+     "joints[0].brake",
+     11},
+    {"brake without control",
+     true,
+     {{9, J1 ", brake: { release_s: 0.1 } }"}},
+     "joints[0].brake.control",
+     9},
+    {"brake control 'yes'",
+     true,
+     {{9, J1 ", brake: { control: yes } }"}},
+     "joints[0].brake.control",
+     9},
+    {"brake not a map", true, {{9, J1 ", brake: true }"}}, "joints[0].brake", 9},
+    {"brake release negative",
+     true,
+     {{9, J1 ", brake: { control: true, release_s: -0.1 } }"}},
+     "joints[0].brake.release_s",
+     9},
+    {"brake apply above 10 s",
+     true,
+     {{9, J1 ", brake: { control: true, apply_s: 11 } }"}},
+     "joints[0].brake.apply_s",
+     9},
+    {"brake times with the drive's own brake logic",
+     true,
+     {{9, J1 ", brake: { control: false, apply_s: 0.1 } }"}},
+     "joints[0].brake.apply_s",
+     9},
+    {"typo in a brake key",
+     true,
+     {{9, J1 ", brake: { control: true, relase_s: 0.1 } }"}},
+     "joints[0].brake.relase_s",
+     9},
+    {"duplicate brake key",
+     true,
+     {{9, J1 ", brake: { control: true, control: false } }"}},
+     "joints[0].brake.control",
+     9},
+    {"brake release not shorter than the RPDO timer",
+     true,
+     {{9, J1 ", brake: { control: true, release_s: 0.5 } }"}},
+     "joints[0].brake.release_s",
+     9},
+    {"brake apply not shorter than the RPDO timer",
+     true,
+     {{7, "    max_load: 0.6\n    rpdo_timeout_s: 0.1\n    tpdo_timeout_s: 0.05"},
+      {9, J1 ", brake: { control: true, apply_s: 0.1 } }"}},
+     "joints[0].brake.apply_s",
+     11},
 };
 
 INSTANTIATE_TEST_SUITE_P(Table, Malformed, ::testing::ValuesIn(kCases),
                          [](const ::testing::TestParamInfo<Case>& p) {
                            std::string s = p.param.name;
-                           for (char& ch : s) ch = std::isalnum(static_cast<unsigned char>(ch)) ? ch : '_';
+                           for (char& ch : s)
+                             ch = std::isalnum(static_cast<unsigned char>(ch)) ? ch : '_';
                            return s;
                          });
 
@@ -323,15 +739,17 @@ TEST(ConfigSyntax, YamlSyntaxErrorIsLocated) {
 }
 
 TEST(ConfigAll, EveryProblemOfAFileIsReported) {
-  const LoadResult r = load(build(kSerial, {{25, "  rate_hz: 0"}, {6, "  substeps: 0"}, {3, "  kind: x"}}));
+  const LoadResult r =
+      load(build(kSerial, {{25, "  rate_hz: 0"}, {6, "  substeps: 0"}, {3, "  kind: x"}}));
   int errors = 0;
   for (const Diagnostic& d : r.diagnostics) errors += d.warning ? 0 : 1;
   EXPECT_EQ(errors, 3) << dump(r);
 }
 
 TEST(ConfigValues, ReadAsWritten) {
-  const LoadResult r = load(build(kSerial, {{17, "    kind: linear\n    a: 1.5\n    b: 0.5\n    cap: 8"},
-                                            {5, "  disturbance_scale: 100"}}));
+  const LoadResult r =
+      load(build(kSerial, {{17, "    kind: linear\n    a: 1.5\n    b: 0.5\n    cap: 8"},
+                           {5, "  disturbance_scale: 100"}}));
   ASSERT_TRUE(r.ok()) << dump(r);
   EXPECT_EQ(r.config.controller.schedule.kind, aslpd::ScheduleKind::kLinear);
   EXPECT_EQ(r.config.controller.schedule.a, 1.5);
@@ -347,13 +765,16 @@ TEST(ConfigValues, ReadAsWritten) {
 
 TEST(ConfigValues, DriveAndMasterSettingsReadAsWritten) {
   const LoadResult r = load(build(
-      kCan, {{7, "    max_load: 0.6\n    pdo_layout: statusword-event\n    rpdo_timeout_s: 2\n"
-                 "    tpdo_timeout_s: 1\n    master_node_id: 100\n    master_heartbeat_timeout_s: 3"},
-             {10, "  - { name: j2, node_id: 2, encoder_counts_per_rev: 4096, motor_rated_torque_Nm: 0.5, "
-                  "max_torque_Nm: 40, velocity_units_per_rev_s: 60, velocity_from_position: true, "
-                  "max_velocity_rad_s: 7.5, sdo_timeout_s: 2.5, sdo_retries: 4, boot_timeout_s: 9, "
-                  "heartbeat_timeout_s: 0.75, state_timeout_s: 1.25, safe_stop: disable-voltage, "
-                  "quick_stop_option: 6, abort_connection_option: 3 }"}}));
+      kCan,
+      {{7,
+        "    max_load: 0.6\n    pdo_layout: statusword-event\n    rpdo_timeout_s: 2\n"
+        "    tpdo_timeout_s: 1\n    master_node_id: 100\n    master_heartbeat_timeout_s: 3"},
+       {10,
+        "  - { name: j2, node_id: 2, encoder_counts_per_rev: 4096, motor_rated_torque_Nm: 0.5, "
+        "max_torque_Nm: 40, velocity_units_per_rev_s: 60, velocity_from_position: true, "
+        "max_velocity_rad_s: 7.5, sdo_timeout_s: 2.5, sdo_retries: 4, boot_timeout_s: 9, "
+        "heartbeat_timeout_s: 0.75, state_timeout_s: 1.25, safe_stop: disable-voltage, "
+        "quick_stop_option: 6, abort_connection_option: 3 }"}}));
   ASSERT_TRUE(r.ok()) << dump(r);
   const aslpd::config::BusConfig& b = r.config.backend.bus;
   EXPECT_EQ(b.pdo_layout, aslpd::config::PdoLayout::kStatuswordEvent);
@@ -384,8 +805,9 @@ TEST(ConfigValues, RobustSectionReadAsWritten) {
   ASSERT_TRUE(off.ok()) << dump(off);
   EXPECT_FALSE(off.config.controller.robust.enabled);  // absent: exactly the paper's law
   const LoadResult r = load(build(
-      kSerial, {{18, "  feedforward: true\n  robust:\n    gain_bound: refuse\n    bound_safety: 0.25\n"
-                     "    q_filter_cutoff_hz: 35.5\n    q_filter_order: 6"}}));
+      kSerial, {{18,
+                 "  feedforward: true\n  robust:\n    gain_bound: refuse\n    bound_safety: 0.25\n"
+                 "    q_filter_cutoff_hz: 35.5\n    q_filter_order: 6"}}));
   ASSERT_TRUE(r.ok()) << dump(r);
   const aslpd::config::RobustConfig& rb = r.config.controller.robust;
   EXPECT_TRUE(rb.enabled);
@@ -400,6 +822,83 @@ TEST(ConfigValues, RobustSectionReadAsWritten) {
   EXPECT_EQ(empty.config.controller.robust.gain_bound, aslpd::config::GainBoundMode::kCap);
   EXPECT_EQ(empty.config.controller.robust.q_filter_cutoff_hz, 20.0);
   EXPECT_EQ(empty.config.controller.robust.q_filter_order, 2);
+}
+
+TEST(ConfigValues, RealArmKeysReadAsWritten) {
+  const LoadResult r = load(build(
+      kCan, {{9, J1 ", brake: { control: true, release_s: 0.125, apply_s: 0.25 } }"},
+             {10,
+              "  - { name: j2, node_id: 2, encoder_counts_per_rev: 524288, gear_ratio: 100, "
+              "motor_rated_torque_Nm: 0.5, max_torque_Nm: 40, brake: { control: false } }"},
+             {19, "  run_up_s: 1.5\n  run_out_s: 0.75"},
+             {20,
+              "  between_iterations:\n    mode: return-move\n    gravity_compensation: false\n"
+              "    max_velocity_rad_s: 0.5\n    max_acceleration_rad_s2: 2.5\n"
+              "    position_tolerance_rad: 0.001\n    velocity_tolerance_rad_s: 0.02\n"
+              "    settle_s: 0.3\n    timeout_s: 20\n    max_error_rad: 0.25\n"
+              "    kp_Nm_per_rad: [300, 150]\n    kd_Nm_s_per_rad: [60, 30]\n"
+              "    max_torque_Nm: [120, 35]"}}));
+  ASSERT_TRUE(r.ok()) << dump(r);
+  const aslpd::config::TaskConfig& t = r.config.task;
+  EXPECT_EQ(t.run_up_s, 1.5);
+  EXPECT_EQ(t.run_out_s, 0.75);
+  const aslpd::config::BetweenIterationsConfig& b = t.between_iterations;
+  EXPECT_EQ(b.mode, aslpd::config::BetweenIterations::kReturnMove);
+  EXPECT_FALSE(b.gravity_compensation);
+  EXPECT_EQ(b.max_velocity_rad_s, 0.5);
+  EXPECT_EQ(b.max_acceleration_rad_s2, 2.5);
+  EXPECT_EQ(b.position_tolerance_rad, 0.001);
+  EXPECT_EQ(b.velocity_tolerance_rad_s, 0.02);
+  EXPECT_EQ(b.settle_s, 0.3);
+  EXPECT_EQ(b.timeout_s, 20.0);
+  EXPECT_EQ(b.max_error_rad, 0.25);
+  EXPECT_EQ(b.kp_Nm_per_rad, (std::vector<double>{300.0, 150.0}));
+  EXPECT_EQ(b.kd_Nm_s_per_rad, (std::vector<double>{60.0, 30.0}));
+  EXPECT_EQ(b.max_torque_Nm, (std::vector<double>{120.0, 35.0}));
+  EXPECT_TRUE(r.config.joints[0].brake_control);
+  EXPECT_EQ(r.config.joints[0].brake_release_s, 0.125);
+  EXPECT_EQ(r.config.joints[0].brake_apply_s, 0.25);
+  EXPECT_FALSE(r.config.joints[1].brake_control);
+  EXPECT_EQ(r.config.joints[1].brake_release_s, 0.05);  // hal/cia402's defaults
+  EXPECT_EQ(r.config.joints[1].brake_apply_s, 0.05);
+  EXPECT_FALSE(r.config.backend.virtual_drives);
+  // The task is learned with its run-up and run-out: 1.5 + 5 + 0.75 s.
+  EXPECT_DOUBLE_EQ(aslpd::config::task_duration_s(r), 7.25);
+}
+
+TEST(ConfigValues, ReturnMoveDefaultsAreThePaperArmsAndResetStaysTheSimulatorsDefault) {
+  const LoadResult plain = load(build(kSerial, {}));
+  ASSERT_TRUE(plain.ok()) << dump(plain);
+  EXPECT_EQ(plain.config.task.between_iterations.mode, aslpd::config::BetweenIterations::kReset);
+  EXPECT_EQ(plain.config.task.run_up_s, 0.0);
+  EXPECT_DOUBLE_EQ(aslpd::config::task_duration_s(plain), 5.0);
+  const LoadResult r = load(
+      build(kSerial, {{26,
+                       "  iterations: 9\n  run_up_s: 1\n  run_out_s: 1\n  between_iterations:\n"
+                       "    mode: return-move"}}));
+  ASSERT_TRUE(r.ok()) << dump(r);
+  const aslpd::config::BetweenIterationsConfig& b = r.config.task.between_iterations;
+  EXPECT_EQ(b.mode, aslpd::config::BetweenIterations::kReturnMove);
+  EXPECT_TRUE(b.gravity_compensation);
+  // `reproduce serial --return-move`'s values, written out here by hand.
+  EXPECT_EQ(b.kp_Nm_per_rad, (std::vector<double>{400.0, 200.0}));
+  EXPECT_EQ(b.kd_Nm_s_per_rad, (std::vector<double>{80.0, 40.0}));
+  EXPECT_EQ(b.max_torque_Nm, (std::vector<double>{500.0, 500.0}));
+  EXPECT_EQ(b.max_velocity_rad_s, 1.0);
+  EXPECT_EQ(b.max_acceleration_rad_s2, 4.0);
+  EXPECT_EQ(b.position_tolerance_rad, 2e-3);
+  EXPECT_EQ(b.velocity_tolerance_rad_s, 1e-2);
+  EXPECT_EQ(b.settle_s, 0.2);
+  EXPECT_EQ(b.timeout_s, 15.0);
+  EXPECT_EQ(b.max_error_rad, 0.5);
+  // A run-up makes another task: a profile learned without it is not this one's.
+  EXPECT_NE(aslpd::config::reference_hash(r.config, r.trajectory),
+            aslpd::config::reference_hash(plain.config, plain.trajectory));
+  // Virtual drives may keep the reset.
+  const LoadResult v = load(build(kCan, {{3, "  kind: cia402\n  virtual_drives: true"}, {20, ""}}));
+  ASSERT_TRUE(v.ok()) << dump(v);
+  EXPECT_TRUE(v.config.backend.virtual_drives);
+  EXPECT_EQ(v.config.task.between_iterations.mode, aslpd::config::BetweenIterations::kReset);
 }
 
 TEST(ConfigValues, InfinityTurnsALimitOff) {

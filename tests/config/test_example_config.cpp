@@ -97,10 +97,14 @@ TEST(ExampleConfig, DrivesOnAMissingBusExit4) {
   const fs::path d = scratch();
   std::ofstream(d / "drives.yaml")
       << "format_version: 1\nbackend:\n  kind: cia402\n  bus: {interface: can0}\n"
-         "joints:\n  - {node_id: 1, encoder_counts_per_rev: 4096, motor_rated_torque_Nm: 1, max_torque_Nm: 50}\n"
-         "  - {node_id: 2, encoder_counts_per_rev: 4096, motor_rated_torque_Nm: 1, max_torque_Nm: 50}\n"
-         "controller: {kp0_Nm_per_rad: [20, 10], kd0_Nm_s_per_rad: [20, 10], schedule: {kind: paper}}\n"
-         "task: {reference: {kind: paper-serial}, rate_hz: 500, iterations: 2}\n";
+         "joints:\n  - {node_id: 1, encoder_counts_per_rev: 4096, motor_rated_torque_Nm: 1, "
+         "max_torque_Nm: 50}\n"
+         "  - {node_id: 2, encoder_counts_per_rev: 4096, motor_rated_torque_Nm: 1, max_torque_Nm: "
+         "50}\n"
+         "controller: {kp0_Nm_per_rad: [20, 10], kd0_Nm_s_per_rad: [20, 10], schedule: {kind: "
+         "paper}}\n"
+         "task: {reference: {kind: paper-serial}, rate_hz: 500, iterations: 2, run_up_s: 1,\n"
+         "  between_iterations: {mode: return-move, max_torque_Nm: [50, 50]}}\n";
   EXPECT_EQ(cli("validate " + (d / "drives.yaml").string(), d).code, 0);
   // can0 does not exist here (no CAN at all on the build host, vcan only in the VM).
   const Result r = cli("run " + (d / "drives.yaml").string(), d);
@@ -124,7 +128,8 @@ TEST(ExampleConfig, ProfileResumesWhereTheRunLeftOff) {
   std::vector<double> s;
   std::string why;
   ASSERT_EQ(aslpd::profile::read_profile_file((d / "learned.profile").string(), h, s, why),
-            aslpd::profile::ReadStatus::kOk) << why;
+            aslpd::profile::ReadStatus::kOk)
+      << why;
   EXPECT_EQ(h.iteration, 3);
   EXPECT_EQ(h.samples, 20000u);
   EXPECT_TRUE(fs::exists(d / "learned.profile.prev"));
@@ -153,7 +158,8 @@ TEST(ExampleConfig, SigintEndsTheIterationSavesAndExits130) {
   if (pid == 0) {
     std::freopen((d / "stdout").c_str(), "w", stdout);
     std::freopen((d / "stderr").c_str(), "w", stderr);
-    execl(ASLPD_CLI, ASLPD_CLI, "run", (d / "long.yaml").c_str(), "--out", (d / "o").c_str(), nullptr);
+    execl(ASLPD_CLI, ASLPD_CLI, "run", (d / "long.yaml").c_str(), "--out", (d / "o").c_str(),
+          nullptr);
     _exit(127);
   }
   // Wait until a few iterations are saved, then interrupt.
@@ -178,7 +184,8 @@ TEST(ExampleConfig, SigintEndsTheIterationSavesAndExits130) {
   std::vector<double> s;
   std::string why;
   ASSERT_EQ(aslpd::profile::read_profile_file((d / "learned.profile").string(), h, s, why),
-            aslpd::profile::ReadStatus::kOk) << why;
+            aslpd::profile::ReadStatus::kOk)
+      << why;
   std::string csv = slurp(d / "o" / "iterations.csv");
   csv.pop_back();
   const std::string last = csv.substr(csv.rfind('\n') + 1);

@@ -19,6 +19,8 @@
 #include "aslpd/hal/inprocess_hal.hpp"
 #include "aslpd/hal/posix_clock.hpp"
 #include "aslpd/profile/profile_writer.hpp"
+#include "aslpd/return_move.hpp"
+#include "aslpd/run_up_reference.hpp"
 #include "aslpd/sim/serial_arm.hpp"
 #include "commands.hpp"
 #include "config_backend.hpp"
@@ -46,7 +48,9 @@ using run_support::write_iterations_csv;
 // Set by the handler, read by the loop once per tick. Async-signal-safe: the
 // handler does nothing else.
 volatile std::sig_atomic_t g_signal = 0;
-extern "C" void on_stop_signal(int signo) { g_signal = signo; }
+extern "C" void on_stop_signal(int signo) {
+  g_signal = signo;
+}
 
 // The backend as the executive sees it: at the first tick after a signal it
 // reports "safe-stopped", so the executive takes its fault path, which asks
@@ -71,8 +75,6 @@ class SignalStopHal final : public hal::Hal {
  private:
   hal::Hal& inner_;
 };
-
-
 
 struct Options {
   std::string path;
@@ -139,7 +141,8 @@ int run_body(const Options& opt, JsonLines& json) {
     case config::ReferenceKind::kTrajectoryFile:
       if (sampled.configure(res.trajectory)) ref = &sampled;
       break;
-    case config::ReferenceKind::kFiveBarAbc: break;  // below, with its plant
+    case config::ReferenceKind::kFiveBarAbc:
+      break;  // below, with its plant
   }
   if (c.backend.kind == config::BackendKind::kCia402) {
     // The drives are the plant.
@@ -169,23 +172,37 @@ int run_body(const Options& opt, JsonLines& json) {
       }
     }
     if (!simulated_here && fp.assembly != sim::FiveBarParams{}.assembly) {
-      return fail(json, 2, opt.path + ": the virtual plant closes the five-bar in its default "
-                           "assembly, the path needs the other one (use the in-process backend)");
+      return fail(json, 2,
+                  opt.path +
+                      ": the virtual plant closes the five-bar in its default "
+                      "assembly, the path needs the other one (use the in-process backend)");
     }
     if (simulated_here) plant = std::make_unique<sim::FiveBarPlant>(fp, c.backend.substeps);
 #endif
   }
+  // Run-up from rest and run-out to rest around the reference (task.run_up_s, run_out_s):
+  // one task, learned as a whole, as `reproduce serial --run-up/--run-out` builds it.
+  RunUpReference extended;
+  if (ref != nullptr && (c.task.run_up_s != 0.0 || c.task.run_out_s != 0.0)) {
+    if (!ok(extended.configure(*ref, c.task.run_up_s, c.task.run_out_s))) {
+      return fail(json, 2, opt.path + ": task.run_up_s / task.run_out_s refused by the reference");
+    }
+    ref = &extended;
+  }
   if ((simulated_here && plant == nullptr) || ref == nullptr) {
-    return fail(json, 2, opt.path + ": plant '" + config::to_string(c.backend.plant) +
-                             "' with reference '" + config::to_string(c.task.reference) +
-                             "' is not available in this build");
+    return fail(json, 2,
+                opt.path + ": plant '" + config::to_string(c.backend.plant) + "' with reference '" +
+                    config::to_string(c.task.reference) + "' is not available in this build");
   }
   // On drives: the loop's model of the arm's gravity (the serial arm's nominal G(q) when
   // the file says the drives move that arm, `backend.plant`, its default) for the
   // holding-torque preload before enable and the safe stop's holding torque (issue 5).
+  // With a return move in-process the same model holds the plant where it starts (the
+  // drives' preload, rehearsed) and compensates the move, as in `reproduce serial`.
   tools::SerialArmGravity serial_gravity;
   tools::BackendSpec spec = backend_spec(c);
-  if (c.backend.kind == config::BackendKind::kCia402 &&
+  const bool return_move = spec.real_arm;
+  if ((c.backend.kind == config::BackendKind::kCia402 || return_move) &&
       c.backend.plant == config::PlantModel::kSerialArm) {
     spec.gravity = &serial_gravity;
   }
@@ -233,12 +250,14 @@ int run_body(const Options& opt, JsonLines& json) {
     if (!quiet || loaded.kind == profile::LoadOutcome::Kind::kRefused) {
       std::fprintf(stderr, "aslpd: %s\n", loaded.message.c_str());
     }
-    for (const std::string& w : loaded.warnings) std::fprintf(stderr, "aslpd: warning: %s\n", w.c_str());
+    for (const std::string& w : loaded.warnings)
+      std::fprintf(stderr, "aslpd: warning: %s\n", w.c_str());
     if (loaded.kind == profile::LoadOutcome::Kind::kRefused) {
       json.cause(loaded.message);
       return 2;
     }
-    if (loaded.kind == profile::LoadOutcome::Kind::kLoaded) first = static_cast<int>(loaded.header.iteration) + 1;
+    if (loaded.kind == profile::LoadOutcome::Kind::kLoaded)
+      first = static_cast<int>(loaded.header.iteration) + 1;
   }
   bool capped = false;
   if (rb.enabled && rb.gain_bound != config::GainBoundMode::kOff) {
@@ -275,6 +294,17 @@ int run_body(const Options& opt, JsonLines& json) {
     // its configuration or its power state machine is a configuration problem (2).
     return fail(json, backend.bus_unavailable() ? 4 : 2, opt.path + ": " + why);
   }
+  // Between iterations on a real arm: back to the task's start, settled (the executive calls
+  // it before every iteration; nothing moves here).
+  ReturnMove mover;
+  if (return_move) {
+    if (const std::string err = tools::configure_return_move(return_move_spec(c), n, c.task.rate_hz,
+                                                             spec.gravity, mover, executive);
+        !err.empty()) {
+      hal.deactivate();
+      return fail(json, 2, opt.path + ": task.between_iterations: " + err);
+    }
+  }
   LearningSupervisor supervisor;
   std::vector<double> supervisor_scratch;
   if (rb.enabled) {
@@ -282,8 +312,10 @@ int run_body(const Options& opt, JsonLines& json) {
     lc.q_filter_enabled = rb.q_filter;
     lc.q_filter.cutoff_hz = rb.q_filter_cutoff_hz;
     lc.q_filter.order = rb.q_filter_order;
-    supervisor_scratch.assign(LearningSupervisor::required_scratch(lc, ticks, n, c.task.rate_hz), 0.0);
-    if (const Code k = supervisor.configure(lc, n, c.task.rate_hz, ticks, supervisor_scratch); !ok(k)) {
+    supervisor_scratch.assign(LearningSupervisor::required_scratch(lc, ticks, n, c.task.rate_hz),
+                              0.0);
+    if (const Code k = supervisor.configure(lc, n, c.task.rate_hz, ticks, supervisor_scratch);
+        !ok(k)) {
       hal.deactivate();
       return fail(json, 2, std::string("controller.robust: ") + to_string(k));
     }
@@ -295,7 +327,8 @@ int run_body(const Options& opt, JsonLines& json) {
       hal.deactivate();
       return fail(json, 2, "the loaded profile does not fit the store");
     }
-    controller.ramp_in_feedforward(static_cast<std::size_t>(std::llround(c.profile.ramp_in_s * c.task.rate_hz)));
+    controller.ramp_in_feedforward(
+        static_cast<std::size_t>(std::llround(c.profile.ramp_in_s * c.task.rate_hz)));
   }
   const std::filesystem::path out_dir(opt.out_dir.empty() ? c.logging.out_dir : opt.out_dir);
   std::error_code fs_err;
@@ -323,6 +356,15 @@ int run_body(const Options& opt, JsonLines& json) {
                     : config::to_string(c.backend.plant),
                 config::to_string(c.task.reference), c.task.rate_hz, first,
                 first + c.task.iterations - 1);
+    if (c.task.run_up_s != 0.0 || c.task.run_out_s != 0.0) {
+      std::printf("task: run-up %g s + reference + run-out %g s = %g s, learned as one\n",
+                  c.task.run_up_s, c.task.run_out_s, ref->duration_s());
+    }
+    std::printf("between iterations: %s\n", return_move
+                                                ? "return move to the start, then settle (no reset)"
+                                            : c.backend.kind == config::BackendKind::kCia402
+                                                ? "reset of the virtual drives (0x2F00)"
+                                                : "reset of the simulated plant");
     if (rb.enabled && rb.gain_bound == config::GainBoundMode::kOff) {
       std::printf("robust: no gain bound, %s\n", rb.q_filter ? "Q-filter on" : "no Q-filter");
     } else if (rb.enabled) {
@@ -331,8 +373,9 @@ int run_body(const Options& opt, JsonLines& json) {
                   capped ? "; schedule CAPPED there (warning)" : "; schedule stays below it");
     }
     if (rb.enabled && rb.q_filter) {
-      std::printf("Q-filter: zero-phase Butterworth order %d, cut-off %.1f Hz, between iterations\n",
-                  rb.q_filter_order, rb.q_filter_cutoff_hz);
+      std::printf(
+          "Q-filter: zero-phase Butterworth order %d, cut-off %.1f Hz, between iterations\n",
+          rb.q_filter_order, rb.q_filter_cutoff_hz);
     }
     std::printf("%4s %6s", "iter", "beta");
     for (int i = 1; i <= n; ++i) std::printf("  max|e%d| rad", i);
@@ -351,15 +394,17 @@ int run_body(const Options& opt, JsonLines& json) {
     if (!ok(r.result)) {
       char text[512];
       if (g_signal != 0) {
-        std::snprintf(text, sizeof text, "%s: iteration %d ended at tick %lld by the backend's safe stop",
-                      g_signal == SIGINT ? "SIGINT" : "SIGTERM", j, static_cast<long long>(r.fault.tick));
+        std::snprintf(
+            text, sizeof text, "%s: iteration %d ended at tick %lld by the backend's safe stop",
+            g_signal == SIGINT ? "SIGINT" : "SIGTERM", j, static_cast<long long>(r.fault.tick));
         rc = 128 + g_signal;
       } else {
         const std::string drive = backend.fault_text();
-        std::snprintf(text, sizeof text,
-                      "iteration %d aborted at tick %lld (joint %d, value %g): %s; safe stop requested%s%s",
-                      j, static_cast<long long>(r.fault.tick), r.fault.joint + 1, r.fault.value,
-                      to_string(r.result), drive.empty() ? "" : "; ", drive.c_str());
+        std::snprintf(
+            text, sizeof text,
+            "iteration %d aborted at tick %lld (joint %d, value %g): %s; safe stop requested%s%s",
+            j, static_cast<long long>(r.fault.tick), r.fault.joint + 1, r.fault.value,
+            to_string(r.result), drive.empty() ? "" : "; ", drive.c_str());
         rc = 3;
       }
       std::fprintf(stderr, "aslpd: %s\n", text);
@@ -368,6 +413,16 @@ int run_body(const Options& opt, JsonLines& json) {
     }
     reports.push_back(r);
     json.iteration(r, 1e-3 * ms);
+    if (!quiet && r.return_move.ran) {
+      // As `reproduce serial --return-move` prints it (before the iteration's row).
+      std::printf(
+          "     return move: %lld ticks (%.3f s; move %.3f s), start |q-q0| %.3g rad, "
+          "|q'| %.3g rad/s%s\n",
+          static_cast<long long>(r.return_move.ticks),
+          static_cast<double>(r.return_move.ticks) / c.task.rate_hz, r.return_move.move_s,
+          r.return_move.start_error_rad, r.return_move.start_velocity_rad_s,
+          r.return_move.saturated_ticks > 0 ? " (torque saturated)" : "");
+    }
     if (persist) {
       header.iteration = j;
       writer.submit(header, controller.store().previous_profile());  // copy; never waits on disk
@@ -393,19 +448,23 @@ int run_body(const Options& opt, JsonLines& json) {
       header.iteration = reports.back().iteration;
       std::vector<unsigned char> scratch;
       std::string err;
-      if (!profile::save_profile(c.profile.path, header, controller.store().previous_profile(), scratch, err)) {
+      if (!profile::save_profile(c.profile.path, header, controller.store().previous_profile(),
+                                 scratch, err)) {
         const int code = fail(json, 1, "saving the profile failed: " + err);
         if (rc == 0) rc = code;
       }
     }
     if (st.failed > 0) {
-      const int code = fail(json, 1, std::to_string(st.failed) + " profile saves failed: " + st.last_error);
+      const int code =
+          fail(json, 1, std::to_string(st.failed) + " profile saves failed: " + st.last_error);
       if (rc == 0) rc = code;
     }
     if (!quiet) {
-      std::printf("profile: %s, %lld saved, %lld skipped, save max %.1f ms, hand-over max %.1f us\n",
-                  c.profile.path.c_str(), static_cast<long long>(st.saved), static_cast<long long>(st.skipped),
-                  1e-6 * static_cast<double>(st.max_save_ns), 1e-3 * static_cast<double>(st.max_submit_ns));
+      std::printf(
+          "profile: %s, %lld saved, %lld skipped, save max %.1f ms, hand-over max %.1f us\n",
+          c.profile.path.c_str(), static_cast<long long>(st.saved),
+          static_cast<long long>(st.skipped), 1e-6 * static_cast<double>(st.max_save_ns),
+          1e-3 * static_cast<double>(st.max_submit_ns));
     }
   }
   if (!quiet) print_summary(reports, total_s, c);
@@ -435,7 +494,8 @@ void register_run(CLI::App& app, Action& action) {
   cmd->footer(
       "Examples:\n  aslpd run examples/paper-serial.yaml\n"
       "  aslpd run examples/paper-serial.yaml --out /tmp/run --quiet\n"
-      "  aslpd run examples/paper-serial-cia402.yaml   # next to `aslpd plant --protocol cia402 --nodes 1,2`\n"
+      "  aslpd run examples/paper-serial-cia402.yaml   # next to `aslpd plant --protocol cia402 "
+      "--nodes 1,2`\n"
       "  aslpd run examples/paper-serial.yaml --json | jq -c 'select(.type == \"iteration\")'\n"
       "Ctrl-C ends the iteration through the backend's safe stop (hold for a simulated plant,\n"
       "quick stop on drives), saves the last complete profile and exits with 128 + the signal\n"

@@ -1,6 +1,7 @@
 // From a validated configuration file to the backend description `run` opens
 // (BackendSpec, shared with `reproduce serial`): the virtual plant's settings on sim-can,
-// the master and every drive on cia402. Units: the file gives the motor's rated torque
+// the master and every drive on cia402 (brakes included), and the real arm's return move
+// (task.between_iterations). Units: the file gives the motor's rated torque
 // in N m, hal/cia402 wants mN m (0x6076); velocity units 0 mean increments/s.
 #pragma once
 
@@ -73,7 +74,31 @@ inline tools::BackendSpec backend_spec(const config::Config& c) {
     d.quick_stop_option = static_cast<std::int16_t>(j.quick_stop_option);
     d.abort_connection_option = static_cast<std::int16_t>(j.abort_connection_option);
     d.velocity_from_position = j.velocity_from_position;
+    d.brake_control = j.brake_control;
+    d.brake_release_s = j.brake_release_s;
+    d.brake_apply_s = j.brake_apply_s;
   }
+  // task.between_iterations.mode: return-move: no reset, no 0x2F00 (BackendSpec::real_arm).
+  s.real_arm = c.task.between_iterations.mode == config::BetweenIterations::kReturnMove;
+  return s;
+}
+
+// task.between_iterations (mode return-move) as the return move's settings; the per-joint
+// lists are complete after loading (the paper arm's defaults filled in for two joints).
+inline tools::ReturnMoveSpec return_move_spec(const config::Config& c) {
+  const config::BetweenIterationsConfig& b = c.task.between_iterations;
+  tools::ReturnMoveSpec s{};
+  s.gravity = b.gravity_compensation;
+  s.max_velocity_rad_s = b.max_velocity_rad_s;
+  s.max_acceleration_rad_s2 = b.max_acceleration_rad_s2;
+  s.position_tolerance_rad = b.position_tolerance_rad;
+  s.velocity_tolerance_rad_s = b.velocity_tolerance_rad_s;
+  s.settle_s = b.settle_s;
+  s.timeout_s = b.timeout_s;
+  s.max_error_rad = b.max_error_rad;
+  s.kp_Nm_per_rad = b.kp_Nm_per_rad;
+  s.kd_Nm_s_per_rad = b.kd_Nm_s_per_rad;
+  s.max_torque_Nm = b.max_torque_Nm;
   return s;
 }
 

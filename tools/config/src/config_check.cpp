@@ -2,6 +2,8 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "aslpd/config/config.hpp"
 #include "aslpd/reference.hpp"
@@ -11,18 +13,26 @@ namespace aslpd::config {
 
 const char* to_string(BackendKind k) {
   switch (k) {
-    case BackendKind::kInProcess: return "in-process";
-    case BackendKind::kSimCan: return "sim-can";
-    case BackendKind::kCia402: return "cia402";
+    case BackendKind::kInProcess:
+      return "in-process";
+    case BackendKind::kSimCan:
+      return "sim-can";
+    case BackendKind::kCia402:
+      return "cia402";
   }
   return "?";
 }
-const char* to_string(PlantModel m) { return m == PlantModel::kSerialArm ? "serial-arm" : "fivebar"; }
+const char* to_string(PlantModel m) {
+  return m == PlantModel::kSerialArm ? "serial-arm" : "fivebar";
+}
 const char* to_string(ReferenceKind k) {
   switch (k) {
-    case ReferenceKind::kPaperSerial: return "paper-serial";
-    case ReferenceKind::kFiveBarAbc: return "fivebar-abc";
-    case ReferenceKind::kTrajectoryFile: return "trajectory-file";
+    case ReferenceKind::kPaperSerial:
+      return "paper-serial";
+    case ReferenceKind::kFiveBarAbc:
+      return "fivebar-abc";
+    case ReferenceKind::kTrajectoryFile:
+      return "trajectory-file";
   }
   return "?";
 }
@@ -54,7 +64,8 @@ std::string f0(double v) {
 double bus_bits_per_cycle(const Config& cfg) {
   const int n = cfg.joint_count();
   switch (cfg.backend.kind) {
-    case BackendKind::kInProcess: return 0.0;
+    case BackendKind::kInProcess:
+      return 0.0;
     case BackendKind::kCia402: {
       // Per cycle: SYNC; per drive an RPDO (controlword + target torque, 4 B)
       // and the TPDOs: statusword + position (6 B) and velocity (4 B) when the
@@ -72,19 +83,29 @@ double bus_bits_per_cycle(const Config& cfg) {
   return 0.0;
 }
 
-double task_duration_s(const LoadResult& res) {
+namespace {
+
+double reference_duration_s(const LoadResult& res) {
   switch (res.config.task.reference) {
     case ReferenceKind::kPaperSerial: {
       SinusoidReference r;
       SinusoidReference::make_paper_serial(r);
       return r.duration_s();
     }
-    case ReferenceKind::kFiveBarAbc: return kFiveBarAbcDuration_s;
-    case ReferenceKind::kTrajectoryFile: return res.trajectory.duration_s();
+    case ReferenceKind::kFiveBarAbc:
+      return kFiveBarAbcDuration_s;
+    case ReferenceKind::kTrajectoryFile:
+      return res.trajectory.duration_s();
   }
   return 0.0;
 }
 
+}  // namespace
+
+double task_duration_s(const LoadResult& res) {
+  // RunUpReference: run-up + the reference + run-out, learned as one task.
+  return res.config.task.run_up_s + reference_duration_s(res) + res.config.task.run_out_s;
+}
 
 ControllerConfig to_controller_config(const Config& cfg) {
   ControllerConfig c{};
@@ -95,7 +116,8 @@ ControllerConfig to_controller_config(const Config& cfg) {
   for (int i = 0; i < n; ++i) {
     const auto u = static_cast<std::size_t>(i);
     c.kp0(i) = u < cfg.controller.kp0_Nm_per_rad.size() ? cfg.controller.kp0_Nm_per_rad[u] : 0.0;
-    c.kd0(i) = u < cfg.controller.kd0_Nm_s_per_rad.size() ? cfg.controller.kd0_Nm_s_per_rad[u] : 0.0;
+    c.kd0(i) =
+        u < cfg.controller.kd0_Nm_s_per_rad.size() ? cfg.controller.kd0_Nm_s_per_rad[u] : 0.0;
     if (i < kMaxJoints) {
       c.limits[i] = cfg.joints[u].limits;
       c.limits[i].max_torque_Nm = cfg.joints[u].max_torque_Nm;
@@ -123,18 +145,20 @@ void check_config(Context& ctx, const std::vector<JointLimits>& limits, LoadResu
   const int n = cfg.joint_count();
   const auto un = static_cast<std::size_t>(n);
   if (n > kMaxJoints) {
-    error(ctx, "joints", "at most " + std::to_string(kMaxJoints) + " joints, got " + std::to_string(n));
+    error(ctx, "joints",
+          "at most " + std::to_string(kMaxJoints) + " joints, got " + std::to_string(n));
     return;
   }
   const bool simulated = cfg.backend.kind != BackendKind::kCia402;
   if (simulated && n != 2) {
-    error(ctx, "joints", std::string("the ") + to_string(cfg.backend.plant) +
-                             " plant has 2 joints, the file lists " + std::to_string(n));
+    error(ctx, "joints",
+          std::string("the ") + to_string(cfg.backend.plant) +
+              " plant has 2 joints, the file lists " + std::to_string(n));
   }
   if (cfg.controller.kp0_Nm_per_rad.size() != un) {
-    error(ctx, "controller.kp0_Nm_per_rad", "expected one gain per joint (" + std::to_string(n) +
-                                                "), got " +
-                                                std::to_string(cfg.controller.kp0_Nm_per_rad.size()));
+    error(ctx, "controller.kp0_Nm_per_rad",
+          "expected one gain per joint (" + std::to_string(n) + "), got " +
+              std::to_string(cfg.controller.kp0_Nm_per_rad.size()));
   }
   if (cfg.controller.kd0_Nm_s_per_rad.size() != un) {
     error(ctx, "controller.kd0_Nm_s_per_rad",
@@ -142,8 +166,9 @@ void check_config(Context& ctx, const std::vector<JointLimits>& limits, LoadResu
               std::to_string(cfg.controller.kd0_Nm_s_per_rad.size()));
   }
   if (!limits.empty() && limits.size() != un) {
-    error(ctx, "controller.limits", "expected one map of limits per joint (" + std::to_string(n) +
-                                        "), got " + std::to_string(limits.size()));
+    error(ctx, "controller.limits",
+          "expected one map of limits per joint (" + std::to_string(n) + "), got " +
+              std::to_string(limits.size()));
   }
   for (std::size_t i = 0; i < un && i < limits.size(); ++i) {
     cfg.joints[i].limits = limits[i];
@@ -176,7 +201,8 @@ void check_config(Context& ctx, const std::vector<JointLimits>& limits, LoadResu
     const std::string p = "joints[" + std::to_string(i) + "]";
     const JointConfig& j = cfg.joints[i];
     if (cfg.backend.kind == BackendKind::kCia402) {
-      if (j.node_id == 0) error(ctx, p + ".node_id", "missing required key (a cia402 drive needs one)");
+      if (j.node_id == 0)
+        error(ctx, p + ".node_id", "missing required key (a cia402 drive needs one)");
       if (j.encoder_counts_per_rev == 0) {
         error(ctx, p + ".encoder_counts_per_rev", "missing required key (needed to scale 0x6064)");
       }
@@ -189,13 +215,101 @@ void check_config(Context& ctx, const std::vector<JointLimits>& limits, LoadResu
     }
     if (cfg.backend.kind == BackendKind::kCia402 && j.node_id != 0 &&
         j.node_id == cfg.backend.bus.master_node_id) {
-      error(ctx, p + ".node_id", "node id " + std::to_string(j.node_id) +
-                                     " is the master's (backend.bus.master_node_id)");
+      error(
+          ctx, p + ".node_id",
+          "node id " + std::to_string(j.node_id) + " is the master's (backend.bus.master_node_id)");
     }
     for (std::size_t k = 0; k < i && j.node_id != 0; ++k) {
       if (cfg.joints[k].node_id == j.node_id) {
-        error(ctx, p + ".node_id", "duplicate node id " + std::to_string(j.node_id) +
-                                       " (also used by joints[" + std::to_string(k) + "])");
+        error(ctx, p + ".node_id",
+              "duplicate node id " + std::to_string(j.node_id) + " (also used by joints[" +
+                  std::to_string(k) + "])");
+      }
+    }
+  }
+
+  // Between iterations (assumption A2): the simulated reset, or a return move on a real arm.
+  BetweenIterationsConfig& bi = cfg.task.between_iterations;
+  const bool cia = cfg.backend.kind == BackendKind::kCia402;
+  const std::string bi_mode = "task.between_iterations.mode";
+  if (bi.mode == BetweenIterations::kReset && cia && !cfg.backend.virtual_drives) {
+    // Located at the mode when given, else at the task section (reset is the default).
+    error(ctx, bi_mode,
+          "reset (the default) writes the virtual drives' simulation-reset object 0x2F00, which "
+          "a real drive does not have (the SDO aborts and the run stops before iteration 0): on "
+          "a real arm set mode: return-move with task.run_up_s > 0; against `aslpd plant "
+          "--protocol cia402` say so with backend.virtual_drives: true");
+  }
+  if (bi.mode == BetweenIterations::kReturnMove) {
+    if (!(cfg.task.run_up_s > 0.0)) {
+      error(ctx, bi_mode,
+            "return-move needs a task that starts at rest: give task.run_up_s > 0 (the paper's "
+            "sinusoid starts at 3 rad/s)");
+    }
+    if (cfg.backend.kind == BackendKind::kSimCan) {
+      error(ctx, bi_mode,
+            "the sim-can virtual plant is reset every iteration: return-move is for the "
+            "cia402 backend (and in-process, to rehearse it)");
+    }
+    if (cfg.backend.kind == BackendKind::kInProcess &&
+        cfg.backend.plant != PlantModel::kSerialArm) {
+      error(ctx, bi_mode, "in-process, return-move is for the serial-arm plant");
+    }
+    if (bi.gravity_compensation && (n != 2 || cfg.backend.plant != PlantModel::kSerialArm)) {
+      error(ctx, "task.between_iterations.gravity_compensation",
+            "the gravity model of this build is the paper's two-link serial arm (" +
+                std::to_string(n) +
+                " joints here): set gravity_compensation: false (the learned hold torque)");
+    }
+    const std::string bi_path = "task.between_iterations.";
+    struct List {
+      const char* key;
+      std::vector<double>* values;
+      const double* paper_arm;
+    };
+    for (const List& l : {List{"kp_Nm_per_rad", &bi.kp_Nm_per_rad, kReturnMoveKp_Nm_per_rad},
+                          List{"kd_Nm_s_per_rad", &bi.kd_Nm_s_per_rad, kReturnMoveKd_Nm_s_per_rad},
+                          List{"max_torque_Nm", &bi.max_torque_Nm, kReturnMoveMaxTorque_Nm}}) {
+      if (l.values->empty() && n == 2) {
+        l.values->assign(l.paper_arm, l.paper_arm + 2);  // the paper arm's, as reproduce serial
+      } else if (l.values->empty()) {
+        error(ctx, bi_path + l.key,
+              "missing required key: one value per joint (defaults exist for the paper's "
+              "two-link arm only)");
+      } else if (l.values->size() != un) {
+        error(ctx, bi_path + l.key,
+              "expected one value per joint (" + std::to_string(n) + "), got " +
+                  std::to_string(l.values->size()));
+      }
+    }
+    for (std::size_t i = 0; i < un && i < bi.max_torque_Nm.size(); ++i) {
+      if (bi.max_torque_Nm[i] > cfg.joints[i].max_torque_Nm) {
+        error(ctx, bi_path + "max_torque_Nm[" + std::to_string(i) + "]",
+              "exceeds joints[" + std::to_string(i) + "].max_torque_Nm (" +
+                  g(cfg.joints[i].max_torque_Nm) +
+                  " N m): a drive refuses a larger command and the move would fault");
+      }
+    }
+    if (!(bi.timeout_s > bi.settle_s)) {
+      error(ctx, bi_path + "timeout_s",
+            "must be longer than settle_s (" + g(bi.settle_s) +
+                " s): the arm could never settle in time");
+    }
+  }
+
+  // Brakes under the master's control: it sends no RPDO while it waits for a brake to act, so
+  // the wait must end before the drive's RPDO deadline monitor (0x1400:5) fires.
+  for (std::size_t i = 0; cia && i < un; ++i) {
+    const JointConfig& j = cfg.joints[i];
+    if (!j.brake_control) continue;
+    for (auto [key, value] :
+         {std::pair{"release_s", j.brake_release_s}, {"apply_s", j.brake_apply_s}}) {
+      if (!(value < cfg.backend.bus.rpdo_timeout_s)) {
+        error(ctx, "joints[" + std::to_string(i) + "].brake." + key,
+              "must be shorter than backend.bus.rpdo_timeout_s (" +
+                  g(cfg.backend.bus.rpdo_timeout_s) +
+                  " s): no RPDO is sent while the master waits for the brake, and the drive's "
+                  "deadline monitor would fault it");
       }
     }
   }
@@ -204,8 +318,7 @@ void check_config(Context& ctx, const std::vector<JointLimits>& limits, LoadResu
   if (cfg.backend.kind == BackendKind::kCia402 &&
       !(cfg.backend.bus.tpdo_timeout_s < cfg.backend.bus.rpdo_timeout_s)) {
     error(ctx, "backend.bus.tpdo_timeout_s",
-          "must be shorter than backend.bus.rpdo_timeout_s (" +
-              g(cfg.backend.bus.rpdo_timeout_s) +
+          "must be shorter than backend.bus.rpdo_timeout_s (" + g(cfg.backend.bus.rpdo_timeout_s) +
               " s), so the master detects a silent drive before the drives stop on their own");
   }
 
@@ -243,8 +356,9 @@ void check_config(Context& ctx, const std::vector<JointLimits>& limits, LoadResu
     if (load > cfg.backend.bus.max_load) {
       const double max_rate = cfg.backend.bus.max_load * cfg.backend.bus.bitrate_bit_s / bits;
       error(ctx, "task.rate_hz",
-            "rate too high for the bus: " + f0(bits) + " bits per cycle (worst-case stuffing) need " +
-                f0(100.0 * load) + " % of " + f0(cfg.backend.bus.bitrate_bit_s) +
+            "rate too high for the bus: " + f0(bits) +
+                " bits per cycle (worst-case stuffing) need " + f0(100.0 * load) + " % of " +
+                f0(cfg.backend.bus.bitrate_bit_s) +
                 " bit/s; backend.bus.max_load = " + g(cfg.backend.bus.max_load) +
                 " allows at most " + f0(std::floor(max_rate)) + " Hz");
     }

@@ -32,6 +32,12 @@ class Fnv {
 std::uint64_t reference_hash(const Config& cfg, const TrajectoryData& trajectory) {
   Fnv h;
   h.i64(static_cast<std::int64_t>(cfg.task.reference));
+  // A run-up or run-out makes another task (hashed only when present: older profiles of the
+  // plain reference keep their hash).
+  if (cfg.task.run_up_s != 0.0 || cfg.task.run_out_s != 0.0) {
+    h.f64(cfg.task.run_up_s);
+    h.f64(cfg.task.run_out_s);
+  }
   if (cfg.task.reference == ReferenceKind::kTrajectoryFile) {
     // The samples, not the file name: a renamed file is the same task.
     h.i64(trajectory.joints);

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <limits>
 #include <sstream>
+#include <tuple>
 
 #include "aslpd/config/config.hpp"
 #include "config_internal.hpp"
@@ -30,11 +31,11 @@ void refuse_unless(MapReader& m, bool applies, std::initializer_list<const char*
 }
 
 void read_bus(MapReader& parent, BackendKind kind, BusConfig& bus) {
-  MapReader m(parent.ctx(), parent.get("bus"), parent.path("bus"),
-              {"interface", "bitrate_bit_s", "max_load", "pdo_layout", "reply_timeout_s",
-               "master_node_id", "master_heartbeat_period_s", "master_heartbeat_timeout_s",
-               "drive_heartbeat_period_s", "rpdo_timeout_s", "tpdo_timeout_s",
-               "safe_stop_confirm_s"});
+  MapReader m(
+      parent.ctx(), parent.get("bus"), parent.path("bus"),
+      {"interface", "bitrate_bit_s", "max_load", "pdo_layout", "reply_timeout_s", "master_node_id",
+       "master_heartbeat_period_s", "master_heartbeat_timeout_s", "drive_heartbeat_period_s",
+       "rpdo_timeout_s", "tpdo_timeout_s", "safe_stop_confirm_s"});
   if (!m.valid()) return;
   m.req_string("interface", bus.interface);
   m.opt_number("bitrate_bit_s", Range{1000.0, 8e6}, bus.bitrate_bit_s);
@@ -46,11 +47,11 @@ void read_bus(MapReader& parent, BackendKind kind, BusConfig& bus) {
   const bool cia = kind == BackendKind::kCia402;
   refuse_unless(m, kind == BackendKind::kSimCan, {"reply_timeout_s"},
                 "applies to the sim-can backend only");
-  refuse_unless(m, cia,
-                {"master_node_id", "master_heartbeat_period_s", "master_heartbeat_timeout_s",
-                 "drive_heartbeat_period_s", "rpdo_timeout_s", "tpdo_timeout_s",
-                 "safe_stop_confirm_s"},
-                "applies to the cia402 backend only");
+  refuse_unless(
+      m, cia,
+      {"master_node_id", "master_heartbeat_period_s", "master_heartbeat_timeout_s",
+       "drive_heartbeat_period_s", "rpdo_timeout_s", "tpdo_timeout_s", "safe_stop_confirm_s"},
+      "applies to the cia402 backend only");
   m.opt_number("reply_timeout_s", Range{0.001, 60.0}, bus.reply_timeout_s);
   m.opt_int("master_node_id", 1, 127, bus.master_node_id);
   // Watchdogs: a millisecond at least (the drives count in ms), a minute at most.
@@ -65,14 +66,16 @@ void read_bus(MapReader& parent, BackendKind kind, BusConfig& bus) {
 
 void read_backend(Context& ctx, const YAML::Node& node, BackendConfig& b) {
   MapReader m(ctx, node, "backend",
-              {"kind", "plant", "disturbance_scale", "substeps", "actuation_delay_ticks", "bus"});
+              {"kind", "plant", "disturbance_scale", "substeps", "actuation_delay_ticks", "bus",
+               "virtual_drives"});
   if (!m.valid()) return;
   int kind = 0;
   if (m.req_choice("kind", {"in-process", "sim-can", "cia402"}, kind)) {
     b.kind = static_cast<BackendKind>(kind);
   }
   int plant = 0;
-  if (m.opt_choice("plant", {"serial-arm", "fivebar"}, plant)) b.plant = static_cast<PlantModel>(plant);
+  if (m.opt_choice("plant", {"serial-arm", "fivebar"}, plant))
+    b.plant = static_cast<PlantModel>(plant);
   m.opt_number("disturbance_scale", Range{-1e6, 1e6}, b.disturbance_scale);
   m.opt_int("substeps", 1, 64, b.substeps);
   m.opt_int("actuation_delay_ticks", 0, 8, b.actuation_delay_ticks);
@@ -89,8 +92,16 @@ void read_backend(Context& ctx, const YAML::Node& node, BackendConfig& b) {
     ctx.error(m.get("actuation_delay_ticks").Mark(), m.path("actuation_delay_ticks"),
               "applies to the in-process backend only (a real bus has its own delay)");
   }
+  // The drives are the virtual ones (`aslpd plant --protocol cia402`): the opt-in for their
+  // simulation reset between iterations. Meaningless elsewhere.
+  if (b.kind != BackendKind::kCia402 && m.has("virtual_drives")) {
+    ctx.error(m.get("virtual_drives").Mark(), m.path("virtual_drives"),
+              "applies to the cia402 backend only");
+  }
+  m.opt_bool("virtual_drives", b.virtual_drives);
   if (!can && m.has("bus")) {
-    ctx.error(m.get("bus").Mark(), m.path("bus"), "applies to the sim-can and cia402 backends only");
+    ctx.error(m.get("bus").Mark(), m.path("bus"),
+              "applies to the sim-can and cia402 backends only");
   } else if (can) {
     // vcan has no bitrate: the sim-can bus is checked only when one is given.
     if (b.kind == BackendKind::kSimCan) b.bus.bitrate_bit_s = 0.0;
@@ -101,14 +112,50 @@ void read_backend(Context& ctx, const YAML::Node& node, BackendConfig& b) {
   }
 }
 
+// The holding brake through 0x60FE (hal/cia402 DriveConfig). The times are the brake's
+// mechanical ones, waited by the master with no RPDO sent (checked against the drives' RPDO
+// timer with the cross-field rules); hal/cia402 takes 0..10 s.
+void read_brake(MapReader& parent, JointConfig& j) {
+  Context& ctx = parent.ctx();
+  MapReader m(ctx, parent.get("brake"), parent.path("brake"), {"control", "release_s", "apply_s"});
+  if (!m.valid()) return;
+  const YAML::Node control = m.require("control");
+  if (control.IsDefined()) ctx.boolean(control, m.path("control"), j.brake_control);
+  m.opt_number("release_s", Range{0.0, 10.0}, j.brake_release_s);
+  m.opt_number("apply_s", Range{0.0, 10.0}, j.brake_apply_s);
+  if (control.IsDefined() && !j.brake_control) {
+    for (const char* k : {"release_s", "apply_s"}) {
+      if (m.has(k)) {
+        ctx.error(m.get(k).Mark(), m.path(k),
+                  "does not apply with control: false (the drive's own brake logic times it)");
+      }
+    }
+  }
+}
+
 void read_joint(Context& ctx, const YAML::Node& node, const std::string& path, BackendKind kind,
                 JointConfig& j) {
   MapReader m(ctx, node, path,
-              {"name", "node_id", "encoder_counts_per_rev", "gear_ratio", "sign", "offset_rad",
-               "motor_rated_torque_Nm", "max_torque_Nm", "velocity_units_per_rev_s",
-               "velocity_from_position", "max_velocity_rad_s", "sdo_timeout_s", "sdo_retries",
-               "boot_timeout_s", "heartbeat_timeout_s", "state_timeout_s", "safe_stop",
-               "quick_stop_option", "abort_connection_option"});
+              {"name",
+               "node_id",
+               "encoder_counts_per_rev",
+               "gear_ratio",
+               "sign",
+               "offset_rad",
+               "motor_rated_torque_Nm",
+               "max_torque_Nm",
+               "velocity_units_per_rev_s",
+               "velocity_from_position",
+               "max_velocity_rad_s",
+               "sdo_timeout_s",
+               "sdo_retries",
+               "boot_timeout_s",
+               "heartbeat_timeout_s",
+               "state_timeout_s",
+               "safe_stop",
+               "quick_stop_option",
+               "abort_connection_option",
+               "brake"});
   if (!m.valid()) return;
   m.opt_string("name", j.name);
   m.opt_int("node_id", 1, 127, j.node_id);
@@ -127,11 +174,12 @@ void read_joint(Context& ctx, const YAML::Node& node, const std::string& path, B
   m.opt_number("max_torque_Nm", Range{0.0, 1e6, true, false, true}, j.max_torque_Nm);
 
   // The drive's own settings (hal/cia402 DriveConfig): cia402 only.
-  refuse_unless(m, kind == BackendKind::kCia402,
-                {"velocity_units_per_rev_s", "velocity_from_position", "max_velocity_rad_s",
-                 "sdo_timeout_s", "sdo_retries", "boot_timeout_s", "heartbeat_timeout_s",
-                 "state_timeout_s", "safe_stop", "quick_stop_option", "abort_connection_option"},
-                "applies to the cia402 backend only (a drive setting)");
+  refuse_unless(
+      m, kind == BackendKind::kCia402,
+      {"velocity_units_per_rev_s", "velocity_from_position", "max_velocity_rad_s", "sdo_timeout_s",
+       "sdo_retries", "boot_timeout_s", "heartbeat_timeout_s", "state_timeout_s", "safe_stop",
+       "quick_stop_option", "abort_connection_option", "brake"},
+      "applies to the cia402 backend only (a drive setting)");
   // 0x606C units per motor rev/s: increments/s = encoder_counts_per_rev, rpm = 60, 0.1 rpm = 600.
   m.opt_int("velocity_units_per_rev_s", std::int64_t{1}, std::int64_t{1} << 40,
             j.velocity_units_per_rev_s);
@@ -158,6 +206,7 @@ void read_joint(Context& ctx, const YAML::Node& node, const std::string& path, B
               "0 (no action) would leave the drive applying its last torque when the master "
               "goes silent; expected 1 (fault), 2 (disable voltage) or 3 (quick stop)");
   }
+  if (m.has("brake")) read_brake(m, j);
 }
 
 void read_limits(Context& ctx, const YAML::Node& node, const std::string& path, JointLimits& l) {
@@ -239,7 +288,8 @@ void read_controller(Context& ctx, const YAML::Node& node, Config& cfg,
   if (!m.valid()) return;
   ControllerSection& c = cfg.controller;
   const YAML::Node kp = m.require("kp0_Nm_per_rad");
-  if (kp.IsDefined()) ctx.number_list(kp, m.path("kp0_Nm_per_rad"), positive(1e7), c.kp0_Nm_per_rad);
+  if (kp.IsDefined())
+    ctx.number_list(kp, m.path("kp0_Nm_per_rad"), positive(1e7), c.kp0_Nm_per_rad);
   const YAML::Node kd = m.require("kd0_Nm_s_per_rad");
   if (kd.IsDefined()) {
     ctx.number_list(kd, m.path("kd0_Nm_s_per_rad"), positive(1e7), c.kd0_Nm_s_per_rad);
@@ -262,13 +312,59 @@ void read_controller(Context& ctx, const YAML::Node& node, Config& cfg,
   }
 }
 
+// Between iterations: the simulated reset, or the return move of a real arm. Settings of the
+// return move are refused with mode reset (they would do nothing).
+void read_between_iterations(MapReader& parent, BetweenIterationsConfig& b) {
+  Context& ctx = parent.ctx();
+  MapReader m(ctx, parent.get("between_iterations"), parent.path("between_iterations"),
+              {"mode", "gravity_compensation", "max_velocity_rad_s", "max_acceleration_rad_s2",
+               "position_tolerance_rad", "velocity_tolerance_rad_s", "settle_s", "timeout_s",
+               "max_error_rad", "kp_Nm_per_rad", "kd_Nm_s_per_rad", "max_torque_Nm"});
+  if (!m.valid()) return;
+  int mode = 0;
+  if (!m.req_choice("mode", {"reset", "return-move"}, mode)) return;
+  b.mode = static_cast<BetweenIterations>(mode);
+  if (b.mode == BetweenIterations::kReset) {
+    for (const char* k :
+         {"gravity_compensation", "max_velocity_rad_s", "max_acceleration_rad_s2",
+          "position_tolerance_rad", "velocity_tolerance_rad_s", "settle_s", "timeout_s",
+          "max_error_rad", "kp_Nm_per_rad", "kd_Nm_s_per_rad", "max_torque_Nm"}) {
+      if (m.has(k)) ctx.error(m.get(k).Mark(), m.path(k), "applies to mode return-move only");
+    }
+    return;
+  }
+  m.opt_bool("gravity_compensation", b.gravity_compensation);
+  m.opt_number("max_velocity_rad_s", positive(1e3), b.max_velocity_rad_s);
+  m.opt_number("max_acceleration_rad_s2", positive(1e4), b.max_acceleration_rad_s2);
+  m.opt_number("position_tolerance_rad", positive(1.0), b.position_tolerance_rad);
+  m.opt_number("velocity_tolerance_rad_s", positive(10.0), b.velocity_tolerance_rad_s);
+  m.opt_number("settle_s", positive(60.0), b.settle_s);
+  m.opt_number("timeout_s", positive(3600.0), b.timeout_s);
+  m.opt_number("max_error_rad", positive(10.0), b.max_error_rad);
+  for (auto [key, out, hi] : {std::tuple{"kp_Nm_per_rad", &b.kp_Nm_per_rad, 1e7},
+                              {"kd_Nm_s_per_rad", &b.kd_Nm_s_per_rad, 1e7},
+                              {"max_torque_Nm", &b.max_torque_Nm, 1e6}}) {
+    if (m.has(key) && ctx.number_list(m.get(key), m.path(key), positive(hi), *out) &&
+        out->empty()) {
+      ctx.error(m.get(key).Mark(), m.path(key), "expected one value per joint, got an empty list");
+    }
+  }
+}
+
 void read_task(Context& ctx, const YAML::Node& node, const std::string& base_dir, TaskConfig& t) {
-  MapReader m(ctx, node, "task", {"reference", "rate_hz", "iterations", "pacing"});
+  MapReader m(ctx, node, "task",
+              {"reference", "rate_hz", "iterations", "pacing", "run_up_s", "run_out_s",
+               "between_iterations"});
   if (!m.valid()) return;
   m.req_number("rate_hz", Range{1.0, 100000.0}, t.rate_hz);
   m.req_int("iterations", 1, 100000, t.iterations);
   int pacing = 0;
-  if (m.opt_choice("pacing", {"free-running", "paced"}, pacing)) t.pacing = static_cast<Pacing>(pacing);
+  if (m.opt_choice("pacing", {"free-running", "paced"}, pacing))
+    t.pacing = static_cast<Pacing>(pacing);
+  // As `reproduce serial --run-up/--run-out`: up to a minute each.
+  m.opt_number("run_up_s", Range{0.0, 60.0}, t.run_up_s);
+  m.opt_number("run_out_s", Range{0.0, 60.0}, t.run_out_s);
+  if (m.has("between_iterations")) read_between_iterations(m, t.between_iterations);
   MapReader r(ctx, m.require("reference"), m.path("reference"),
               {"kind", "file", "max_jerk_rad_s3", "consistency_tolerance"});
   if (!r.valid()) return;
@@ -348,16 +444,19 @@ LoadResult load_config_text(const std::string& text, const std::string& name,
   Config& cfg = res.config;
   std::vector<JointLimits> limits;
   try {
-    MapReader top(ctx, root, "",
-                  {"format_version", "backend", "joints", "controller", "task", "logging", "profile"});
+    MapReader top(
+        ctx, root, "",
+        {"format_version", "backend", "joints", "controller", "task", "logging", "profile"});
     if (!top.valid()) {
-      if (!root.IsDefined() || root.IsNull()) ctx.error_at(1, 1, "(top level)", "the file is empty");
+      if (!root.IsDefined() || root.IsNull())
+        ctx.error_at(1, 1, "(top level)", "the file is empty");
       return res;
     }
     if (top.req_int("format_version", 1, 1000, cfg.format_version) &&
         cfg.format_version != kFormatVersion) {
-      ctx.error(top.get("format_version").Mark(), "format_version",
-                "expected " + std::to_string(kFormatVersion) + " (the only version this build reads)");
+      ctx.error(
+          top.get("format_version").Mark(), "format_version",
+          "expected " + std::to_string(kFormatVersion) + " (the only version this build reads)");
     }
     read_backend(ctx, top.require("backend"), cfg.backend);
     const YAML::Node joints = top.require("joints");

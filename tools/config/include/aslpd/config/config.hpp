@@ -40,9 +40,9 @@ const char* to_string(PlantModel m);
 const char* to_string(ReferenceKind k);
 
 struct BusConfig {
-  std::string interface;             // e.g. "can0", "vcan0"
+  std::string interface;  // e.g. "can0", "vcan0"
   double bitrate_bit_s = 1'000'000.0;
-  double max_load = 0.6;             // share of the bus a cycle may use
+  double max_load = 0.6;  // share of the bus a cycle may use
   PdoLayout pdo_layout = PdoLayout::kStatuswordCyclic;
   // sim-can: the virtual plant must answer each tick within this.
   double reply_timeout_s = 0.5;
@@ -64,32 +64,66 @@ struct BackendConfig {
   int substeps = 1;
   int actuation_delay_ticks = 0;
   BusConfig bus{};  // sim-can and cia402 only
+  // cia402 only: the drives are `aslpd plant --protocol cia402` (virtual), which have the
+  // simulation-reset object 0x2F00; the opt-in that task.between_iterations.mode: reset needs.
+  bool virtual_drives = false;
 };
 
 // Per joint: identity, drive calibration and the hardware torque limit.
 struct JointConfig {
   std::string name;
-  int node_id = 0;                        // CANopen node id 1..127; 0 = none (in-process)
+  int node_id = 0;                          // CANopen node id 1..127; 0 = none (in-process)
   std::int64_t encoder_counts_per_rev = 0;  // 0 = not given
-  double gear_ratio = 1.0;                // motor turns per joint turn
-  int sign = 1;                           // +1 or -1: joint direction vs motor
-  double offset_rad = 0.0;                // joint angle at encoder zero
-  double motor_rated_torque_Nm = 0.0;     // 0x6076; 0 = not given
+  double gear_ratio = 1.0;                  // motor turns per joint turn
+  int sign = 1;                             // +1 or -1: joint direction vs motor
+  double offset_rad = 0.0;                  // joint angle at encoder zero
+  double motor_rated_torque_Nm = 0.0;       // 0x6076; 0 = not given
   double max_torque_Nm = std::numeric_limits<double>::infinity();  // joint side saturation
-  JointLimits limits{};                   // max_torque_Nm is copied in here
+  JointLimits limits{};  // max_torque_Nm is copied in here
   // cia402 only: the drive (defaults: hal/cia402's DriveConfig).
   std::int64_t velocity_units_per_rev_s = 0;  // 0x606C units per motor rev/s; 0 = increments/s
-  bool velocity_from_position = false;    // derive q' from positions (coarse 0x606C)
-  double max_velocity_rad_s = 20.0;       // joint side; sets 0x6080
-  double sdo_timeout_s = 1.0;             // per SDO attempt
-  int sdo_retries = 2;                    // extra attempts after a timeout
+  bool velocity_from_position = false;        // derive q' from positions (coarse 0x606C)
+  double max_velocity_rad_s = 20.0;           // joint side; sets 0x6080
+  double sdo_timeout_s = 1.0;                 // per SDO attempt
+  int sdo_retries = 2;                        // extra attempts after a timeout
   double boot_timeout_s = 5.0;
-  double heartbeat_timeout_s = 1.0;       // no heartbeat from the drive -> fault
-  double state_timeout_s = 1.0;           // per power-state transition
+  double heartbeat_timeout_s = 1.0;  // no heartbeat from the drive -> fault
+  double state_timeout_s = 1.0;      // per power-state transition
   SafeStop safe_stop = SafeStop::kQuickStop;
-  int quick_stop_option = 2;              // 0x605A
-  int abort_connection_option = 1;        // 0x6007
+  int quick_stop_option = 2;        // 0x605A
+  int abort_connection_option = 1;  // 0x6007
+  // Holding brake under the master's control through 0x60FE (hal/cia402 DriveConfig
+  // brake_control, brake_release_s, brake_apply_s); false: the drive's own brake logic.
+  bool brake_control = false;
+  double brake_release_s = 0.05;  // mechanical release time, waited after enable
+  double brake_apply_s = 0.05;    // engage time, waited before the power stage goes off
 };
+
+// Between iterations (assumption A2): the simulated plant's reset to the task's start, or
+// on a real arm the return move (firmware ReturnMove) from where the run-out left the arm.
+enum class BetweenIterations : std::uint8_t { kReset, kReturnMove };
+struct BetweenIterationsConfig {
+  BetweenIterations mode = BetweenIterations::kReset;
+  // The return move (mode return-move only); defaults: `reproduce serial --return-move`.
+  bool gravity_compensation = true;  // G(q) of the serial arm's model; false: the learned hold
+  double max_velocity_rad_s = 1.0;   // every joint's bound on the move's reference
+  double max_acceleration_rad_s2 = 4.0;
+  double position_tolerance_rad = 2e-3;    // settled: |q - q0| within this ...
+  double velocity_tolerance_rad_s = 1e-2;  // ... and |q'| below this ...
+  double settle_s = 0.2;                   // ... for this long without a break
+  double timeout_s = 15.0;                 // not settled by then: fault (exit 3)
+  double max_error_rad = 0.5;              // |q_r - q| guard while moving and settling
+  // Per joint; the loader fills in the paper arm's (400, 200), (80, 40), (500, 500) for two
+  // joints when the file gives none (kReturnMoveKp..), and requires them otherwise.
+  std::vector<double> kp_Nm_per_rad;
+  std::vector<double> kd_Nm_s_per_rad;
+  std::vector<double> max_torque_Nm;
+};
+// The defaults of the return move's per-joint lists for the paper's two-link arm (the
+// values `reproduce serial --return-move` uses).
+inline constexpr double kReturnMoveKp_Nm_per_rad[2] = {400.0, 200.0};
+inline constexpr double kReturnMoveKd_Nm_s_per_rad[2] = {80.0, 40.0};
+inline constexpr double kReturnMoveMaxTorque_Nm[2] = {500.0, 500.0};
 
 struct TaskConfig {
   ReferenceKind reference = ReferenceKind::kPaperSerial;
@@ -97,18 +131,23 @@ struct TaskConfig {
   double rate_hz = 4000.0;
   int iterations = 9;
   Pacing pacing = Pacing::kFreeRunning;
+  // Run-up from rest into the reference and run-out to rest (RunUpReference); 0: none.
+  // The task learned is all of it: run-up + reference + run-out.
+  double run_up_s = 0.0;
+  double run_out_s = 0.0;
+  BetweenIterationsConfig between_iterations{};
 };
 
 // The robust variant of issue 6 (docs/robust-learning.md); `enabled` false is exactly the
 // paper's law. The gain bound needs the nominal inertia model: serial-arm plant only.
 enum class GainBoundMode : std::uint8_t { kCap, kRefuse, kOff };
 struct RobustConfig {
-  bool enabled = false;                       // the `controller.robust` section is present
+  bool enabled = false;  // the `controller.robust` section is present
   GainBoundMode gain_bound = GainBoundMode::kCap;
-  double bound_safety = 0.5;                  // fraction of the stability limit beta may reach
-  bool q_filter = true;                       // zero-phase Butterworth between iterations
+  double bound_safety = 0.5;  // fraction of the stability limit beta may reach
+  bool q_filter = true;       // zero-phase Butterworth between iterations
   double q_filter_cutoff_hz = 20.0;
-  int q_filter_order = 2;                     // 2, 4, 6 or 8
+  int q_filter_order = 2;  // 2, 4, 6 or 8
 };
 
 struct ControllerSection {
@@ -126,9 +165,9 @@ struct LoggingConfig {
 };
 
 struct ProfileConfig {
-  std::string path;              // empty: persistence off
-  bool load = true;              // load at start when the file exists
-  double ramp_in_s = 0.5;        // a loaded profile is ramped in over this
+  std::string path;                  // empty: persistence off
+  bool load = true;                  // load at start when the file exists
+  double ramp_in_s = 0.5;            // a loaded profile is ramped in over this
   bool allow_other_backend = false;  // accept a profile learned on another backend
 };
 
@@ -166,7 +205,7 @@ LoadResult load_config_text(const std::string& text, const std::string& name,
 double bus_bits_per_cycle(const Config& cfg);
 
 // Task duration tf, seconds: 5 s for paper-serial, 0.5 s for fivebar-abc,
-// the file's for a trajectory.
+// the file's for a trajectory; plus task.run_up_s and task.run_out_s.
 double task_duration_s(const LoadResult& res);
 
 // The controller configuration the file describes (gains, schedule, limits).
