@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <vector>
 
 #include "aslpd/config/config.hpp"
 #include "config_backend.hpp"
@@ -61,6 +62,94 @@ TEST(ConfigBackend, TheDrivesExampleIsTheDriveConfigurationOfReproduceSerial) {
     EXPECT_EQ(x.abort_connection_option, y.abort_connection_option) << i;
     EXPECT_EQ(x.velocity_from_position, y.velocity_from_position) << i;
   }
+}
+
+// The real-arm example (examples/paper-serial-cia402-real-arm.yaml) against the values
+// written in it, literally: the drives with their brakes, no simulation reset, the task's
+// run-up/run-out and the return move.
+TEST(ConfigBackend, TheRealArmExampleMapsToItsDrivesBrakesAndReturnMove) {
+  const aslpd::config::LoadResult res = aslpd::config::load_config(
+      std::string(ASLPD_SOURCE_DIR) + "/examples/paper-serial-cia402-real-arm.yaml");
+  ASSERT_TRUE(res.ok());
+  const aslpd::config::Config& c = res.config;
+  EXPECT_FALSE(c.backend.virtual_drives);
+  EXPECT_EQ(c.task.rate_hz, 1000.0);
+  EXPECT_EQ(c.task.iterations, 9);
+  EXPECT_EQ(c.task.pacing, aslpd::Pacing::kPaced);
+  EXPECT_EQ(c.task.run_up_s, 1.0);
+  EXPECT_EQ(c.task.run_out_s, 1.0);
+  EXPECT_EQ(c.task.between_iterations.mode, aslpd::config::BetweenIterations::kReturnMove);
+
+  const aslpd::tools::BackendSpec spec = aslpd::cli::backend_spec(c);
+  EXPECT_EQ(spec.backend, aslpd::tools::Backend::kCia402);
+  EXPECT_EQ(spec.iface, "vcan0");
+  EXPECT_TRUE(spec.real_arm);  // BackendHolder::open then clears simulation_reset: no 0x2F00
+  const aslpd::cia402::Cia402Config& k = spec.cia402;
+  EXPECT_EQ(k.drives, 2);
+  EXPECT_EQ(k.master_node_id, 127);
+  EXPECT_EQ(k.rpdo_timeout_s, 2.0);
+  EXPECT_EQ(k.tpdo_timeout_s, 1.0);
+  EXPECT_EQ(k.master_heartbeat_timeout_s, 3.0);
+  EXPECT_FALSE(k.statusword_cyclic);
+  const double min_q[2] = {-2.8, -1.5};
+  for (int i = 0; i < 2; ++i) {
+    const aslpd::cia402::DriveConfig& d = k.drive[i];
+    EXPECT_EQ(d.node_id, i + 1) << i;
+    EXPECT_EQ(d.scale.increments_per_rev, 1048576.0) << i;
+    EXPECT_EQ(d.scale.velocity_units_per_rev_s, 1048576.0) << i;
+    EXPECT_EQ(d.scale.rated_torque_mNm, 200000.0) << i;
+    EXPECT_EQ(d.max_torque_Nm, 600.0) << i;
+    EXPECT_EQ(d.max_velocity_rad_s, 8.0) << i;
+    EXPECT_EQ(d.min_position_rad, min_q[i]) << i;
+    EXPECT_EQ(d.max_position_rad, 1.5) << i;
+    EXPECT_EQ(d.heartbeat_timeout_s, 3.0) << i;
+    EXPECT_EQ(d.reaction, aslpd::cia402::SafeStopReaction::kQuickStop) << i;
+    EXPECT_TRUE(d.brake_control) << i;
+    EXPECT_EQ(d.brake_release_s, 0.08) << i;  // not the HAL default (0.05)
+    EXPECT_EQ(d.brake_apply_s, 0.04) << i;
+  }
+
+  const aslpd::tools::ReturnMoveSpec m = aslpd::cli::return_move_spec(c);
+  EXPECT_TRUE(m.gravity);
+  EXPECT_EQ(m.max_velocity_rad_s, 1.0);
+  EXPECT_EQ(m.max_acceleration_rad_s2, 4.0);
+  EXPECT_EQ(m.position_tolerance_rad, 0.002);
+  EXPECT_EQ(m.velocity_tolerance_rad_s, 0.01);
+  EXPECT_EQ(m.settle_s, 0.2);
+  EXPECT_EQ(m.timeout_s, 15.0);
+  EXPECT_EQ(m.max_error_rad, 0.5);
+  EXPECT_EQ(m.kp_Nm_per_rad, (std::vector<double>{400.0, 200.0}));
+  EXPECT_EQ(m.kd_Nm_s_per_rad, (std::vector<double>{80.0, 40.0}));
+  EXPECT_EQ(m.max_torque_Nm, (std::vector<double>{500.0, 500.0}));
+
+  // The example's return move is `reproduce serial --return-move`'s (the HIL test compares
+  // their iterations.csv): the study's defaults give the same settings.
+  aslpd::tools::SerialStudyConfig study{};
+  study.return_move = true;
+  const aslpd::tools::ReturnMoveSpec r = aslpd::tools::return_move_spec(study);
+  EXPECT_EQ(r.gravity, m.gravity);
+  EXPECT_EQ(r.max_velocity_rad_s, m.max_velocity_rad_s);
+  EXPECT_EQ(r.max_acceleration_rad_s2, m.max_acceleration_rad_s2);
+  EXPECT_EQ(r.position_tolerance_rad, m.position_tolerance_rad);
+  EXPECT_EQ(r.velocity_tolerance_rad_s, m.velocity_tolerance_rad_s);
+  EXPECT_EQ(r.settle_s, m.settle_s);
+  EXPECT_EQ(r.timeout_s, m.timeout_s);
+  EXPECT_EQ(r.max_error_rad, m.max_error_rad);
+  EXPECT_EQ(r.kp_Nm_per_rad, m.kp_Nm_per_rad);
+  EXPECT_EQ(r.kd_Nm_s_per_rad, m.kd_Nm_s_per_rad);
+  EXPECT_EQ(r.max_torque_Nm, m.max_torque_Nm);
+}
+
+// The virtual-drives example keeps their simulation reset; nothing of the real arm.
+TEST(ConfigBackend, TheVirtualDrivesExampleKeepsTheirReset) {
+  const aslpd::config::LoadResult res = load_example();
+  ASSERT_TRUE(res.ok());
+  EXPECT_TRUE(res.config.backend.virtual_drives);
+  EXPECT_EQ(res.config.task.between_iterations.mode, aslpd::config::BetweenIterations::kReset);
+  const aslpd::tools::BackendSpec spec = aslpd::cli::backend_spec(res.config);
+  EXPECT_FALSE(spec.real_arm);
+  EXPECT_TRUE(spec.cia402.simulation_reset);
+  EXPECT_FALSE(spec.cia402.drive[0].brake_control);
 }
 
 TEST(ConfigBackend, UnitsAndDefaultsOfTheDriveKeys) {

@@ -158,4 +158,91 @@ TEST(RunRobust, RefuseWhenTheScheduleCrossesTheBound) {
   EXPECT_FALSE(fs::exists(d / "o" / "iterations.csv"));  // nothing ran
 }
 
+// A real arm between iterations (issue 5), rehearsed in-process: run-up, run-out and the
+// return move from the file give what `reproduce serial --run-up 1 --run-out 1
+// --return-move` gives, byte for byte, and print the same line per move.
+std::string real_arm(const char* between_iterations) {
+  return edited(
+      {{"rate_hz: 4000", "rate_hz: 1000"},
+       {"trace_iterations: [0, 6, 8]", "trace_iterations: []"},
+       {"  iterations: 9              # 0 .. 8, the columns of Table 1\n", between_iterations}});
+}
+
+int count(const std::string& s, const std::string& what) {
+  int n = 0;
+  for (auto at = s.find(what); at != std::string::npos; at = s.find(what, at + 1)) ++n;
+  return n;
+}
+
+TEST(RunRealArm, TheReturnMoveKeysGiveWhatReproduceSerialReturnMoveGives) {
+  const fs::path d = scratch();
+  std::ofstream(d / "arm.yaml") << real_arm(
+      "  iterations: 9\n  run_up_s: 1\n  run_out_s: 1\n  between_iterations:\n"
+      "    mode: return-move\n");
+  const Result run = cli("run " + (d / "arm.yaml").string() + " --out " + (d / "run").string(), d);
+  ASSERT_EQ(run.code, 0) << run.err;
+  const Result rep =
+      cli("reproduce serial --rate-hz 1000 --run-up 1 --run-out 1 --return-move --out " +
+              (d / "rep").string(),
+          d);
+  ASSERT_EQ(rep.code, 0) << rep.err;
+  const std::string a = slurp((d / "run" / "iterations.csv").string());
+  EXPECT_EQ(std::count(a.begin(), a.end(), '\n'), 1 + 9 * 2);
+  EXPECT_EQ(a, slurp((d / "rep" / "iterations.csv").string()));
+  // One return move before every iteration, reported as reproduce serial reports it.
+  EXPECT_EQ(count(run.out, "     return move: "), 9) << run.out;
+  const auto first = run.out.find("     return move: ");
+  ASSERT_NE(first, std::string::npos);
+  const std::string line = run.out.substr(first, run.out.find('\n', first) - first);
+  EXPECT_NE(rep.out.find(line), std::string::npos) << line;
+  // Iteration 0 from the plant's start (both links horizontal) to q_d(0) = (-1.275, 0.1):
+  // T = sqrt(5.774 x 1.275 / 4) = 1.357 s by acceleration, 1.875 x 1.275 / 1 = 2.391 s by
+  // velocity (docs/cia402.md).
+  EXPECT_NE(line.find("move 2.391 s"), std::string::npos) << line;
+
+  // The keys do something: the reset between iterations (same task), or other return
+  // gains, give other numbers.
+  std::ofstream(d / "reset.yaml") << real_arm("  iterations: 9\n  run_up_s: 1\n  run_out_s: 1\n");
+  const Result reset =
+      cli("run " + (d / "reset.yaml").string() + " --out " + (d / "reset").string(), d);
+  ASSERT_EQ(reset.code, 0) << reset.err;
+  EXPECT_EQ(count(reset.out, "return move:"), 0);
+  EXPECT_NE(a, slurp((d / "reset" / "iterations.csv").string()));
+  std::ofstream(d / "soft.yaml") << real_arm(
+      "  iterations: 9\n  run_up_s: 1\n  run_out_s: 1\n  between_iterations:\n"
+      "    mode: return-move\n    kp_Nm_per_rad: [300, 150]\n    kd_Nm_s_per_rad: [60, 30]\n");
+  const Result soft =
+      cli("run " + (d / "soft.yaml").string() + " --out " + (d / "soft").string(), d);
+  ASSERT_EQ(soft.code, 0) << soft.err;
+  EXPECT_NE(a, slurp((d / "soft" / "iterations.csv").string()));
+}
+
+std::string sagging(const char* gravity) {
+  return real_arm(("  iterations: 2\n  run_up_s: 1\n  between_iterations:\n    mode: return-move\n"
+                   "    gravity_compensation: " +
+                   std::string(gravity) + "\n    timeout_s: 5\n")
+                      .c_str());
+}
+
+TEST(RunRealArm, AMoveThatCannotSettleFaultsWithExit3) {
+  const fs::path d = scratch();
+  // With the gravity model the first move settles in 3.3 s, well within the timeout.
+  std::ofstream(d / "held.yaml") << sagging("true");
+  EXPECT_EQ(cli("run " + (d / "held.yaml").string() + " --out " + (d / "h").string(), d).code, 0);
+  // No gravity model and nothing learned before iteration 0: PD alone sags by G / Kp
+  // (110 N m / 400 N m/rad = 0.28 rad) and never reaches the tolerance (docs/cia402.md),
+  // so the timeout fires.
+  std::ofstream(d / "sag.yaml") << sagging("false");
+  const Result r =
+      cli("run " + (d / "sag.yaml").string() + " --json --out " + (d / "o").string(), d);
+  EXPECT_EQ(r.code, 3) << r.err;
+  const std::vector<Json> lines = json_lines(r.out);
+  ASSERT_EQ(lines.size(), 1u) << r.out;
+  EXPECT_EQ(lines[0].at("status").str, "fault");
+  EXPECT_NE(lines[0].at("cause").str.find("iteration 0 aborted"), std::string::npos)
+      << lines[0].at("cause").str;
+  EXPECT_NE(lines[0].at("cause").str.find("return move did not settle"), std::string::npos)
+      << lines[0].at("cause").str;
+}
+
 }  // namespace
