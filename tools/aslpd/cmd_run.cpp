@@ -496,6 +496,8 @@ void register_run(CLI::App& app, Action& action) {
       "  aslpd run examples/paper-serial.yaml --out /tmp/run --quiet\n"
       "  aslpd run examples/paper-serial-cia402.yaml   # next to `aslpd plant --protocol cia402 "
       "--nodes 1,2`\n"
+      "  aslpd run examples/paper-serial-cia402-real-arm.yaml   # a real arm: run-up, return "
+      "move,\n      brakes, never 0x2F00 (task.between_iterations, docs/config.md)\n"
       "  aslpd run examples/paper-serial.yaml --json | jq -c 'select(.type == \"iteration\")'\n"
       "Ctrl-C ends the iteration through the backend's safe stop (hold for a simulated plant,\n"
       "quick stop on drives), saves the last complete profile and exits with 128 + the signal\n"

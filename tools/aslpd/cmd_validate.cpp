@@ -30,10 +30,10 @@ int validate(const std::string& path, bool quiet) {
   const config::Config& c = res.config;
   const double ticks = std::round(config::task_duration_s(res) * c.task.rate_hz);
   std::printf("%s: valid\n", path.c_str());
-  std::printf("  backend    %s%s%s\n", config::to_string(c.backend.kind),
-              c.backend.kind == config::BackendKind::kCia402 ? "" : ", plant ",
-              c.backend.kind == config::BackendKind::kCia402 ? ""
-                                                             : config::to_string(c.backend.plant));
+  std::printf(
+      "  backend    %s%s%s\n", config::to_string(c.backend.kind),
+      c.backend.kind == config::BackendKind::kCia402 ? "" : ", plant ",
+      c.backend.kind == config::BackendKind::kCia402 ? "" : config::to_string(c.backend.plant));
   std::printf("  joints     %d\n", c.joint_count());
   std::printf("  reference  %s, %.0f ticks per iteration at %g Hz, %d iterations\n",
               config::to_string(c.task.reference), ticks, c.task.rate_hz, c.task.iterations);
@@ -44,7 +44,28 @@ int validate(const std::string& path, bool quiet) {
                 100.0 * bits * c.task.rate_hz / c.backend.bus.bitrate_bit_s,
                 c.backend.bus.bitrate_bit_s, 100.0 * c.backend.bus.max_load);
   }
-  std::printf("  profile    %s\n", c.profile.path.empty() ? "not persisted" : c.profile.path.c_str());
+  std::printf("  profile    %s\n",
+              c.profile.path.empty() ? "not persisted" : c.profile.path.c_str());
+  {
+    // Between iterations, and who holds the brakes: what a real arm needs to hear.
+    const config::BetweenIterationsConfig& b = c.task.between_iterations;
+    int brakes = 0;
+    for (const config::JointConfig& j : c.joints) brakes += j.brake_control ? 1 : 0;
+    if (b.mode == config::BetweenIterations::kReturnMove) {
+      std::printf(
+          "  between    return move (run-up %g s, run-out %g s, %s, <= %g rad/s, settle %g s "
+          "within %g rad, timeout %g s)\n",
+          c.task.run_up_s, c.task.run_out_s,
+          b.gravity_compensation ? "gravity compensated" : "learned hold", b.max_velocity_rad_s,
+          b.settle_s, b.position_tolerance_rad, b.timeout_s);
+    } else {
+      std::printf("  between    reset of the %s\n", c.backend.kind == config::BackendKind::kCia402
+                                                        ? "virtual drives (0x2F00)"
+                                                        : "simulated plant");
+    }
+    if (brakes > 0)
+      std::printf("  brakes     %d drive(s) under the master's control (0x60FE)\n", brakes);
+  }
   if (c.controller.robust.enabled) {
     const config::RobustConfig& r = c.controller.robust;
     std::printf("  robust     gain bound %s, Q-filter %s\n",
@@ -66,9 +87,8 @@ void register_validate(CLI::App& app, Action& action) {
   cmd->add_option("CONFIG", *path, "YAML configuration file")->required();
   cmd->add_flag("-q,--quiet", *quiet, "print errors only");
   cmd->footer("Example:\n  aslpd validate examples/paper-serial.yaml");
-  cmd->callback([&action, path, quiet] {
-    action = [path, quiet] { return validate(*path, *quiet); };
-  });
+  cmd->callback(
+      [&action, path, quiet] { action = [path, quiet] { return validate(*path, *quiet); }; });
 }
 
 }  // namespace aslpd::cli
