@@ -439,15 +439,6 @@ void Cia402Hal::dispatch(const Frame& f, std::int64_t now_ns) {
   }
 }
 
-// One SDO transfer with the drive's timeout and retries (never retried after an abort).
-namespace {
-struct SdoRequest {
-  std::uint16_t index;
-  std::uint8_t sub;
-  bool write;
-};
-}  // namespace
-
 // Tells the server we gave up (CiA 301: abort transfer with 0x05040000, SDO timed out).
 void Cia402Hal::send_sdo_abort(int d, std::uint16_t index, std::uint8_t sub) {
   Frame ab = sdo_upload(cfg_.drive[d].node_id, index, sub);
@@ -459,70 +450,17 @@ void Cia402Hal::send_sdo_abort(int d, std::uint16_t index, std::uint8_t sub) {
   (void)send(ab);
 }
 
-Error Cia402Hal::sdo_write(int d, std::uint16_t index, std::uint8_t sub, std::uint32_t value,
-                           std::uint8_t size) {
+// One SDO transfer with the drive's timeout and retries (never retried after an abort).
+Error Cia402Hal::sdo_transfer(int d, const Frame& req, std::uint16_t index, std::uint8_t sub,
+                              bool write) {
   const DriveConfig& dc = cfg_.drive[d];
-  const Frame req = sdo_download(dc.node_id, index, sub, value, size);
+  const SdoReply::Kind expected = write ? SdoReply::Kind::kDownloadOk : SdoReply::Kind::kUploadOk;
   const auto note = [&](Error e) {
     if (fault_.error == Error::kNone) {
       fail(e, d);
       fault_.index = index;
       fault_.sub = sub;
-      fault_.write = true;
-      fault_.abort_code = e == Error::kSdoAbort ? sdo_reply_.value : 0;
-    }
-    return e;
-  };
-  for (int attempt = 0; attempt <= dc.sdo_retries; ++attempt) {
-    if (attempt > 0) ++counters_.sdo_retries;
-    sdo_pending_ = true;
-    sdo_drive_ = d;
-    sdo_done_ = false;
-    if (const Error e = send(req); e != Error::kNone) {
-      sdo_pending_ = false;
-      return note(e);
-    }
-    ++counters_.sdo_requests;
-    const std::int64_t until = bus_.now_ns() + ns(dc.sdo_timeout_s);
-    for (;;) {
-      const std::int64_t now = bus_.now_ns();
-      service_heartbeat(now);
-      const std::int64_t wake = next_heartbeat_ns_ < until ? next_heartbeat_ns_ : until;
-      const BusResult r = bus_.receive(rx_, wake);
-      if (r == BusResult::kTimeout) {
-        if (bus_.now_ns() >= until) break;
-        continue;
-      }
-      if (r != BusResult::kOk) {
-        sdo_pending_ = false;
-        return note(r == BusResult::kBusOff ? Error::kBusOff : Error::kReceiveFailed);
-      }
-      dispatch(rx_, bus_.now_ns());
-      if (!sdo_done_) continue;
-      sdo_done_ = false;
-      if (sdo_parse_ != Parse::kOk || sdo_reply_.index != index || sdo_reply_.sub != sub) {
-        continue;  // late reply to an earlier attempt, or noise: keep waiting
-      }
-      sdo_pending_ = false;
-      if (sdo_reply_.kind == SdoReply::Kind::kAbort) return note(Error::kSdoAbort);
-      if (sdo_reply_.kind != SdoReply::Kind::kDownloadOk) return note(Error::kSdoBadReply);
-      return Error::kNone;
-    }
-  }
-  sdo_pending_ = false;
-  send_sdo_abort(d, index, sub);
-  return note(Error::kSdoTimeout);
-}
-
-Error Cia402Hal::sdo_read(int d, std::uint16_t index, std::uint8_t sub, std::uint32_t& value) {
-  const DriveConfig& dc = cfg_.drive[d];
-  const Frame req = sdo_upload(dc.node_id, index, sub);
-  const auto note = [&](Error e) {
-    if (fault_.error == Error::kNone) {
-      fail(e, d);
-      fault_.index = index;
-      fault_.sub = sub;
-      fault_.write = false;
+      fault_.write = write;
       fault_.abort_code = e == Error::kSdoAbort ? sdo_reply_.value : 0;
     }
     return e;
@@ -553,17 +491,30 @@ Error Cia402Hal::sdo_read(int d, std::uint16_t index, std::uint8_t sub, std::uin
       dispatch(rx_, bus_.now_ns());
       if (!sdo_done_) continue;
       sdo_done_ = false;
-      if (sdo_parse_ != Parse::kOk || sdo_reply_.index != index || sdo_reply_.sub != sub) continue;
+      if (sdo_parse_ != Parse::kOk || sdo_reply_.index != index || sdo_reply_.sub != sub) {
+        continue;  // late reply to an earlier attempt, or noise: keep waiting
+      }
       sdo_pending_ = false;
       if (sdo_reply_.kind == SdoReply::Kind::kAbort) return note(Error::kSdoAbort);
-      if (sdo_reply_.kind != SdoReply::Kind::kUploadOk) return note(Error::kSdoBadReply);
-      value = sdo_reply_.value;
+      if (sdo_reply_.kind != expected) return note(Error::kSdoBadReply);
       return Error::kNone;
     }
   }
   sdo_pending_ = false;
   send_sdo_abort(d, index, sub);
   return note(Error::kSdoTimeout);
+}
+
+Error Cia402Hal::sdo_write(int d, std::uint16_t index, std::uint8_t sub, std::uint32_t value,
+                           std::uint8_t size) {
+  return sdo_transfer(d, sdo_download(cfg_.drive[d].node_id, index, sub, value, size), index, sub,
+                      true);
+}
+
+Error Cia402Hal::sdo_read(int d, std::uint16_t index, std::uint8_t sub, std::uint32_t& value) {
+  const Error e = sdo_transfer(d, sdo_upload(cfg_.drive[d].node_id, index, sub), index, sub, false);
+  if (e == Error::kNone) value = sdo_reply_.value;
+  return e;
 }
 
 #define ASLPD_TRY(expr)                                     \

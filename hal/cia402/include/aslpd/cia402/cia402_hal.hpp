@@ -297,6 +297,12 @@ class Cia402Hal final : public hal::Hal {
   Error send_until(const Frame& f, std::int64_t deadline_ns);
   bool stalled(std::int64_t now_ns, Tick k);
   void send_sdo_abort(int drive, std::uint16_t index, std::uint8_t sub);
+  // The request/wait/retry loop behind sdo_write and sdo_read: sends req, waits up to
+  // sdo_timeout_s per attempt for the reply to index:sub (servicing heartbeats, dispatching
+  // other frames), 1 + sdo_retries attempts, no retry after an abort; on success the reply
+  // is in sdo_reply_. Bring-up only (blocking, bounded), never on the tick path.
+  Error sdo_transfer(int drive, const Frame& req, std::uint16_t index, std::uint8_t sub,
+                     bool write);
   void dispatch(const Frame& f, std::int64_t now_ns);
   void service_heartbeat(std::int64_t now_ns);
   bool check_heartbeats(std::int64_t now_ns);
