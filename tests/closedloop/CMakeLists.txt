@@ -10,8 +10,10 @@ gtest_discover_tests(test_cli PROPERTIES LABELS closedloop)
 
 add_executable(test_fivebar_study test_fivebar_study.cpp)
 target_link_libraries(test_fivebar_study PRIVATE aslpd_studies GTest::gtest_main aslpd_warnings)
-# The allocation count interposes malloc: not in sanitizer builds (they own the allocator).
-if(NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
+# The allocation count interposes malloc (tests/support): not in sanitizer builds (they own
+# the allocator; the counter library does not exist there).
+if(TARGET aslpd_test_alloc_counter)
+  target_link_libraries(test_fivebar_study PRIVATE aslpd_test_alloc_counter)
   target_compile_definitions(test_fivebar_study PRIVATE ASLPD_COUNT_ALLOCATIONS=1)
 endif()
 gtest_discover_tests(test_fivebar_study PROPERTIES LABELS closedloop DISCOVERY_TIMEOUT 60)

@@ -7,53 +7,16 @@
 // the physics does not reach the paper, the test fails and says by how much.
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cmath>
-#include <cstdlib>
-#include <new>
 #include <vector>
 
 #include "fivebar_study.hpp"
 #include "paper_values.hpp"
 
 #if ASLPD_COUNT_ALLOCATIONS
-// Counting allocator (as tests/unit/test_no_allocation.cpp): malloc family
-// and global new, live only while g_counting is set.
-extern "C" void* __libc_malloc(std::size_t);
-extern "C" void* __libc_calloc(std::size_t, std::size_t);
-extern "C" void* __libc_realloc(void*, std::size_t);
-extern "C" void __libc_free(void*);
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_allocations{0};
-void note() {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-}
-}  // namespace
-extern "C" void* malloc(std::size_t n) {
-  note();
-  return __libc_malloc(n);
-}
-extern "C" void* calloc(std::size_t a, std::size_t b) {
-  note();
-  return __libc_calloc(a, b);
-}
-extern "C" void* realloc(void* p, std::size_t n) {
-  note();
-  return __libc_realloc(p, n);
-}
-void* operator new(std::size_t n) {
-  note();
-  void* p = __libc_malloc(n == 0 ? 1 : n);
-  if (p == nullptr) throw std::bad_alloc();
-  return p;
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-// __libc_free, not std::free: GCC flags new paired with free() as mismatched.
-void operator delete(void* p) noexcept { __libc_free(p); }
-void operator delete[](void* p) noexcept { __libc_free(p); }
-void operator delete(void* p, std::size_t) noexcept { __libc_free(p); }
-void operator delete[](void* p, std::size_t) noexcept { __libc_free(p); }
+// The shared counting allocator (tests/support: malloc family and global new, live only
+// while g_counting is set).
+#include "alloc_counter.hpp"
 #endif
 
 namespace aslpd {
@@ -233,6 +196,9 @@ TEST(FiveBarStudyConfigure, RejectsBadConfiguration) {
 }
 
 #if ASLPD_COUNT_ALLOCATIONS
+using test_support::g_allocations;
+using test_support::g_counting;
+
 TEST(FiveBarStudyNoAllocation, WholeIterationsAfterConfigureAllocateNothing) {
   g_allocations = 0;
   g_counting = true;
