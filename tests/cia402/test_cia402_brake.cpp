@@ -5,43 +5,24 @@
 // (brake_drops): a real arm would have fallen then.
 #include <gtest/gtest.h>
 
-#include <memory>
 #include <string>
 
 #include "aslpd/cia402/cia402_hal.hpp"
-#include "loopback.hpp"
+#include "rig.hpp"
 #include "serial_arm_gravity.hpp"
 #include "serial_study.hpp"
 
 namespace aslpd::cia402 {
 namespace {
 
-using testing::Loopback;
+using testing::text;
 
-struct Rig {
-  sim::VirtualDrivesConfig vcfg{};
-  std::unique_ptr<sim::VirtualDrives> vd;
-  std::unique_ptr<Loopback> bus;
-  Cia402Config cfg = tools::paper_cia402_config();
+// The common rig with brake control (0x60FE) on both drives.
+struct Rig : testing::Cia402Rig {
   Rig() {
-    vcfg.drive[0].node_id = 1;
-    vcfg.drive[1].node_id = 2;
-    cfg.rpdo_timeout_s = 0.5;
-    cfg.tpdo_timeout_s = 0.25;
-    cfg.master_heartbeat_timeout_s = 1.0;
-    for (int d = 0; d < 2; ++d) {
-      cfg.drive[d].heartbeat_timeout_s = 1.0;
-      cfg.drive[d].brake_control = true;
-    }
-    vd = std::make_unique<sim::VirtualDrives>(vcfg);
-    bus = std::make_unique<Loopback>(*vd);
+    for (int d = 0; d < 2; ++d) cfg.drive[d].brake_control = true;
   }
 };
-
-std::string text(const Cia402Fault& f) {
-  char buf[256];
-  return format_fault(f, buf, sizeof buf);
-}
 
 // Position in the bus log of the first SDO download to node of index with value, from `from`.
 std::size_t find_write(const std::vector<socketcan::Frame>& log, std::uint32_t node, int index,

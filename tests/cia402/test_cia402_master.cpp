@@ -5,41 +5,25 @@
 
 #include <cmath>
 #include <cstring>
-#include <memory>
 #include <string>
 #include <vector>
 
 #include "aslpd/cia402/cia402_hal.hpp"
-#include "loopback.hpp"
+#include "rig.hpp"
 #include "serial_study.hpp"
 
 namespace aslpd::cia402 {
 namespace {
 
-using testing::Loopback;
+using Rig = testing::Cia402Rig;
+using testing::text;
 
-struct Rig {
-  sim::VirtualDrivesConfig vcfg{};
-  std::unique_ptr<sim::VirtualDrives> vd;
-  std::unique_ptr<Loopback> bus;
-  Cia402Config cfg = tools::paper_cia402_config();
-  explicit Rig(const sim::FaultPlan& f = {}) {
-    vcfg.drive[0].node_id = 1;
-    vcfg.drive[1].node_id = 2;
-    vcfg.fault = f;
-    // The simulated clock needs no VM margin: the watchdog times the tests below assume.
-    cfg.rpdo_timeout_s = 0.5;
-    cfg.tpdo_timeout_s = 0.25;
-    cfg.master_heartbeat_timeout_s = 1.0;
-    cfg.drive[0].heartbeat_timeout_s = cfg.drive[1].heartbeat_timeout_s = 1.0;
-    vd = std::make_unique<sim::VirtualDrives>(vcfg);
-    bus = std::make_unique<Loopback>(*vd);
-  }
-};
-
-std::string text(const Cia402Fault& f) {
-  char buf[256];
-  return format_fault(f, buf, sizeof buf);
+// A fault of kind injected into node (the rest of the plan as the test sets it).
+sim::FaultPlan fault(sim::InjectedFault kind, std::uint8_t node) {
+  sim::FaultPlan f{};
+  f.kind = kind;
+  f.node = node;
+  return f;
 }
 
 TEST(Cia402Master, BringUpToOperationEnabledInCstAndOrderlyShutdown) {
@@ -82,9 +66,7 @@ TEST(Cia402Master, BringUpToOperationEnabledInCstAndOrderlyShutdown) {
 }
 
 TEST(Cia402Master, SdoAbortDuringConfigurationNamesObjectAndDrive) {
-  sim::FaultPlan f{};
-  f.kind = sim::InjectedFault::kSdoAbort;
-  f.node = 2;
+  sim::FaultPlan f = fault(sim::InjectedFault::kSdoAbort, 2);
   f.sdo_index = 0x6072;
   Rig r(f);
   Cia402Hal hal(*r.bus, r.cfg);
@@ -180,6 +162,15 @@ tools::SerialStudyConfig base(double rate_hz, int iterations) {
   return c;
 }
 
+// The same study over the rig's drives (its master configuration as it is now).
+tools::SerialStudyConfig over_rig(const Rig& r, double rate_hz, int iterations) {
+  tools::SerialStudyConfig c = base(rate_hz, iterations);
+  c.backend = tools::Backend::kCia402;
+  c.cia402 = r.cfg;
+  c.cia402_bus = r.bus.get();
+  return c;
+}
+
 tools::SerialStudyConfig inprocess_equivalent(tools::SerialStudyConfig c) {
   c.backend = tools::Backend::kInProcess;
   c.actuation_delay_ticks = 1;
@@ -189,10 +180,7 @@ tools::SerialStudyConfig inprocess_equivalent(tools::SerialStudyConfig c) {
 
 TEST(Cia402Master, NineIterationsEqualTheInProcessRunWithTheSameDelayAndResolution) {
   Rig r;
-  tools::SerialStudyConfig c = base(1000.0, 9);
-  c.backend = tools::Backend::kCia402;
-  c.cia402 = r.cfg;
-  c.cia402_bus = r.bus.get();
+  tools::SerialStudyConfig c = over_rig(r, 1000.0, 9);
   tools::SerialStudy over;
   ASSERT_EQ(over.configure(c), "");
   const auto a = run(over, 9);
@@ -261,15 +249,10 @@ TEST(Cia402Master, VelocityFromPositionDifferences) {
 }
 
 TEST(Cia402Master, DriveFaultMidRunStopsEveryDriveWithinTwoCyclesAndKeepsTheFeedforward) {
-  sim::FaultPlan f{};
-  f.kind = sim::InjectedFault::kFault;
-  f.node = 1;
+  sim::FaultPlan f = fault(sim::InjectedFault::kFault, 1);
   f.at_step = 5000 + 2500;  // iteration 1, t = 2.5 s
   Rig r(f);
-  tools::SerialStudyConfig c = base(1000.0, 3);
-  c.backend = tools::Backend::kCia402;
-  c.cia402 = r.cfg;
-  c.cia402_bus = r.bus.get();
+  tools::SerialStudyConfig c = over_rig(r, 1000.0, 3);
   tools::SerialStudy over;
   ASSERT_EQ(over.configure(c), "");
   ASSERT_EQ(over.run_iteration(0).result, Code::kOk);
@@ -314,15 +297,10 @@ TEST(Cia402Master, DriveFaultMidRunStopsEveryDriveWithinTwoCyclesAndKeepsTheFeed
 }
 
 TEST(Cia402Master, SilentTpdoIsATimeoutNamingTheDrive) {
-  sim::FaultPlan f{};
-  f.kind = sim::InjectedFault::kSilentTpdo;
-  f.node = 2;
+  sim::FaultPlan f = fault(sim::InjectedFault::kSilentTpdo, 2);
   f.at_step = 100;
   Rig r(f);
-  tools::SerialStudyConfig c = base(1000.0, 1);
-  c.backend = tools::Backend::kCia402;
-  c.cia402 = r.cfg;
-  c.cia402_bus = r.bus.get();
+  tools::SerialStudyConfig c = over_rig(r, 1000.0, 1);
   tools::SerialStudy over;
   ASSERT_EQ(over.configure(c), "");
   EXPECT_EQ(over.run_iteration(0).result, Code::kHalTimeout);
@@ -331,18 +309,13 @@ TEST(Cia402Master, SilentTpdoIsATimeoutNamingTheDrive) {
 }
 
 TEST(Cia402Master, LostDriveHeartbeatIsAFault) {
-  sim::FaultPlan f{};
-  f.kind = sim::InjectedFault::kSilentHeartbeat;
-  f.node = 2;
+  sim::FaultPlan f = fault(sim::InjectedFault::kSilentHeartbeat, 2);
   f.at_step = 100;
   Rig r(f);
   r.cfg.drive_heartbeat_period_s = 0.005;
   r.cfg.drive[0].heartbeat_timeout_s = 0.02;
   r.cfg.drive[1].heartbeat_timeout_s = 0.02;
-  tools::SerialStudyConfig c = base(1000.0, 1);
-  c.backend = tools::Backend::kCia402;
-  c.cia402 = r.cfg;
-  c.cia402_bus = r.bus.get();
+  tools::SerialStudyConfig c = over_rig(r, 1000.0, 1);
   tools::SerialStudy over;
   ASSERT_EQ(over.configure(c), "");
   EXPECT_EQ(over.run_iteration(0).result, Code::kHalTimeout);
@@ -380,9 +353,7 @@ TEST(Cia402Master, SilentMasterMakesTheDrivesStopByThemselves) {
 // Fault-matrix bring-up row in memory (HIL: tests/hil/test_fault_matrix.cpp, slow_sdo): a
 // drive answering 0x6072 0.8 s late, inside the 1 s SDO timeout, is waited for, not retried.
 TEST(Cia402Master, SlowSdoReplyNearTheTimeoutIsWaitedForNotRetried) {
-  sim::FaultPlan f{};
-  f.kind = sim::InjectedFault::kSlowSdo;
-  f.node = 2;
+  sim::FaultPlan f = fault(sim::InjectedFault::kSlowSdo, 2);
   f.sdo_index = 0x6072;
   f.sdo_delay_ns = 800'000'000;
   Rig r(f);
@@ -401,9 +372,7 @@ TEST(Cia402Master, SlowSdoReplyNearTheTimeoutIsWaitedForNotRetried) {
 // Fault-matrix absurd-TPDO row in memory: one TPDO1 half a motor revolution off is refused
 // as implausible before it reaches the controller, at the SYNC it belongs to.
 TEST(Cia402Master, AbsurdPositionStepIsAFaultNotFeedback) {
-  sim::FaultPlan f{};
-  f.kind = sim::InjectedFault::kAbsurdTpdo;
-  f.node = 1;
+  sim::FaultPlan f = fault(sim::InjectedFault::kAbsurdTpdo, 1);
   f.at_step = 40;
   Rig r(f);
   Cia402Hal hal(*r.bus, r.cfg);

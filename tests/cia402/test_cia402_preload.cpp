@@ -6,18 +6,18 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <memory>
 #include <string>
 
 #include "aslpd/cia402/cia402_hal.hpp"
-#include "loopback.hpp"
+#include "rig.hpp"
 #include "serial_arm_gravity.hpp"
 #include "serial_study.hpp"
 
 namespace aslpd::cia402 {
 namespace {
 
-using testing::Loopback;
+using Rig = testing::Cia402Rig;
+using testing::text;
 
 constexpr double kLsbNm = 0.2;  // 200 N m rated, 0.1 % steps
 
@@ -26,28 +26,6 @@ double g2(double q1, double q2) {
 }
 double g1(double q1, double q2) {
   return (10.0 * 0.5 + 5.0 * 1.0) * 9.81 * std::cos(q1) + g2(q1, q2);
-}
-
-struct Rig {
-  sim::VirtualDrivesConfig vcfg{};
-  std::unique_ptr<sim::VirtualDrives> vd;
-  std::unique_ptr<Loopback> bus;
-  Cia402Config cfg = tools::paper_cia402_config();
-  Rig() {
-    vcfg.drive[0].node_id = 1;
-    vcfg.drive[1].node_id = 2;
-    cfg.rpdo_timeout_s = 0.5;
-    cfg.tpdo_timeout_s = 0.25;
-    cfg.master_heartbeat_timeout_s = 1.0;
-    cfg.drive[0].heartbeat_timeout_s = cfg.drive[1].heartbeat_timeout_s = 1.0;
-    vd = std::make_unique<sim::VirtualDrives>(vcfg);
-    bus = std::make_unique<Loopback>(*vd);
-  }
-};
-
-std::string text(const Cia402Fault& f) {
-  char buf[256];
-  return format_fault(f, buf, sizeof buf);
 }
 
 TEST(Cia402Preload, PowerStageComesOnHoldingTheArmAtItsBootPosition) {
