@@ -9,39 +9,17 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
-#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <new>
 #include <numbers>
 #include <random>
 #include <vector>
 
+#include "alloc_counter.hpp"  // tests/support: malloc and global new, counted while armed
 #include "aslpd/sim/fivebar.hpp"
 #include "aslpd/sim/fivebar_path.hpp"
 #include "aslpd/sim/rk4.hpp"
-
-// ---- allocation counter (whole test binary; counted only when armed) -------
-namespace {
-std::atomic<bool> g_count_allocs{false};
-std::atomic<long> g_allocs{0};
-}  // namespace
-
-void* operator new(std::size_t n) {
-  if (g_count_allocs.load()) g_allocs.fetch_add(1);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) {
-  if (g_count_allocs.load()) g_allocs.fetch_add(1);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace {
 
@@ -379,11 +357,19 @@ TEST(FiveBarPlant, StepDoesNotAllocateAndFollowsRk4) {
   const double v0[2] = {0.2, -0.1};
   plant.reset(q0, v0, 0.0);
   const double tau[2] = {1.0, -0.5};
-  g_allocs = 0;
-  g_count_allocs = true;
+  using aslpd::test_support::g_allocations;
+  using aslpd::test_support::g_counting;
+  g_allocations = 0;
+  g_counting = true;
+  int* probe = new int(1);  // the counter must be live, or zero proves nothing
+  g_counting = false;
+  delete probe;
+  ASSERT_EQ(g_allocations.load(), 1);
+  g_allocations = 0;
+  g_counting = true;
   for (int i = 0; i < 100; ++i) plant.step(tau, 1e-3);
-  g_count_allocs = false;
-  EXPECT_EQ(g_allocs.load(), 0);
+  g_counting = false;
+  EXPECT_EQ(g_allocations.load(), 0);
   EXPECT_NEAR(plant.time_s(), 0.1, 1e-12);
 
   // Same thing by hand with rk4_step.
