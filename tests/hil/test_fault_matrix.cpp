@@ -12,33 +12,27 @@
 // Iterations are told apart by the virtual plant's reset (SDO 0x601 [2F 00 2F 03 01 ..]);
 // "cycle k" of an iteration is the k-th SYNC after it (SYNC 0 first).
 // Short runs: 250 Hz (1250 SYNCs per 5 s iteration), injections at cycle 400 of iteration 3.
-#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <net/if.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/ioctl.h>
 #include <sys/socket.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
 #include <mutex>
 #include <ostream>
 #include <regex>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "aslpd/profile/profile.hpp"
 #include "aslpd/socketcan/socket.hpp"
-
-extern char** environ;
+#include "hil_support.hpp"
 
 namespace aslpd {
 namespace {
@@ -49,30 +43,14 @@ constexpr double kRpdoDeadlineS = 2.0;      // paper_cia402_config(): 0x1400:5
 constexpr double kHeartbeatTimeoutS = 3.0;  // paper_cia402_config(): drive heartbeat consumer
 constexpr std::uint64_t kFaultStep = 3 * kIterationTicks + kAt;  // plant steps before the fault
 
-const char* iface() {
-  const char* e = std::getenv("ASLPD_VCAN_IFACE");
-  return e != nullptr ? e : "vcan0";
-}
+using hil::iface;
+using hil::now_s;
+using hil::slurp;
+using hil::wait_exit;
 
-double now_s() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-
-pid_t spawn(const std::vector<std::string>& args, const std::string& stderr_file = {}) {
-  std::vector<char*> argv;
-  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
-  if (!stderr_file.empty()) {
-    posix_spawn_file_actions_addopen(&fa, 2, stderr_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
-                                     0644);
-  }
-  pid_t pid = -1;
-  const int rc = posix_spawnp(&pid, argv[0], &fa, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&fa);
-  return rc == 0 ? pid : -1;
+// stdout to /dev/null, stderr into stderr_file.
+pid_t spawn(const std::vector<std::string>& args, const std::string& stderr_file) {
+  return hil::spawn(args, "/dev/null", stderr_file);
 }
 
 // IFF_UP on or off (needs CAP_NET_ADMIN: root in the VM).
@@ -88,30 +66,6 @@ bool set_link(bool up) {
   }
   ::close(fd);
   return ok;
-}
-
-// Exit code (128 + signal when killed); -1 when it did not end within timeout_s (killed then).
-int wait_exit(pid_t pid, double timeout_s) {
-  const double until = now_s() + timeout_s;
-  for (;;) {
-    int status = 0;
-    if (waitpid(pid, &status, WNOHANG) == pid) {
-      return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-    }
-    if (now_s() > until) {
-      kill(pid, SIGKILL);
-      waitpid(pid, &status, 0);
-      return -1;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-}
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
 }
 
 // Any SDO download to the virtual plant's reset object 0x2F00 (sub 1/2: initial state as
@@ -201,26 +155,20 @@ class Monitor {
   }
   // Waits until the run reaches cycle `c` of iteration `it`.
   bool wait_cycle(int it, int c, double timeout_s) {
-    const double until = now_s() + timeout_s;
-    while (now_s() < until) {
-      if (at_.load() >= (static_cast<long>(it) << 20) + c) return true;
-      std::this_thread::sleep_for(std::chrono::milliseconds(1));
-    }
-    return false;
+    return hil::poll_until([&] { return at_.load() >= (static_cast<long>(it) << 20) + c; },
+                           timeout_s, 1);
   }
   template <class P>
   bool wait_for(P pred, double timeout_s) {
-    const double until = now_s() + timeout_s;
-    while (now_s() < until) {
-      {
-        std::lock_guard<std::mutex> l(m_);
-        for (const Rec& r : recs_) {
-          if (pred(r)) return true;
-        }
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    return false;
+    return hil::poll_until(
+        [&] {
+          std::lock_guard<std::mutex> l(m_);
+          for (const Rec& r : recs_) {
+            if (pred(r)) return true;
+          }
+          return false;
+        },
+        timeout_s);
   }
 
  private:
@@ -377,12 +325,11 @@ TEST_P(FaultMatrix, Row) {
     std::string err;
     ASSERT_TRUE(profile::save_profile(prof, h, seeded, scratch, err)) << err;
   }
-  std::vector<std::string> pa = {ASLPD_CLI,    "plant",  "--iface", iface(),
-                                 "--protocol", "cia402", "--nodes", "1,2"};
+  std::vector<std::string> pa = {"--protocol", "cia402", "--nodes", "1,2"};
   pa.insert(pa.end(), row.plant_args.begin(), row.plant_args.end());
-  const pid_t plant = spawn(pa, base + "_plant.log");
-  ASSERT_GT(plant, 0);
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  hil::Plant plant(pa, base + "_plant.log");
+  ASSERT_GT(plant.pid(), 0);
+  ASSERT_TRUE(plant.ready()) << slurp(plant.log());
   const double t_start = now_s();
   std::vector<std::string> ca = {ASLPD_CLI, "reproduce", "serial", "--backend", "cia402",
                                  "--iface", iface(), "--rate-hz", "250", "--iterations",
@@ -455,8 +402,7 @@ TEST_P(FaultMatrix, Row) {
     kill(extra, SIGTERM);
     wait_exit(extra, 10.0);
   }
-  kill(plant, SIGTERM);
-  wait_exit(plant, 10.0);
+  plant.stop(10.0);
   const double run_s = now_s() - t_start;
   const std::string err = slurp(log);
   const auto recs = mon.snapshot();

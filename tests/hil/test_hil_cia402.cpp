@@ -3,132 +3,29 @@
 // virtual drives (`aslpd plant --protocol cia402 --nodes 1,2`, its own process).
 // A monitor socket records the bus; its checks decode the frames by hand. The last test keeps
 // a `candump -L` artefact of the bus in the build tree and checks `aslpd decode` reads it.
-#include <fcntl.h>
 #include <gtest/gtest.h>
-#include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
-#include <atomic>
 #include <chrono>
 #include <cmath>
-#include <cstdlib>
-#include <fstream>
-#include <mutex>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "aslpd/cia402/cia402_hal.hpp"
 #include "aslpd/socketcan/socket.hpp"
+#include "hil_support.hpp"
 #include "paper_values.hpp"
 #include "serial_study.hpp"
-
-extern char** environ;
 
 namespace aslpd {
 namespace {
 
-const char* iface() {
-  const char* e = std::getenv("ASLPD_VCAN_IFACE");
-  return e != nullptr ? e : "vcan0";
-}
-
-pid_t spawn(const std::vector<std::string>& args, const char* stderr_file = nullptr) {
-  std::vector<char*> argv;
-  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  if (stderr_file != nullptr) posix_spawn_file_actions_addopen(&fa, 2, stderr_file, O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  pid_t pid = -1;
-  const int rc = posix_spawnp(&pid, argv[0], &fa, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&fa);
-  return rc == 0 ? pid : -1;
-}
-
-int wait_exit(pid_t pid) {
-  int status = 0;
-  waitpid(pid, &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-}
-
-class Plant {
- public:
-  explicit Plant(std::vector<std::string> extra = {}) {
-    std::vector<std::string> a = {ASLPD_CLI, "plant", "--iface", iface(), "--protocol", "cia402", "--nodes", "1,2"};
-    a.insert(a.end(), extra.begin(), extra.end());
-    pid_ = spawn(a);
-    std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  }
-  ~Plant() {
-    if (pid_ > 0) {
-      kill(pid_, SIGTERM);
-      wait_exit(pid_);
-    }
-  }
-  pid_t pid() const { return pid_; }
-
- private:
-  pid_t pid_ = -1;
-};
-
-// Records every frame on the bus with its arrival time (steady clock, s).
-class Monitor {
- public:
-  struct Rec {
-    double t_s;
-    socketcan::Frame f;
-  };
-  Monitor() {
-    socketcan::Options o{};
-    o.receive_buffer_bytes = 4 << 20;
-    ok_ = sock_.open(iface(), o) == socketcan::Status::kOk;
-    th_ = std::thread([this] {
-      socketcan::Frame f{};
-      while (!stop_) {
-        if (sock_.receive(f, sock_.ops().monotonic_ns() + 20'000'000) != socketcan::Status::kOk) continue;
-        const double t = std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-        std::lock_guard<std::mutex> l(m_);
-        recs_.push_back({t, f});
-      }
-    });
-  }
-  ~Monitor() {
-    stop_ = true;
-    th_.join();
-  }
-  bool ok() const { return ok_; }
-  std::vector<Rec> snapshot() {
-    std::lock_guard<std::mutex> l(m_);
-    return recs_;
-  }
-  // Waits until pred(frame) holds for some frame, up to timeout_s.
-  template <class P>
-  bool wait_for(P pred, double timeout_s) {
-    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-    while (std::chrono::steady_clock::now() < until) {
-      {
-        std::lock_guard<std::mutex> l(m_);
-        for (const Rec& r : recs_) {
-          if (pred(r.f)) return true;
-        }
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    return false;
-  }
-
- private:
-  socketcan::Socket sock_;
-  bool ok_ = false;
-  std::atomic<bool> stop_{false};
-  std::mutex m_;
-  std::vector<Rec> recs_;
-  std::thread th_;
-};
+using hil::iface;
+using hil::Monitor;
+using hil::Plant;
+using hil::slurp;
+using hil::spawn;
+using hil::wait_exit;
 
 bool is(const socketcan::Frame& f, std::uint32_t id, std::initializer_list<int> bytes) {
   if (f.id != id || f.len != bytes.size()) return false;
@@ -144,6 +41,7 @@ TEST(HilCia402, BringUpOfTwoDrivesToOperationEnabledAndOrderlyShutdown) {
   ASSERT_TRUE(mon.ok()) << "no " << iface();
   Plant plant;
   ASSERT_GT(plant.pid(), 0);
+  ASSERT_TRUE(plant.ready()) << slurp(plant.log());
   cia402::SocketCanBus bus;
   socketcan::OpenText text{};
   ASSERT_EQ(bus.open(iface(), cia402::SocketCanBus::Side::kMaster, &text), socketcan::Status::kOk) << text.c_str();
@@ -204,6 +102,7 @@ TEST(HilCia402, NineIterationsAt1kHzEqualTheInProcessRunWithinTheResolution) {
 
   Plant plant;
   ASSERT_GT(plant.pid(), 0);
+  ASSERT_TRUE(plant.ready()) << slurp(plant.log());
   cfg.backend = tools::Backend::kCia402;
   cfg.iface = iface();
   cfg.cia402 = tools::paper_cia402_config();
@@ -259,18 +158,18 @@ TEST(HilCia402, NineIterationsAt1kHzEqualTheInProcessRunWithinTheResolution) {
 TEST(HilCia402, DriveFaultMidRunStopsEveryDriveAndTheCliFailsNamingIt) {
   Monitor mon;
   ASSERT_TRUE(mon.ok());
-  Plant plant({"--fault", "fault", "--fault-node", "1", "--fault-step", "7500"});
+  Plant plant({"--protocol", "cia402", "--nodes", "1,2", "--fault", "fault", "--fault-node", "1",
+               "--fault-step", "7500"});
   ASSERT_GT(plant.pid(), 0);
+  ASSERT_TRUE(plant.ready()) << slurp(plant.log());
   const std::string log = "/tmp/aslpd_hil_cia402_fault.log";
-  const pid_t cli = spawn({ASLPD_CLI, "reproduce", "serial", "--backend", "cia402", "--iface", iface(),
-                           "--rate-hz", "1000", "--iterations", "3", "--out", "/tmp/aslpd_hil_cia402_out"},
-                          log.c_str());
+  const pid_t cli =
+      spawn({ASLPD_CLI, "reproduce", "serial", "--backend", "cia402", "--iface", iface(),
+             "--rate-hz", "1000", "--iterations", "3", "--out", "/tmp/aslpd_hil_cia402_out"},
+            {}, log);
   ASSERT_GT(cli, 0);
   const int rc = wait_exit(cli);
-  std::ifstream in(log);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string err = ss.str();
+  const std::string err = slurp(log);
   EXPECT_EQ(rc, 3) << err;
   EXPECT_NE(err.find("drive 1 (node 1, joint 1): EMCY 0x2310 (continuous over-current"), std::string::npos) << err;
   EXPECT_NE(err.find("the feedforward of iteration 0 is kept"), std::string::npos) << err;
@@ -307,15 +206,17 @@ TEST(HilCia402, KillingTheMasterMakesTheDrivesStopByThemselves) {
   ASSERT_TRUE(mon.ok());
   Plant plant;
   ASSERT_GT(plant.pid(), 0);
-  const pid_t cli = spawn({ASLPD_CLI, "reproduce", "serial", "--backend", "cia402", "--iface", iface(),
-                           "--rate-hz", "1000", "--iterations", "9", "--out", "/tmp/aslpd_hil_cia402_kill"},
-                          "/tmp/aslpd_hil_cia402_kill.log");
+  ASSERT_TRUE(plant.ready()) << slurp(plant.log());
+  const pid_t cli =
+      spawn({ASLPD_CLI, "reproduce", "serial", "--backend", "cia402", "--iface", iface(),
+             "--rate-hz", "1000", "--iterations", "9", "--out", "/tmp/aslpd_hil_cia402_kill"},
+            {}, "/tmp/aslpd_hil_cia402_kill.log");
   ASSERT_GT(cli, 0);
   // Running: wait for a few hundred TPDO1s, then SIGKILL (no clean-up code runs).
   int seen = 0;
   ASSERT_TRUE(mon.wait_for([&](const socketcan::Frame& f) { seen += f.id == 0x181; return seen > 300; }, 30.0));
   kill(cli, SIGKILL);
-  const double t_kill = std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+  const double t_kill = hil::now_s();
   wait_exit(cli);
   // Each drive: EMCY (0x8250 RPDO timeout or 0x8130 heartbeat) and statusword fault.
   for (std::uint32_t n : {1u, 2u}) {
@@ -335,44 +236,22 @@ TEST(HilCia402, KillingTheMasterMakesTheDrivesStopByThemselves) {
   EXPECT_GT(t_emcy - t_last_sync, 0.9 * tools::paper_cia402_config().rpdo_timeout_s);
 }
 
-
 // The artefact: the bus of a bring-up, a few lockstep ticks and a shutdown recorded with
 // `candump -L` (can-utils) into the build tree, and `aslpd decode` reading all of it.
-pid_t spawn_to(const std::vector<std::string>& args, const std::string& out,
-               const std::string& err) {
-  std::vector<char*> argv;
-  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_addopen(&fa, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  pid_t pid = -1;
-  const int rc = posix_spawnp(&pid, argv[0], &fa, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&fa);
-  return rc == 0 ? pid : -1;
-}
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 TEST(HilCia402, CandumpArtefactOfABringUpDecodesAsCanopen) {
   const std::string dir = ASLPD_ARTEFACT_DIR;
   const std::string log = dir + "/hil-cia402.candump.log";
   // -r: a receive buffer for the whole run, so a VM starved by host load drops nothing;
   // -T: candump ends by itself after 1 s of silence, once it has drained its socket (a signal
   // would end it with frames still queued).
-  const pid_t dump = spawn_to({"candump", "-L", "-r", "8388608", "-T", "1000", iface()}, log,
-                              dir + "/hil-cia402.candump.stderr");
+  const pid_t dump = spawn({"candump", "-L", "-r", "8388608", "-T", "1000", iface()}, log,
+                           dir + "/hil-cia402.candump.stderr");
   ASSERT_GT(dump, 0) << "cannot start candump (can-utils; tools/install-deps.sh installs it)";
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   {
     Plant plant;
     ASSERT_GT(plant.pid(), 0);
+    ASSERT_TRUE(plant.ready()) << slurp(plant.log());
     cia402::SocketCanBus bus;
     socketcan::OpenText text{};
     ASSERT_EQ(bus.open(iface(), cia402::SocketCanBus::Side::kMaster, &text), socketcan::Status::kOk)
@@ -410,8 +289,8 @@ TEST(HilCia402, CandumpArtefactOfABringUpDecodesAsCanopen) {
   EXPECT_NE(done, 0) << "candump -T 1000 did not end by itself on a quiet bus";
   EXPECT_TRUE(WIFEXITED(status)) << slurp(dir + "/hil-cia402.candump.stderr");
   const std::string decoded = dir + "/hil-cia402.decoded.txt";
-  const pid_t dec = spawn_to({ASLPD_CLI, "decode", log, "--nodes", "1,2"}, decoded,
-                             dir + "/hil-cia402.decode.stderr");
+  const pid_t dec = spawn({ASLPD_CLI, "decode", log, "--nodes", "1,2"}, decoded,
+                          dir + "/hil-cia402.decode.stderr");
   ASSERT_GT(dec, 0);
   const int rc = wait_exit(dec);
   const std::string summary = slurp(dir + "/hil-cia402.decode.stderr");

@@ -3,9 +3,7 @@
 // (`aslpd plant`, its own process) in lockstep over the sim protocol.
 #include <gtest/gtest.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
-#include <unistd.h>
 
 #include <atomic>
 #include <chrono>
@@ -16,45 +14,18 @@
 #include <vector>
 
 #include "aslpd/hal/socket_frame_io.hpp"
+#include "hil_support.hpp"
 #include "serial_study.hpp"
-
-extern char** environ;
 
 namespace aslpd {
 namespace {
 
-const char* iface() {
-  const char* e = std::getenv("ASLPD_VCAN_IFACE");
-  return e != nullptr ? e : "vcan0";
-}
+using hil::iface;
+using hil::spawn;
 
-pid_t spawn(const std::vector<std::string>& args) {
-  std::vector<char*> argv;
-  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  pid_t pid = -1;
-  if (posix_spawnp(&pid, argv[0], nullptr, nullptr, argv.data(), environ) != 0) return -1;
-  return pid;
-}
-
-int stop(pid_t pid) {
-  kill(pid, SIGTERM);
-  int status = 0;
-  waitpid(pid, &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
-class Plant {
- public:
-  Plant() { pid_ = spawn({ASLPD_CLI, "plant", "--iface", iface(), "--robot", "serial"}); }
-  ~Plant() {
-    if (pid_ > 0) exit_code_ = stop(pid_);
-  }
-  pid_t pid() const { return pid_; }
-  int exit_code_ = -1;
-
- private:
-  pid_t pid_ = -1;
+// The virtual plant of the serial arm (sim protocol), serving once constructed.
+struct Plant : hil::Plant {
+  Plant() : hil::Plant({"--robot", "serial"}) {}
 };
 
 // Configures a study over vcan, retrying while the plant process starts up.
@@ -103,6 +74,7 @@ void expect_same(const std::vector<IterationReport>& a, const std::vector<Iterat
 TEST(HilSimCan, Table1OverVcanEqualsInProcess) {
   Plant plant;
   ASSERT_GT(plant.pid(), 0);
+  ASSERT_TRUE(plant.ready()) << hil::slurp(plant.log());
   tools::SerialStudyConfig cfg{};  // the paper's run: iterations 0..8 at 4 kHz
   tools::SerialStudy s;
   ASSERT_TRUE(configure_over_vcan(s, cfg));
@@ -123,6 +95,7 @@ TEST(HilSimCan, Table1OverVcanEqualsInProcess) {
 TEST(HilSimCan, FloodOfMalformedAndForeignFramesChangesNothing) {
   Plant plant;
   ASSERT_GT(plant.pid(), 0);
+  ASSERT_TRUE(plant.ready()) << hil::slurp(plant.log());
   tools::SerialStudyConfig cfg{};
   cfg.rate_hz = 1000.0;
   cfg.iterations = 4;
@@ -195,6 +168,7 @@ TEST(HilSimCan, FloodOfMalformedAndForeignFramesChangesNothing) {
 TEST(HilSimCan, PlantThatStopsAnsweringIsDetectedAndStopped) {
   Plant plant;
   ASSERT_GT(plant.pid(), 0);
+  ASSERT_TRUE(plant.ready()) << hil::slurp(plant.log());
   tools::SerialStudyConfig cfg{};
   cfg.rate_hz = 1000.0;
   cfg.iterations = 1;
