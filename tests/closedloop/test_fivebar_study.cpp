@@ -200,12 +200,8 @@ using test_support::g_allocations;
 using test_support::g_counting;
 
 TEST(FiveBarStudyNoAllocation, WholeIterationsAfterConfigureAllocateNothing) {
-  g_allocations = 0;
-  g_counting = true;
-  int* probe = new int(1);  // the counter must be live, or zero proves nothing
-  g_counting = false;
-  delete probe;
-  ASSERT_EQ(g_allocations.load(), 1);
+  // The counter must be live, or zero proves nothing.
+  ASSERT_TRUE(test_support::counter_sees_an_allocation());
 
   FiveBarStudy s;
   FiveBarStudyConfig cfg{};  // every iteration traced: the buffers are in use

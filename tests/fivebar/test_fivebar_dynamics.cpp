@@ -359,12 +359,8 @@ TEST(FiveBarPlant, StepDoesNotAllocateAndFollowsRk4) {
   const double tau[2] = {1.0, -0.5};
   using aslpd::test_support::g_allocations;
   using aslpd::test_support::g_counting;
-  g_allocations = 0;
-  g_counting = true;
-  int* probe = new int(1);  // the counter must be live, or zero proves nothing
-  g_counting = false;
-  delete probe;
-  ASSERT_EQ(g_allocations.load(), 1);
+  // The counter must be live, or zero proves nothing.
+  ASSERT_TRUE(aslpd::test_support::counter_sees_an_allocation());
   g_allocations = 0;
   g_counting = true;
   for (int i = 0; i < 100; ++i) plant.step(tau, 1e-3);

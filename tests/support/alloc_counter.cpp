@@ -13,6 +13,17 @@ extern "C" void __libc_free(void*);
 namespace aslpd::test_support {
 std::atomic<bool> g_counting{false};
 std::atomic<long> g_allocations{0};
+
+bool counter_sees_an_allocation() {
+  g_allocations = 0;
+  g_counting = true;
+  int* volatile probe = new int(1);  // volatile: the new/delete pair may not be elided
+  g_counting = false;
+  delete probe;
+  const bool seen = g_allocations.load() == 1;
+  g_allocations = 0;
+  return seen;
+}
 }  // namespace aslpd::test_support
 
 namespace {

@@ -14,4 +14,8 @@ namespace aslpd::test_support {
 extern std::atomic<bool> g_counting;
 extern std::atomic<long> g_allocations;
 
+// Counts one known allocation: true when the counter saw exactly it (then g_allocations is 0
+// again and counting off). The check every zero-allocation test makes first.
+bool counter_sees_an_allocation();
+
 }  // namespace aslpd::test_support
