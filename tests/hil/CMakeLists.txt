@@ -58,7 +58,8 @@ endif()
 # virtual plant process: the same iterations.csv (drives: the example, 2 x 9 iterations at 1 kHz;
 # sim-can: 2 x 3 iterations at 1 kHz).
 add_executable(test_hil_run_config test_hil_run_config.cpp)
-target_link_libraries(test_hil_run_config PRIVATE GTest::gtest_main aslpd_warnings)
+target_link_libraries(test_hil_run_config PRIVATE aslpd_socketcan GTest::gtest_main Threads::Threads
+  aslpd_warnings)
 target_compile_definitions(test_hil_run_config PRIVATE ASLPD_CLI="$<TARGET_FILE:aslpd>"
   ASLPD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_hil_run_config aslpd)

@@ -192,8 +192,8 @@ class Monitor {
 #ifdef ASLPD_CLI
 // A virtual plant process: `aslpd plant --iface <iface> <options...>` with its stderr (where
 // it logs) in log_file, started and waited for until its start-up line ("aslpd plant: serving
-// on", sim protocol: printed once its socket is bound; "virtual CiA 402 drive(s) on",
-// cia402: printed just before it opens its socket, hence a further 100 ms). Stopped with
+// on", sim protocol; "virtual CiA 402 drive(s) on", cia402: each printed once its socket is
+// bound, tools/aslpd/cmd_plant.cpp, so no frame sent after it is lost). Stopped with
 // SIGTERM by stop() or the destructor; its log then goes to this process's stderr.
 class Plant {
  public:
@@ -212,7 +212,6 @@ class Plant {
     if (pid_ <= 0) return;
     ready_ = wait_for_line(log_, {"aslpd plant: serving on", "virtual CiA 402 drive(s) on"},
                            kStartTimeoutS, pid_);
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   ~Plant() { stop(); }
   Plant(const Plant&) = delete;

@@ -251,7 +251,12 @@ std::vector<Row> rows() {
       {"duplicate_node_2",
        {},
        Act::kDuplicate,
-       4,
+       // The second node is a process the test starts at cycle 400 of iteration 3; its boot-up
+       // comes once it has exec'd and opened its socket. Under ASan in the emulated VM that
+       // took longer than the rest of a 4-iteration run (CI's asan stage: the run ended with
+       // exit 0 before the boot-up). The fault ends the run, so more iterations cost nothing
+       // once it lands; the detection is checked against the boot-up's own cycle.
+       24,
        3,
        R"(drive 2 \(node 2, joint 2\): boot-up during the run \(the drive rebooted, or a second node)",
        true,
@@ -423,10 +428,11 @@ TEST_P(FaultMatrix, Row) {
   }
 
   // The iteration the fault ended: 3, except the heartbeat row, whose 3 s wall-clock
-  // consumer may outlast the rest of iteration 3 (its detection then falls in a later one).
+  // consumer may outlast the rest of iteration 3 (its detection then falls in a later one),
+  // and the duplicate-node row, whose second process may boot after iteration 3 ended.
   const int fault_it = row.controller_acts && row.exit_code == 3 ? aborted_iteration(err) : 3;
   if (row.controller_acts && row.exit_code == 3) {
-    if (std::string(row.name) == "silent_heartbeat") {
+    if (std::string(row.name) == "silent_heartbeat" || row.act == Act::kDuplicate) {
       EXPECT_GE(fault_it, 3) << err;
     } else {
       EXPECT_EQ(fault_it, 3) << err;

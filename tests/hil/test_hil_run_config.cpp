@@ -30,88 +30,21 @@
 #include <thread>
 #include <vector>
 
-extern char** environ;
+#include "hil_support.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 
-const char* iface() {
-  const char* e = std::getenv("ASLPD_VCAN_IFACE");
-  return e != nullptr ? e : "vcan0";
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-// Runs args with stdout and stderr into files (empty name: inherited).
-pid_t spawn(const std::vector<std::string>& args, const std::string& out = {},
-            const std::string& err = {}) {
-  std::vector<char*> argv;
-  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  if (!out.empty())
-    posix_spawn_file_actions_addopen(&fa, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  if (!err.empty())
-    posix_spawn_file_actions_addopen(&fa, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  pid_t pid = -1;
-  const int rc = posix_spawnp(&pid, argv[0], &fa, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&fa);
-  return rc == 0 ? pid : -1;
-}
-
-int wait_exit(pid_t pid) {
-  int status = 0;
-  waitpid(pid, &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-}
-
-// Two virtual CiA 402 drives with the default resolutions (200 N m rated, 2^20
-// increments, 0x606C in increments/s): the drives of the example and of
-// `reproduce serial --backend cia402`; or any other `aslpd plant` (e.g. {"--robot",
-// "serial"}: the sim protocol).
-class Drives {
- public:
-  explicit Drives(std::vector<std::string> options = {"--protocol", "cia402", "--nodes", "1,2"}) {
-    std::vector<std::string> a = {ASLPD_CLI, "plant", "--iface", iface()};
-    a.insert(a.end(), options.begin(), options.end());
-    // Wait for the plant's start-up line (printed once its socket is bound), not a fixed
-    // sleep: the sim protocol does not retransmit, so a first frame sent before the plant
-    // listens is lost and costs the whole reply timeout (seen in a loaded VM).
-    log_ = "/tmp/aslpd_hil_run_plant_" + std::to_string(getpid()) + "_" + std::to_string(++count_) +
-           ".log";
-    pid_ = spawn(a, {}, log_);
-    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-    while (std::chrono::steady_clock::now() < until) {
-      const std::string l = slurp(log_);
-      if (l.find("aslpd plant: serving on") != std::string::npos ||
-          l.find("virtual CiA 402 drive(s) on") != std::string::npos) {
-        break;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  ~Drives() {
-    if (pid_ > 0) {
-      kill(pid_, SIGTERM);
-      wait_exit(pid_);
-    }
-    std::fprintf(stderr, "%s", slurp(log_).c_str());
-  }
-  pid_t pid() const { return pid_; }
-
- private:
-  pid_t pid_ = -1;
-  std::string log_;
-  static inline int count_ = 0;
-};
+using aslpd::hil::iface;
+using aslpd::hil::slurp;
+using aslpd::hil::spawn;
+using aslpd::hil::wait_exit;
+// The virtual plant process, waited for until it serves (tests/hil/hil_support.hpp): two
+// virtual CiA 402 drives with the default resolutions (200 N m rated, 2^20 increments,
+// 0x606C in increments/s), the drives of the example and of `reproduce serial --backend
+// cia402`; or any other `aslpd plant` (e.g. {"--robot", "serial"}: the sim protocol).
+using Drives = aslpd::hil::Plant;
 
 struct Outcome {
   int code;
@@ -235,7 +168,7 @@ TEST(HilRunConfig, RealArmExampleEqualsReproduceSerialReturnMoveWithoutASimulati
     Monitor mon;
     ASSERT_TRUE(mon.ok()) << "no " << iface();
     Drives drives;
-    ASSERT_GT(drives.pid(), 0);
+    ASSERT_TRUE(drives.ready()) << slurp(drives.log());
     const Outcome reset =
         run({ASLPD_CLI, "reproduce", "serial", "--backend", "cia402", "--iface", iface(),
              "--rate-hz", "1000", "--iterations", "1", "--out", (d / "reset").string()},
@@ -249,7 +182,7 @@ TEST(HilRunConfig, RealArmExampleEqualsReproduceSerialReturnMoveWithoutASimulati
   Outcome rep{};
   {
     Drives drives;
-    ASSERT_GT(drives.pid(), 0);
+    ASSERT_TRUE(drives.ready()) << slurp(drives.log());
     rep = run({ASLPD_CLI, "reproduce", "serial", "--backend", "cia402", "--iface", iface(),
                "--rate-hz", "1000", "--iterations", "2", "--run-up", "1", "--run-out", "1",
                "--return-move", "--out", (d / "rep").string()},
@@ -264,7 +197,7 @@ TEST(HilRunConfig, RealArmExampleEqualsReproduceSerialReturnMoveWithoutASimulati
     Monitor mon;
     ASSERT_TRUE(mon.ok()) << "no " << iface();
     Drives drives;
-    ASSERT_GT(drives.pid(), 0);
+    ASSERT_TRUE(drives.ready()) << slurp(drives.log());
     cfg = run({ASLPD_CLI, "run", (d / "real-arm.yaml").string(), "--out", (d / "run").string()}, d,
               "run");
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
@@ -343,7 +276,7 @@ TEST(HilRunConfig, DrivesExampleEqualsReproduceSerialOverCia402) {
   Outcome rep{};
   {
     Drives drives;
-    ASSERT_GT(drives.pid(), 0);
+    ASSERT_TRUE(drives.ready()) << slurp(drives.log());
     rep = run({ASLPD_CLI, "reproduce", "serial", "--backend", "cia402", "--iface", iface(),
                "--rate-hz", "1000", "--iterations", "9", "--out", (d / "rep").string()},
               d, "reproduce");
@@ -353,7 +286,7 @@ TEST(HilRunConfig, DrivesExampleEqualsReproduceSerialOverCia402) {
   Outcome cfg{};
   {
     Drives drives;
-    ASSERT_GT(drives.pid(), 0);
+    ASSERT_TRUE(drives.ready()) << slurp(drives.log());
     cfg = run({ASLPD_CLI, "run", (d / "paper-serial-cia402.yaml").string(), "--out",
                (d / "run").string()},
               d, "run");
@@ -394,7 +327,7 @@ TEST(HilRunConfig, SimCanConfigEqualsReproduceSerialOverTheVirtualPlant) {
   Outcome rep{};
   {
     Drives plant(std::vector<std::string>{"--robot", "serial"});
-    ASSERT_GT(plant.pid(), 0);
+    ASSERT_TRUE(plant.ready()) << slurp(plant.log());
     rep = run(
         {ASLPD_CLI, "reproduce", "serial", "--backend", "sim-can", "--iface", iface(), "--rate-hz",
          "1000", "--iterations", "3", "--reply-timeout-s", "10", "--out", (d / "rep").string()},
@@ -404,7 +337,7 @@ TEST(HilRunConfig, SimCanConfigEqualsReproduceSerialOverTheVirtualPlant) {
   Outcome cfg{};
   {
     Drives plant(std::vector<std::string>{"--robot", "serial"});
-    ASSERT_GT(plant.pid(), 0);
+    ASSERT_TRUE(plant.ready()) << slurp(plant.log());
     cfg = run({ASLPD_CLI, "run", (d / "sim-can.yaml").string(), "--out", (d / "run").string()}, d,
               "run");
   }
