@@ -68,9 +68,15 @@ class Monitor {
   Monitor() {
     fd_ = socket(PF_CAN, SOCK_RAW, CAN_RAW);
     if (fd_ < 0) return;
-    int rcvbuf = 8 << 20;
-    setsockopt(fd_, SOL_SOCKET, SO_RCVBUFFORCE, &rcvbuf, sizeof rcvbuf);
+    frames_.reserve(1 << 18);  // no reallocation while the reader holds the lock
+    // A buffer for seconds of the bus (~100 000 frames in a 21 s run), so a monitor thread
+    // the VM does not schedule for a while drops nothing. SO_RCVBUF first (capped at
+    // rmem_max, ~200 KB by default: a few hundred frames), then SO_RCVBUFFORCE (root, as in
+    // the VM: beyond rmem_max). The other order let SO_RCVBUF cap the forced size again: CI
+    // saw 2119 frames dropped.
+    int rcvbuf = 16 << 20;
     setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof rcvbuf);
+    setsockopt(fd_, SOL_SOCKET, SO_RCVBUFFORCE, &rcvbuf, sizeof rcvbuf);
     int ovfl = 1;  // the kernel counts frames dropped for a full receive queue
     setsockopt(fd_, SOL_SOCKET, SO_RXQ_OVFL, &ovfl, sizeof ovfl);
     timeval tv{0, 20000};
@@ -112,6 +118,12 @@ class Monitor {
     if (fd_ >= 0) close(fd_);
   }
   bool ok() const { return fd_ >= 0; }
+  // The receive buffer the kernel granted (getsockopt: twice the size asked, bookkeeping in).
+  int receive_buffer_bytes() const {
+    int v = 0;
+    socklen_t len = sizeof v;
+    return getsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &v, &len) == 0 ? v : -1;
+  }
   std::uint32_t dropped() const { return dropped_; }
   std::vector<can_frame> snapshot() {
     std::lock_guard<std::mutex> l(m_);
@@ -196,6 +208,10 @@ TEST(HilRunConfig, RealArmExampleEqualsReproduceSerialReturnMoveWithoutASimulati
   {
     Monitor mon;
     ASSERT_TRUE(mon.ok()) << "no " << iface();
+    // Root (the VM): the forced size, not rmem_max's cap (seconds of the bus, see Monitor).
+    if (geteuid() == 0) {
+      EXPECT_GE(mon.receive_buffer_bytes(), 16 << 20);
+    }
     Drives drives;
     ASSERT_TRUE(drives.ready()) << slurp(drives.log());
     cfg = run({ASLPD_CLI, "run", (d / "real-arm.yaml").string(), "--out", (d / "run").string()}, d,
