@@ -350,6 +350,45 @@ TEST(Cia402Master, SilentMasterMakesTheDrivesStopByThemselves) {
 }
 
 
+// Fault-matrix row sigstop_sigcont in memory: a SIGSTOP takes effect on the way out of a
+// syscall, so the likeliest place to be stopped is inside a send(). Stopped in the send of
+// node 1's RPDO for longer than the drives' RPDO deadline: on waking no further command goes
+// out (no RPDO to node 2, no SYNC), and the pause is the fault.
+TEST(Cia402Master, StopInsideOneSendLetsNoFurtherCommandOut) {
+  Rig r;
+  Cia402Hal hal(*r.bus, r.cfg);
+  ASSERT_EQ(hal.configure(1e-3), Code::kOk);
+  ASSERT_EQ(hal.activate(), Code::kOk);
+  JointVector q0(2), v0(2), t(2);
+  q0 << 0.0, 1.0;
+  v0 << 3.0, 0.0;
+  t << 10.0, 5.0;
+  ASSERT_EQ(hal.prepare_iteration(q0, v0), Code::kOk);
+  hal::JointState s{};
+  for (Tick k = 0; k < 10; ++k) {
+    ASSERT_EQ(hal.read_state(k, s), Code::kOk);
+    ASSERT_EQ(hal.write_torque(k, t), Code::kOk);
+  }
+  ASSERT_EQ(hal.read_state(10, s), Code::kOk);
+  bool stopped = false;
+  r.bus->drop_to_drives = [&](const socketcan::Frame& f) {
+    if (!stopped && f.id == 0x201) {
+      stopped = true;
+      r.bus->advance(600'000'000);  // 0.6 s stopped, RPDO deadline 0.5 s
+    }
+    return false;
+  };
+  const std::size_t before = r.bus->log.size();
+  EXPECT_EQ(hal.write_torque(10, t), Code::kHalTimeout);
+  ASSERT_TRUE(stopped);
+  EXPECT_EQ(hal.fault().error, Error::kLoopStalled);
+  for (std::size_t i = before; i < r.bus->log.size(); ++i) {
+    const socketcan::Frame& f = r.bus->log[i];
+    EXPECT_NE(f.id, 0x202u) << "a torque command to node 2 after the stop (frame " << i << ")";
+    EXPECT_NE(f.id, 0x080u) << "a SYNC after the stop (frame " << i << ")";
+  }
+}
+
 // Fault-matrix bring-up row in memory (HIL: tests/hil/test_fault_matrix.cpp, slow_sdo): a
 // drive answering 0x6072 0.8 s late, inside the 1 s SDO timeout, is waited for, not retried.
 TEST(Cia402Master, SlowSdoReplyNearTheTimeoutIsWaitedForNotRetried) {

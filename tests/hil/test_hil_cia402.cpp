@@ -242,9 +242,10 @@ TEST(HilCia402, CandumpArtefactOfABringUpDecodesAsCanopen) {
   const std::string dir = ASLPD_ARTEFACT_DIR;
   const std::string log = dir + "/hil-cia402.candump.log";
   // -r: a receive buffer for the whole run, so a VM starved by host load drops nothing;
-  // -T: candump ends by itself after 1 s of silence, once it has drained its socket (a signal
-  // would end it with frames still queued).
-  const pid_t dump = spawn({"candump", "-L", "-r", "8388608", "-T", "1000", iface()}, log,
+  // -T: candump ends by itself after 5 s of silence, once it has drained its socket (a signal
+  // would end it with frames still queued). The bus is silent from here until the master's
+  // first frame, i.e. while the plant starts: 1 s was too short in CI (an empty log).
+  const pid_t dump = spawn({"candump", "-L", "-r", "8388608", "-T", "5000", iface()}, log,
                            dir + "/hil-cia402.candump.stderr");
   ASSERT_GT(dump, 0) << "cannot start candump (can-utils; tools/install-deps.sh installs it)";
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
@@ -286,7 +287,7 @@ TEST(HilCia402, CandumpArtefactOfABringUpDecodesAsCanopen) {
     kill(dump, SIGINT);
     waitpid(dump, &status, 0);
   }
-  EXPECT_NE(done, 0) << "candump -T 1000 did not end by itself on a quiet bus";
+  EXPECT_NE(done, 0) << "candump -T 5000 did not end by itself on a quiet bus";
   EXPECT_TRUE(WIFEXITED(status)) << slurp(dir + "/hil-cia402.candump.stderr");
   const std::string decoded = dir + "/hil-cia402.decoded.txt";
   const pid_t dec = spawn({ASLPD_CLI, "decode", log, "--nodes", "1,2"}, decoded,

@@ -984,6 +984,10 @@ Code Cia402Hal::write_torque(Tick k, const JointVector& torque_Nm) {
   }
   for (int d = 0; d < n; ++d) last_pm_[d] = pms[d];
   for (int d = 0; d < n; ++d) {
+    // Again before every send: a SIGSTOP takes effect on the way out of a syscall, so a
+    // stop inside the previous drive's send() wakes up here, not before the check above
+    // (seen in CI's fault matrix: a torque command to node 2 after the drives had stopped).
+    if (d > 0 && stalled(bus_.now_ns(), k)) return to_code(fault_.error);
     if (const Error e = send(frames[d]); e != Error::kNone) {
       const Code c = fail(e, d);
       fault_.tick = k;
@@ -992,6 +996,7 @@ Code Cia402Hal::write_torque(Tick k, const JointVector& torque_Nm) {
   }
   service_heartbeat(bus_.now_ns());
   got_mask_ = 0;
+  if (stalled(bus_.now_ns(), k)) return to_code(fault_.error);  // no SYNC to act on it either
   if (const Error e = send(sync()); e != Error::kNone) {
     const Code c = fail(e, -1);
     fault_.tick = k;

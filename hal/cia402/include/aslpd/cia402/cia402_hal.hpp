@@ -44,7 +44,8 @@
 // Memory: sizeof(Cia402Hal) ~ 4 KB, all fixed arrays (kMaxDrives drives); no heap ever.
 // Per tick: read_state: n TPDO receives (+ ppoll while waiting), a few compares, one clock
 // read (stall check) and n plausibility checks; write_torque: n + 1 sends (+1 heartbeat every
-// master_heartbeat_period_s), two clock reads; O(n) arithmetic. Safe stop (fault path only):
+// master_heartbeat_period_s), n + 2 clock reads (a stall check before every send after the
+// first: a stop taken inside one send must not let the next one out); O(n) arithmetic. Safe stop (fault path only):
 // each refused frame is retried every 200 us for at most safe_stop_confirm_s.
 // No exceptions, locks or string building on the tick path: faults are recorded as a
 // Cia402Fault (numbers) and turned into text by format_fault() after the run.
