@@ -323,21 +323,28 @@ TEST(Cia402Master, LostDriveHeartbeatIsAFault) {
   EXPECT_EQ(over.cia402_hal()->fault().node, 2);
 }
 
-TEST(Cia402Master, SilentMasterMakesTheDrivesStopByThemselves) {
-  Rig r;
-  Cia402Hal hal(*r.bus, r.cfg);
+// Both drives enabled and ten cycles of torque t = (10, 5) N m commanded.
+void run_ten_cycles(Cia402Hal& hal, const JointVector& t) {
   ASSERT_EQ(hal.configure(1e-3), Code::kOk);
   ASSERT_EQ(hal.activate(), Code::kOk);
-  JointVector q0(2), v0(2), t(2);
+  JointVector q0(2), v0(2);
   q0 << 0.0, 1.0;
   v0 << 3.0, 0.0;
-  t << 10.0, 5.0;
   ASSERT_EQ(hal.prepare_iteration(q0, v0), Code::kOk);
   hal::JointState s{};
   for (Tick k = 0; k < 10; ++k) {
     ASSERT_EQ(hal.read_state(k, s), Code::kOk);
     ASSERT_EQ(hal.write_torque(k, t), Code::kOk);
   }
+}
+
+TEST(Cia402Master, SilentMasterMakesTheDrivesStopByThemselves) {
+  Rig r;
+  Cia402Hal hal(*r.bus, r.cfg);
+  JointVector t(2);
+  t << 10.0, 5.0;
+  run_ten_cycles(hal, t);
+  if (::testing::Test::HasFatalFailure()) return;
   // The master dies: no SYNC, no RPDO, no heartbeat. The RPDO event timer (0.5 s) fires.
   r.bus->advance(400'000'000);
   EXPECT_EQ(r.vd->state(0), sim::DriveState::kOperationEnabled);
@@ -357,18 +364,11 @@ TEST(Cia402Master, SilentMasterMakesTheDrivesStopByThemselves) {
 TEST(Cia402Master, StopInsideOneSendLetsNoFurtherCommandOut) {
   Rig r;
   Cia402Hal hal(*r.bus, r.cfg);
-  ASSERT_EQ(hal.configure(1e-3), Code::kOk);
-  ASSERT_EQ(hal.activate(), Code::kOk);
-  JointVector q0(2), v0(2), t(2);
-  q0 << 0.0, 1.0;
-  v0 << 3.0, 0.0;
+  JointVector t(2);
   t << 10.0, 5.0;
-  ASSERT_EQ(hal.prepare_iteration(q0, v0), Code::kOk);
+  run_ten_cycles(hal, t);
+  if (::testing::Test::HasFatalFailure()) return;
   hal::JointState s{};
-  for (Tick k = 0; k < 10; ++k) {
-    ASSERT_EQ(hal.read_state(k, s), Code::kOk);
-    ASSERT_EQ(hal.write_torque(k, t), Code::kOk);
-  }
   ASSERT_EQ(hal.read_state(10, s), Code::kOk);
   bool stopped = false;
   r.bus->drop_to_drives = [&](const socketcan::Frame& f) {
