@@ -109,6 +109,7 @@ TEST(CanopenDecode, EveryServiceOurMasterAndDrivesUse) {
       {"081#1023", "EMCY", 1, "EMCY node 1 malformed: 2 bytes (expected 8)"},
       {"000#01", "NMT", -1, "NMT malformed: 1 byte (expected 2)"},
       {"000#5501", "NMT", 1, "NMT unknown command 0x55 node 1"},
+      {"000#01C8", "NMT", -1, "NMT start node 200 (node id above 127)"},
       {"701#12", "heartbeat", 1, "heartbeat node 1: unknown NMT state 0x12"},
       // The sim protocol (CAN FD): TORQUE tick 5, 2 joints, 1.5 and -2.25 N m as float32 LE
       {"100##005000000020000000000C03F000010C0", "sim", -1,
@@ -138,7 +139,7 @@ TEST(CanopenDecode, EveryServiceOurMasterAndDrivesUse) {
 
 TEST(CanopenDecode, MalformedFramesAreFlagged) {
   for (const char* frame :
-       {"181#0000", "081#1023", "000#01", "000#5501", "701#12", "100##005000000"}) {
+       {"181#0000", "081#1023", "000#01", "000#5501", "000#01C8", "701#12", "100##005000000"}) {
     Record r;
     EXPECT_TRUE(decode(frame, r).malformed) << frame;
   }

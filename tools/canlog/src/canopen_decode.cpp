@@ -103,6 +103,9 @@ Decoded nmt(const Frame& f) {
   d.text += node == 0 ? " all nodes" : fmt(" node %u", node);
   if (name == nullptr) d.malformed = true;
   if (node > co::kMaxNodeId) {
+    // No such node: the frame is for none (a node id of 128..255 would also index past
+    // `--nodes`' 128-bit set; found by fuzz_canlog's node-range invariant).
+    d.node = -1;
     d.text += " (node id above 127)";
     d.malformed = true;
   }
