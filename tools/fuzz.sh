@@ -24,6 +24,7 @@ build=${FUZZ_BUILD_DIR:-$root/build/fuzz}
 jobs=${FUZZ_JOBS:-2}
 
 tools/install-deps.sh >/dev/null
+mkdir -p "$build"  # its logs sit next to it: a fresh clone has no build/ yet
 t0=$(date +%s)
 # -fno-sanitize=vptr: the real-time rooms build without RTTI (-fno-rtti), which
 # UBSan's vptr check needs. -Wno-error=unused-const-variable: clang 14 warns
