@@ -132,9 +132,23 @@ TEST(ExampleConfig, ProfileResumesWhereTheRunLeftOff) {
       << why;
   EXPECT_EQ(h.iteration, 3);
   EXPECT_EQ(h.samples, 20000u);
-  EXPECT_TRUE(fs::exists(d / "learned.profile.prev"));
   const Result r = cli("run " + (d / "p.yaml").string() + " --out " + (d / "b").string(), d);
   ASSERT_EQ(r.code, 0) << r.err;
+  // The file the first run left is kept as .prev by the second run's first save. (After the
+  // first run alone a .prev exists only if the writer saved twice: on a loaded machine its
+  // thread may wake once, after all four hand-overs, and save only the newest: not a fault.)
+  {
+    aslpd::profile::ProfileHeader p;
+    ASSERT_EQ(aslpd::profile::read_profile_file((d / "learned.profile.prev").string(), p, s, why),
+              aslpd::profile::ReadStatus::kOk)
+        << why;
+    EXPECT_GE(p.iteration, 3);
+    EXPECT_LE(p.iteration, 6);
+    ASSERT_EQ(aslpd::profile::read_profile_file((d / "learned.profile").string(), p, s, why),
+              aslpd::profile::ReadStatus::kOk)
+        << why;
+    EXPECT_EQ(p.iteration, 7);
+  }
   EXPECT_NE(r.err.find("loaded profile"), std::string::npos) << r.err;
   const std::string csv = slurp(d / "b" / "iterations.csv");
   EXPECT_EQ(csv.substr(csv.find('\n') + 1, 2), "4,") << csv;  // continues at iteration 4
@@ -150,6 +164,9 @@ TEST(ExampleConfig, ProfileResumesWhereTheRunLeftOff) {
   EXPECT_NE(q.err.find("rate_hz differs"), std::string::npos) << q.err;
 }
 
+// The signal may land inside an iteration or between two (the window between is the
+// save hand-over and one printed row, but a loaded machine stretches it): both must end
+// in a safe stop, exit 130 and the last complete iteration saved; the message says which.
 TEST(ExampleConfig, SigintEndsTheIterationSavesAndExits130) {
   const fs::path d = scratch();
   std::ofstream(d / "long.yaml") << with_profile(d, 100000);
@@ -162,24 +179,41 @@ TEST(ExampleConfig, SigintEndsTheIterationSavesAndExits130) {
           nullptr);
     _exit(127);
   }
-  // Wait until a few iterations are saved, then interrupt.
-  for (int i = 0; i < 200 && !fs::exists(d / "learned.profile.prev"); ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+  // Wait for the event: the row of iteration 2 on stdout (the run flushes each row after
+  // handing its profile to the writer), so at least three iterations are complete.
+  bool reached = false;
+  for (int i = 0; i < 6000 && !reached; ++i) {
+    reached = slurp(d / "stdout").find("\n   2 ") != std::string::npos;
+    if (!reached) std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(30));
   kill(pid, SIGINT);
   int st = 0;
   waitpid(pid, &st, 0);
+  ASSERT_TRUE(reached) << "iteration 2 never printed in 60 s: " << slurp(d / "stdout");
   ASSERT_TRUE(WIFEXITED(st));
-  EXPECT_EQ(WEXITSTATUS(st), 130) << slurp(d / "stderr");
   const std::string err = slurp(d / "stderr");
+  EXPECT_EQ(WEXITSTATUS(st), 130) << err;
   EXPECT_NE(err.find("safe stop"), std::string::npos) << err;
-  // Ended inside the iteration (the loop checks the flag per tick), not at
-  // the start of the next one: an iteration is 20000 ticks.
-  const auto at = err.find("ended at tick ");
-  ASSERT_NE(at, std::string::npos) << err;
-  EXPECT_GT(std::stoll(err.substr(at + 14)), 0) << err;
-  // The saved profile is the last complete iteration, the last line of the CSV.
+  // Which iteration the signal stopped, and where: inside it (the loop checks the flag per
+  // tick: a tick of the 20000) or before it started.
+  long long stopped = -1;
+  const auto in = err.find("SIGINT: iteration ");
+  const auto between = err.find("SIGINT: between iterations, iteration ");
+  if (in != std::string::npos) {
+    stopped = std::stoll(err.substr(in + 18));
+    const auto at = err.find("ended at tick ", in);
+    ASSERT_NE(at, std::string::npos) << err;
+    const long long tick = std::stoll(err.substr(at + 14));
+    EXPECT_GE(tick, 0) << err;
+    EXPECT_LT(tick, 20000) << err;
+  } else {
+    ASSERT_NE(between, std::string::npos) << "neither inside nor between iterations: " << err;
+    stopped = std::stoll(err.substr(between + 38));
+    EXPECT_NE(err.find("not started", between), std::string::npos) << err;
+  }
+  EXPECT_GE(stopped, 3) << err;
+  // The saved profile is the last complete iteration, the one before the stopped one and
+  // the last line of the CSV.
   aslpd::profile::ProfileHeader h;
   std::vector<double> s;
   std::string why;
@@ -187,10 +221,11 @@ TEST(ExampleConfig, SigintEndsTheIterationSavesAndExits130) {
             aslpd::profile::ReadStatus::kOk)
       << why;
   std::string csv = slurp(d / "o" / "iterations.csv");
+  ASSERT_FALSE(csv.empty());
   csv.pop_back();
   const std::string last = csv.substr(csv.rfind('\n') + 1);
   EXPECT_EQ(std::stoll(last.substr(0, last.find(','))), h.iteration) << last;
-  EXPECT_GE(h.iteration, 1);
+  EXPECT_EQ(h.iteration, stopped - 1) << err;
 }
 
 }  // namespace

@@ -252,11 +252,11 @@ std::vector<Row> rows() {
        {},
        Act::kDuplicate,
        // The second node is a process the test starts at cycle 400 of iteration 3; its boot-up
-       // comes once it has exec'd and opened its socket. Under ASan in the emulated VM that
-       // took longer than the rest of a 4-iteration run (CI's asan stage: the run ended with
-       // exit 0 before the boot-up). The fault ends the run, so more iterations cost nothing
-       // once it lands; the detection is checked against the boot-up's own cycle.
-       24,
+       // comes once it has exec'd and opened its socket: under ASan in the emulated VM, or on
+       // a loaded host, iterations later, and possibly between two iterations. The run is long
+       // enough (robust variant: bounded) that it lands inside the run wherever that is; the
+       // fault ends the run, and the detection is checked against the boot-up's own place.
+       60,
        3,
        R"(drive 2 \(node 2, joint 2\): boot-up during the run \(the drive rebooted, or a second node)",
        true,
@@ -343,7 +343,9 @@ TEST_P(FaultMatrix, Row) {
   // in a fast VM is iterations further by then, and the paper's law with the drives' one-period
   // delay at 250 Hz outgrows the torque limit from iteration 5 (docs/robust-learning.md). The
   // robust variant (gain bound + Q-filter) keeps the run bounded until the heartbeat fault.
-  if (std::string(row.name) == "silent_heartbeat") ca.push_back("--robust");
+  if (std::string(row.name) == "silent_heartbeat" || row.act == Act::kDuplicate) {
+    ca.push_back("--robust");
+  }
   const pid_t cli = spawn(ca, log);
   ASSERT_GT(cli, 0);
   pid_t extra = -1;
@@ -562,13 +564,52 @@ TEST_P(FaultMatrix, Row) {
   const int tick = reported_tick(err);
   ASSERT_GE(tick, 0) << err;
   int expected_lo = kAt, expected_hi = kAt;
-  if (row.act == Act::kFlood || row.act == Act::kDuplicate) {
+  if (row.act == Act::kDuplicate) {
+    // The second node's boot-up (0x702 [00]) after the injection, wherever it landed.
+    std::size_t b = n;
+    for (std::size_t i = 0; i < n && b == n; ++i) {
+      if (recs[i].iteration >= 3 && recs[i].f.id == 0x702 && recs[i].f.len == 1 &&
+          recs[i].f.data[0] == 0x00)
+        b = i;
+    }
+    ASSERT_LT(b, n) << "the second node's boot-up is not on the bus";
+    const bool inside = recs[b].iteration == fault_it && recs[b].cycle >= 0;
+    // Every SYNC between the boot-up and each drive's quick stop: at most 2 (the read of
+    // the cycle it came in, or the next; then the stop's own SYNC).
+    for (std::uint32_t node : {1u, 2u}) {
+      int syncs = 0;
+      std::size_t stop = n;
+      for (std::size_t i = b; i < n && stop == n; ++i) {
+        if (is_sync(recs[i].f)) ++syncs;
+        if (is_rpdo(recs[i].f, node, 0x0002)) stop = i;
+      }
+      ASSERT_LT(stop, n) << "node " << node << " got no quick stop after the boot-up";
+      EXPECT_LE(syncs, 2) << "node " << node;
+      std::printf("[%s] node %u: quick stop %d SYNC(s) after the boot-up (%s)\n", row.name, node,
+                  syncs, inside ? "inside an iteration" : "between iterations");
+    }
+    if (inside) {
+      EXPECT_GE(tick, recs[b].cycle) << err;
+      EXPECT_LE(tick, recs[b].cycle + 1) << err;
+    } else {
+      // Arrived after the last read of an iteration or during the next one's preparation:
+      // that iteration is refused before its SYNC 0 (it is reported at tick 0).
+      EXPECT_EQ(tick, 0) << err;
+      EXPECT_TRUE(fault_it == recs[b].iteration + 1 ||
+                  (fault_it == recs[b].iteration && recs[b].cycle < 0))
+          << "boot-up in iteration " << recs[b].iteration << " cycle " << recs[b].cycle
+          << ", aborted iteration " << fault_it;
+    }
+    std::printf("[%s] boot-up in iteration %d cycle %d; detected in iteration %d at tick %d; "
+                "exit %d; %.1f s\n",
+                row.name, recs[b].iteration, recs[b].cycle, fault_it, tick, rc, run_s);
+    return;
+  }
+  if (row.act == Act::kFlood) {
     // The first foreign frame arrived after SYNC c: seen in the read of c, or of c + 1 if it
     // came while the controller computed.
-    const std::size_t i = first([&](const Monitor::Rec& r) {
-      return row.act == Act::kFlood ? (r.f.id == 0x181 && r.f.len == 3)
-                                    : (r.f.id == 0x702 && r.f.len == 1 && r.f.data[0] == 0x00);
-    });
+    const std::size_t i =
+        first([&](const Monitor::Rec& r) { return r.f.id == 0x181 && r.f.len == 3; });
     ASSERT_LT(i, n) << "injection not on the bus";
     expected_lo = recs[i].cycle;
     expected_hi = recs[i].cycle + 1;

@@ -55,15 +55,28 @@ extern "C" void on_stop_signal(int signo) {
 // The backend as the executive sees it: at the first tick after a signal it
 // reports "safe-stopped", so the executive takes its fault path, which asks
 // the real backend for its safe stop (hold for the simulated plant) and
-// aborts the iteration without swapping the feedforward banks.
+// aborts the iteration without swapping the feedforward banks. A signal can
+// land anywhere: before an iteration's first prepare_iteration (between two
+// iterations: that one never starts), in the return move (its own prepare,
+// then ticks), or in the task; phase() says which, for the message.
 class SignalStopHal final : public hal::Hal {
  public:
-  explicit SignalStopHal(hal::Hal& inner) : inner_(inner) {}
+  enum class Phase { kBeforeStart, kReturnMove, kTask };
+  SignalStopHal(hal::Hal& inner, bool return_move) : inner_(inner), return_move_(return_move) {}
+  // Called before each run_iteration: no prepare_iteration accepted yet.
+  void begin_iteration() { prepared_ = 0; }
+  Phase phase() const {
+    if (prepared_ == 0) return Phase::kBeforeStart;
+    return return_move_ && prepared_ == 1 ? Phase::kReturnMove : Phase::kTask;
+  }
   int joints() const override { return inner_.joints(); }
   Code configure(double period_s) override { return inner_.configure(period_s); }
   Code activate() override { return inner_.activate(); }
   Code prepare_iteration(const JointVector& q0, const JointVector& qd0) override {
-    return g_signal != 0 ? Code::kHalSafeStopped : inner_.prepare_iteration(q0, qd0);
+    if (g_signal != 0) return Code::kHalSafeStopped;
+    const Code c = inner_.prepare_iteration(q0, qd0);
+    if (ok(c)) ++prepared_;
+    return c;
   }
   Code read_state(Tick k, hal::JointState& out) override {
     return g_signal != 0 ? Code::kHalSafeStopped : inner_.read_state(k, out);
@@ -74,6 +87,8 @@ class SignalStopHal final : public hal::Hal {
 
  private:
   hal::Hal& inner_;
+  bool return_move_;
+  int prepared_ = 0;
 };
 
 struct Options {
@@ -210,7 +225,7 @@ int run_body(const Options& opt, JsonLines& json) {
   if (const std::string err = backend.open(spec, plant.get()); !err.empty()) {
     return fail(json, backend.bus_unavailable() ? 4 : 2, err);
   }
-  SignalStopHal hal(backend.hal());
+  SignalStopHal hal(backend.hal(), return_move);
   hal::PosixClock clock;
   const auto ticks = static_cast<std::size_t>(std::llround(ref->duration_s() * c.task.rate_hz));
   const int n = c.joint_count();
@@ -388,15 +403,35 @@ int run_body(const Options& opt, JsonLines& json) {
   const std::int64_t run_t0 = clock.now_ns();
   for (int j = first; j < first + c.task.iterations; ++j) {
     trace.begin(j);
+    hal.begin_iteration();
     const std::int64_t t0 = clock.now_ns();
     const IterationReport r = executive.run_iteration(j, &trace);
     const double ms = 1e-6 * static_cast<double>(clock.now_ns() - t0);
     if (!ok(r.result)) {
       char text[512];
       if (g_signal != 0) {
-        std::snprintf(
-            text, sizeof text, "%s: iteration %d ended at tick %lld by the backend's safe stop",
-            g_signal == SIGINT ? "SIGINT" : "SIGTERM", j, static_cast<long long>(r.fault.tick));
+        // The last complete iteration (j - 1) is the one saved, whichever phase it was.
+        const char* sig = g_signal == SIGINT ? "SIGINT" : "SIGTERM";
+        const auto tick = static_cast<long long>(r.fault.tick);
+        switch (hal.phase()) {
+          case SignalStopHal::Phase::kBeforeStart:
+            std::snprintf(text, sizeof text,
+                          "%s: between iterations, iteration %d not started; the backend's safe "
+                          "stop requested",
+                          sig, j);
+            break;
+          case SignalStopHal::Phase::kReturnMove:
+            std::snprintf(text, sizeof text,
+                          "%s: return move before iteration %d ended at move tick %lld by the "
+                          "backend's safe stop",
+                          sig, j, tick);
+            break;
+          case SignalStopHal::Phase::kTask:
+            std::snprintf(text, sizeof text,
+                          "%s: iteration %d ended at tick %lld by the backend's safe stop", sig, j,
+                          tick);
+            break;
+        }
         rc = 128 + g_signal;
       } else {
         const std::string drive = backend.fault_text();

@@ -369,6 +369,10 @@ void Cia402Hal::dispatch(const Frame& f, std::int64_t now_ns) {
       info_[d].nmt = st;
       if (st == NmtState::kBootUp) {
         info_[d].booted = true;
+        // After bring-up a boot-up means the drive lost its configuration (or another node
+        // answers on its id), also between iterations, when no fault is recorded:
+        // prepare_iteration refuses to start on it (reboot_seen_ outlives its fault reset).
+        if (active_) reboot_seen_[d] = true;
         if (running_) record(Error::kUnexpectedBootUp);
       } else if (running_ && st != NmtState::kOperational) {
         record(Error::kLeftOperation);
@@ -780,6 +784,8 @@ Code Cia402Hal::activate() {
   if (!configured_) return Code::kConfigNotConfigured;
   fault_ = {};
   running_ = false;
+  active_ = false;
+  for (int d = 0; d < kMaxDrives; ++d) reboot_seen_[d] = false;
   const Error e = bring_up();
   if (e != Error::kNone) {
     // Leave nothing half-enabled: the safe-stop reaction over SDO, best effort.
@@ -842,6 +848,16 @@ Code Cia402Hal::prepare_iteration(const JointVector& q0_rad, const JointVector& 
   for (int d = 0; d < n; ++d) {
     have_prev_[d] = false;
     malformed_[d] = 0;
+  }
+  // A boot-up since bring-up, seen by any receive above or between the iterations: the
+  // drive is pre-operational with its defaults, not the drive we configured. Checked last,
+  // after every receive of this call, so none can slip in before running_ is set.
+  for (int d = 0; d < n; ++d) {
+    if (reboot_seen_[d]) {
+      const Code c = fail(Error::kUnexpectedBootUp, d);
+      fault_.tick = 0;  // refused before SYNC 0 of the iteration
+      return c;
+    }
   }
   safe_stopped_ = false;
   safe_stop_sync_ = -1;

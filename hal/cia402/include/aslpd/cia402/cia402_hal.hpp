@@ -343,6 +343,7 @@ class Cia402Hal final : public hal::Hal {
   std::int16_t max_torque_pm_[kMaxDrives]{};
   double max_step_rad_[kMaxDrives]{};   // plausibility bound per period (configure)
   int malformed_[kMaxDrives]{};         // wrong-length frames this iteration
+  bool reboot_seen_[kMaxDrives]{};      // boot-up after bring-up (activate clears it)
   std::int16_t preload_pm_[kMaxDrives]{};
   std::int16_t last_pm_[kMaxDrives]{};   // last target torque sent by RPDO
   const hal::GravityModel* gravity_ = nullptr;
