@@ -146,9 +146,9 @@ class Monitor {
     th_ = std::thread([this] {
       socketcan::Frame f{};
       while (!stop_) {
-        if (sock_.receive(f, sock_.ops().monotonic_ns() + 20'000'000) != socketcan::Status::kOk) {
-          continue;
-        }
+        const socketcan::Status st = sock_.receive(f, sock_.ops().monotonic_ns() + 20'000'000);
+        if (st == socketcan::Status::kTimeout) idle_.fetch_add(1);
+        if (st != socketcan::Status::kOk) continue;
         const double t = now_s();
         std::lock_guard<std::mutex> l(m_);
         recs_.push_back({t, f});
@@ -179,11 +179,19 @@ class Monitor {
         },
         timeout_s);
   }
+  // Waits until every frame sent before the call is recorded: the reader found its socket
+  // empty after the call (a frame on vcan is in every receiver's queue when send returns).
+  // The second empty read counts: the first may have begun before the call.
+  bool drain(double timeout_s = 30.0) {
+    const std::uint64_t c0 = idle_.load();
+    return poll_until([&] { return idle_.load() >= c0 + 2; }, timeout_s, 2);
+  }
 
  private:
   socketcan::Socket sock_;
   bool ok_ = false;
   std::atomic<bool> stop_{false};
+  std::atomic<std::uint64_t> idle_{0};  // receives that timed out on an empty socket
   std::mutex m_;
   std::vector<Rec> recs_;
   std::thread th_;

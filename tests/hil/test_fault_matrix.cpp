@@ -119,7 +119,10 @@ class Monitor {
       socketcan::Frame f{};
       while (!stop_) {
         const socketcan::Status s = sock_.receive(f, sock_.ops().monotonic_ns() + 20'000'000);
-        if (s == socketcan::Status::kTimeout) continue;
+        if (s == socketcan::Status::kTimeout) {
+          idle_.fetch_add(1);
+          continue;
+        }
         if (s != socketcan::Status::kOk) {  // interface down: wait for it to come back
           std::this_thread::sleep_for(std::chrono::milliseconds(2));
           continue;
@@ -153,6 +156,12 @@ class Monitor {
     std::lock_guard<std::mutex> l(m_);
     return recs_;
   }
+  // Waits until every frame sent before the call is recorded (as hil::Monitor::drain): the
+  // second receive to time out on an empty socket after the call.
+  bool drain(double timeout_s = 30.0) {
+    const std::uint64_t c0 = idle_.load();
+    return hil::poll_until([&] { return idle_.load() >= c0 + 2; }, timeout_s, 2);
+  }
   // Waits until the run reaches cycle `c` of iteration `it`.
   bool wait_cycle(int it, int c, double timeout_s) {
     return hil::poll_until([&] { return at_.load() >= (static_cast<long>(it) << 20) + c; },
@@ -181,6 +190,7 @@ class Monitor {
   int cycle_ = -1;
   bool in_reset_ = false;
   std::atomic<std::uint64_t> dropped_{0};
+  std::atomic<std::uint64_t> idle_{0};
   std::atomic<long> at_{-1};
   std::thread th_;
 };
@@ -404,12 +414,13 @@ TEST_P(FaultMatrix, Row) {
     mon.wait_for([](const Monitor::Rec& r) { return r.iteration == 3 && is_emcy(r.f, 1, 0x8250); },
                  1.0);
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
   if (extra > 0) {
     kill(extra, SIGTERM);
     wait_exit(extra, 10.0);
   }
   plant.stop(10.0);
+  // Everything the run, the drives and the second node sent, before it is read.
+  EXPECT_TRUE(mon.drain()) << "the monitor did not catch up with the bus";
   const double run_s = now_s() - t_start;
   const std::string err = slurp(log);
   const auto recs = mon.snapshot();

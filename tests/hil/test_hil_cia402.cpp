@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -237,6 +238,20 @@ TEST(HilCia402, KillingTheMasterMakesTheDrivesStopByThemselves) {
 }
 
 // The artefact: the bus of a bring-up, a few lockstep ticks and a shutdown recorded with
+// Sockets receiving every frame of iface: its lines in the kernel's /proc/net/can/rcvlist_all
+// (one per unfiltered raw socket bound to it).
+int receivers_on(const char* iface) {
+  std::istringstream in(hil::slurp("/proc/net/can/rcvlist_all"));
+  int n = 0;
+  for (std::string line; std::getline(in, line);) {
+    std::istringstream words(line);
+    std::string first;
+    words >> first;
+    n += first == iface ? 1 : 0;
+  }
+  return n;
+}
+
 // `candump -L` (can-utils) into the build tree, and `aslpd decode` reading all of it.
 TEST(HilCia402, CandumpArtefactOfABringUpDecodesAsCanopen) {
   const std::string dir = ASLPD_ARTEFACT_DIR;
@@ -245,10 +260,14 @@ TEST(HilCia402, CandumpArtefactOfABringUpDecodesAsCanopen) {
   // -T: candump ends by itself after 5 s of silence, once it has drained its socket (a signal
   // would end it with frames still queued). The bus is silent from here until the master's
   // first frame, i.e. while the plant starts: 1 s was too short in CI (an empty log).
+  const int receivers_before = receivers_on(iface());
   const pid_t dump = spawn({"candump", "-L", "-r", "8388608", "-T", "5000", iface()}, log,
                            dir + "/hil-cia402.candump.stderr");
   ASSERT_GT(dump, 0) << "cannot start candump (can-utils; tools/install-deps.sh installs it)";
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  // Started is not listening: wait until its socket is on the kernel's receive list (an
+  // unfiltered raw socket joins rcvlist_all), or the bring-up's first frames are not in the log.
+  ASSERT_TRUE(hil::poll_until([&] { return receivers_on(iface()) > receivers_before; }, 60.0))
+      << "candump never opened its socket on " << iface();
   {
     Plant plant;
     ASSERT_GT(plant.pid(), 0);

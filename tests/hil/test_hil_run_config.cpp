@@ -25,6 +25,7 @@
 #include <filesystem>
 #include <fstream>
 #include <mutex>
+#include <cerrno>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -99,7 +100,9 @@ class Monitor {
         msg.msg_iovlen = 1;
         msg.msg_control = control;
         msg.msg_controllen = sizeof control;
-        if (recvmsg(fd_, &msg, 0) != static_cast<ssize_t>(sizeof f)) continue;
+        const ssize_t got = recvmsg(fd_, &msg, 0);
+        if (got < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) idle_.fetch_add(1);  // 20 ms
+        if (got != static_cast<ssize_t>(sizeof f)) continue;
         for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
           if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SO_RXQ_OVFL) {
             std::uint32_t dropped = 0;
@@ -125,6 +128,11 @@ class Monitor {
     return getsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &v, &len) == 0 ? v : -1;
   }
   std::uint32_t dropped() const { return dropped_; }
+  // Waits until every frame sent before the call is recorded (as hil::Monitor::drain).
+  bool drain(double timeout_s = 30.0) {
+    const std::uint64_t c0 = idle_.load();
+    return aslpd::hil::poll_until([&] { return idle_.load() >= c0 + 2; }, timeout_s, 2);
+  }
   std::vector<can_frame> snapshot() {
     std::lock_guard<std::mutex> l(m_);
     return frames_;
@@ -134,6 +142,7 @@ class Monitor {
   int fd_ = -1;
   std::atomic<bool> stop_{false};
   std::atomic<std::uint32_t> dropped_{0};
+  std::atomic<std::uint64_t> idle_{0};  // receives that timed out on an empty socket
   std::mutex m_;
   std::vector<can_frame> frames_;
   std::thread th_;
@@ -186,7 +195,7 @@ TEST(HilRunConfig, RealArmExampleEqualsReproduceSerialReturnMoveWithoutASimulati
              "--rate-hz", "1000", "--iterations", "1", "--out", (d / "reset").string()},
             d, "reset");
     ASSERT_EQ(reset.code, 0) << reset.err;
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    ASSERT_TRUE(mon.drain()) << "the monitor did not catch up with the bus";
     EXPECT_GT(simulation_resets(mon.snapshot()), 0);
   }
 
@@ -216,7 +225,7 @@ TEST(HilRunConfig, RealArmExampleEqualsReproduceSerialReturnMoveWithoutASimulati
     ASSERT_TRUE(drives.ready()) << slurp(drives.log());
     cfg = run({ASLPD_CLI, "run", (d / "real-arm.yaml").string(), "--out", (d / "run").string()}, d,
               "run");
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    ASSERT_TRUE(mon.drain()) << "the monitor did not catch up with the bus";
     frames = mon.snapshot();
     dropped = mon.dropped();
   }

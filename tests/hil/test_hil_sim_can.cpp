@@ -175,17 +175,39 @@ TEST(HilSimCan, PlantThatStopsAnsweringIsDetectedAndStopped) {
   cfg.reply_timeout_s = 0.2;  // the stated deadline
   tools::SerialStudy s;
   ASSERT_TRUE(configure_over_vcan(s, cfg));
+  // The plant hangs mid-run: frozen once the controller's torque command of tick 1000 is on
+  // the bus (seen by a socket of the test's own), not after a time that a fast host (native
+  // vcan: the whole iteration in ~0.1 s) or a slow one could put outside the run.
+  hal::SocketFrameIo watch;
+  socketcan::OpenText text{};
+  ASSERT_EQ(watch.open(iface(), hal::SocketFrameIo::Side::kPlant, &text), socketcan::Status::kOk)
+      << text.c_str();
+  std::atomic<bool> frozen{false};
   std::thread freezer([&] {
-    std::this_thread::sleep_for(std::chrono::milliseconds(300));
-    kill(plant.pid(), SIGSTOP);  // the plant hangs mid-run
+    const std::int64_t until = watch.now_ns() + 120'000'000'000;  // a loaded VM: 2 min at most
+    simproto::Frame f{};
+    while (watch.now_ns() < until) {
+      if (watch.receive(f, watch.now_ns() + 20'000'000) != hal::IoResult::kOk) continue;
+      std::uint32_t tick = 0;
+      double tau[2] = {};
+      if (simproto::decode_torque(f, 2, tick, tau) == simproto::Reject::kNone && tick >= 1000) {
+        kill(plant.pid(), SIGSTOP);
+        frozen = true;
+        return;
+      }
+    }
   });
   const auto t0 = std::chrono::steady_clock::now();
   const IterationReport rep = s.run_iteration(0);
   const double s_run = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   freezer.join();
   kill(plant.pid(), SIGCONT);
+  ASSERT_TRUE(frozen) << "tick 1000 was never commanded";
   EXPECT_EQ(rep.result, Code::kHalTimeout);
-  EXPECT_GT(rep.fault.tick, 0);
+  // Frozen once tick 1000 was commanded (the signal lands some ticks later: the watcher
+  // reads a queue behind the lockstep pair), and well inside the 5000-tick iteration.
+  EXPECT_GT(rep.fault.tick, 1000);
+  EXPECT_LT(rep.fault.tick, 5000);
   EXPECT_LT(rep.fault.tick, 5000);
   EXPECT_TRUE(s.sim_can_hal()->safe_stopped());
   EXPECT_EQ(s.controller().store().committed_iterations(), 0);  // nothing learned from it

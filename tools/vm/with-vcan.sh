@@ -19,6 +19,7 @@
 #   ASLPD_VM_PASS_ENV   extra variable names to carry into the VM (space-separated)
 #   ASLPD_VM_VERBOSE    1: copy the guest console (kernel + init messages) to stderr live
 #   ASLPD_VM_QEMU       qemu binary (default qemu-system-x86_64)
+#   ASLPD_VM_KVM        1: use KVM when /dev/kvm is writable (default 0: software emulation)
 # The command sees ASLPD_VCAN_IFACE=vcan0 and ASLPD_VCAN_PATH=native|vm.
 #
 # Exit status: the command's own; 125 when the runner could not run it (it says why).
@@ -298,8 +299,13 @@ for ((i = 0; i < ${#rw_dirs[@]}; i++)); do
   rw_args+=(-virtfs "local,path=${rw_dirs[$i]},mount_tag=rw$i,security_model=none,multidevs=remap")
 done
 
+# Software emulation (TCG) by default, KVM only when asked for (ASLPD_VM_KVM=1): on the
+# nested-virtualisation hosts we run on, /dev/kvm can be there and writable while KVM cannot
+# run this guest ("KVM internal error. Suberror: 1 ... emulation failure" on a lock
+# cmpxchg16b early in boot, 2026-12-17); qemu then stalls without exiting, and every HIL
+# test would wait for ASLPD_VM_TIMEOUT. All timings in docs/ are TCG.
 accel=(-accel tcg)
-if [ -w /dev/kvm ] && [ "${ASLPD_VM_KVM:-1}" = 1 ]; then accel=(-accel kvm -accel tcg); fi
+if [ "${ASLPD_VM_KVM:-0}" = 1 ] && [ -w /dev/kvm ]; then accel=(-accel kvm -accel tcg); fi
 cmdline="console=ttyS2 quiet loglevel=3 panic=-1 rdinit=/init mitigations=off random.trust_cpu=on i8042.noaux i8042.nopnp i8042.nokbd tsc=reliable no_timer_check"
 [ "$verbose" = 1 ] && cmdline=${cmdline/ quiet loglevel=3/ loglevel=7}
 
