@@ -208,7 +208,6 @@ TEST(HilSimCan, PlantThatStopsAnsweringIsDetectedAndStopped) {
   // reads a queue behind the lockstep pair), and well inside the 5000-tick iteration.
   EXPECT_GT(rep.fault.tick, 1000);
   EXPECT_LT(rep.fault.tick, 5000);
-  EXPECT_LT(rep.fault.tick, 5000);
   EXPECT_TRUE(s.sim_can_hal()->safe_stopped());
   EXPECT_EQ(s.controller().store().committed_iterations(), 0);  // nothing learned from it
   std::printf("plant frozen: detected at tick %lld after %.2f s of run (deadline 0.2 s)\n",
