@@ -115,45 +115,6 @@ TEST(Cia402Master, MissingBootUpNamesTheDrive) {
   EXPECT_EQ(text(hal.fault()), "drive 2 (node 2, joint 2): no boot-up message");
 }
 
-// A drive that reboots while no iteration runs (between two, during the reset or the
-// return move's preparation) has lost its configuration: the next iteration must not start
-// on it. The boot-up arrives where no fault is recorded (the master is between iterations),
-// and prepare_iteration clears the last iteration's fault: it must still refuse.
-TEST(Cia402Master, BootUpBetweenIterationsRefusesTheNextIteration) {
-  Rig r;
-  Cia402Hal hal(*r.bus, r.cfg);
-  ASSERT_EQ(hal.configure(1e-3), Code::kOk);
-  ASSERT_EQ(hal.activate(), Code::kOk) << text(hal.fault());
-  JointVector q0(2), v0(2), t(2);
-  q0 << 0.0, 1.0;
-  v0 << 3.0, 0.0;
-  t << 0.0, 0.0;
-  ASSERT_EQ(hal.prepare_iteration(q0, v0), Code::kOk);
-  hal::JointState s{};
-  for (Tick k = 0; k < 3; ++k) {
-    ASSERT_EQ(hal.read_state(k, s), Code::kOk);
-    ASSERT_EQ(hal.write_torque(k, t), Code::kOk);
-  }
-  // Iteration over; node 2 (or a second node 2) sends its boot-up before the next one.
-  socketcan::Frame boot{};
-  boot.id = 0x702;
-  boot.len = 1;
-  boot.data[0] = 0x00;
-  r.bus->pending().push_back(boot);
-  const std::size_t syncs_before = r.bus->log.size();
-  EXPECT_EQ(hal.prepare_iteration(q0, v0), Code::kHalDeviceFault);
-  EXPECT_EQ(hal.fault().error, Error::kUnexpectedBootUp);
-  EXPECT_EQ(text(hal.fault()),
-            "drive 2 (node 2, joint 2): boot-up during the run (the drive rebooted, or a second "
-            "node answers on its id) at tick 0");
-  // No SYNC 0 of the refused iteration went out.
-  for (std::size_t i = syncs_before; i < r.bus->log.size(); ++i) {
-    EXPECT_FALSE(r.bus->log[i].id == 0x080 && r.bus->log[i].len == 0) << "SYNC after the boot-up";
-  }
-  // It stays refused until a new bring-up.
-  EXPECT_EQ(hal.prepare_iteration(q0, v0), Code::kHalDeviceFault);
-}
-
 TEST(Cia402Master, BusLoadRefusedAtConfigure) {
   Rig r;
   {
@@ -375,6 +336,38 @@ void run_ten_cycles(Cia402Hal& hal, const JointVector& t) {
     ASSERT_EQ(hal.read_state(k, s), Code::kOk);
     ASSERT_EQ(hal.write_torque(k, t), Code::kOk);
   }
+}
+
+// A drive that reboots while no iteration runs (between two, during the reset or the
+// return move's preparation) has lost its configuration: the next iteration must not start
+// on it. The boot-up arrives where no fault is recorded (the master is between iterations),
+// and prepare_iteration clears the last iteration's fault: it must still refuse.
+TEST(Cia402Master, BootUpBetweenIterationsRefusesTheNextIteration) {
+  Rig r;
+  Cia402Hal hal(*r.bus, r.cfg);
+  JointVector q0(2), v0(2), t(2);
+  q0 << 0.0, 1.0;
+  v0 << 3.0, 0.0;
+  t << 0.0, 0.0;
+  run_ten_cycles(hal, t);
+  // Iteration over; node 2 (or a second node 2) sends its boot-up before the next one.
+  socketcan::Frame boot{};
+  boot.id = 0x702;
+  boot.len = 1;
+  boot.data[0] = 0x00;
+  r.bus->pending().push_back(boot);
+  const std::size_t syncs_before = r.bus->log.size();
+  EXPECT_EQ(hal.prepare_iteration(q0, v0), Code::kHalDeviceFault);
+  EXPECT_EQ(hal.fault().error, Error::kUnexpectedBootUp);
+  EXPECT_EQ(text(hal.fault()),
+            "drive 2 (node 2, joint 2): boot-up during the run (the drive rebooted, or a second "
+            "node answers on its id) at tick 0");
+  // No SYNC 0 of the refused iteration went out.
+  for (std::size_t i = syncs_before; i < r.bus->log.size(); ++i) {
+    EXPECT_FALSE(r.bus->log[i].id == 0x080 && r.bus->log[i].len == 0) << "SYNC after the boot-up";
+  }
+  // It stays refused until a new bring-up.
+  EXPECT_EQ(hal.prepare_iteration(q0, v0), Code::kHalDeviceFault);
 }
 
 TEST(Cia402Master, SilentMasterMakesTheDrivesStopByThemselves) {
