@@ -13,7 +13,8 @@
 #
 # What each covers, and why (docs/reliability.md):
 #  * ASan + UBSan: every suite asked for (memory and UB bugs can be anywhere); the HIL
-#    suite, when asked for, in ONE VM (tools/hil.sh), the rest natively.
+#    suite, when asked for, in ONE VM by tools/sanitize-hil.sh (which says what it leaves
+#    out and why), the rest natively.
 #  * TSan: only the test folders whose code runs more than one thread (TSan reports what two
 #    threads do; a single-threaded test under it costs build time and proves nothing):
 #    tests/profile (the profile writer thread), tests/timing (the telemetry ring, the RT
@@ -91,9 +92,9 @@ for p in "${presets[@]}"; do
   done
   t2=$(date +%s)
   if [ "$hil" = 1 ]; then
-    # The whole HIL suite of this build in one VM; its log inside the (shared) build tree.
-    tools/hil.sh "$p" "${exclude[@]}" --output-log "$PWD/build/$p/hil.ctest.log" >>"$log" 2>&1 || rc=$?
-    cat "build/$p/hil.ctest.log" >>"build/$p.ctest.log" 2>/dev/null || rc=1
+    # The whole HIL suite of this build in one VM, judged on its own (its log and
+    # reports: build/$p.hil.log, build/$p/hil.ctest.log).
+    tools/sanitize-hil.sh "$p" || rc=$?
   fi
   t3=$(date +%s)
   reports=$(grep -cE 'ERROR: (AddressSanitizer|LeakSanitizer)|WARNING: ThreadSanitizer|runtime error:|SUMMARY: (Address|Undefined|Thread|Leak)Sanitizer' \
@@ -105,6 +106,8 @@ for p in "${presets[@]}"; do
     result=FAIL
     fail=1
     grep -E 'The following tests FAILED' -A30 "$log" | head -32 || true
+    # What failed, not only that it did: CI shows the tail of the output.
+    grep -E '^\[  FAILED  \] [A-Za-z_/0-9.]+ \(|: Failure$' -A3 "$log" | head -60 || true
     grep -E 'ERROR: (Address|Leak)Sanitizer|WARNING: ThreadSanitizer|runtime error:|SUMMARY: ' \
       "build/$p.ctest.log" | sort | uniq -c | head -20 || true
   fi

@@ -256,22 +256,26 @@ int receivers_on(const char* iface) {
 TEST(HilCia402, CandumpArtefactOfABringUpDecodesAsCanopen) {
   const std::string dir = ASLPD_ARTEFACT_DIR;
   const std::string log = dir + "/hil-cia402.candump.log";
+  // The plant starts first: until the master's first frame the bus is silent, and candump's
+  // -T counts silence. With candump first, the silence lasted as long as the plant's start-up:
+  // 1 s, then 5 s, were too short in CI (an ASan-built plant in the emulated VM; empty logs).
   // -r: a receive buffer for the whole run, so a VM starved by host load drops nothing;
   // -T: candump ends by itself after 5 s of silence, once it has drained its socket (a signal
-  // would end it with frames still queued). The bus is silent from here until the master's
-  // first frame, i.e. while the plant starts: 1 s was too short in CI (an empty log).
-  const int receivers_before = receivers_on(iface());
-  const pid_t dump = spawn({"candump", "-L", "-r", "8388608", "-T", "5000", iface()}, log,
-                           dir + "/hil-cia402.candump.stderr");
-  ASSERT_GT(dump, 0) << "cannot start candump (can-utils; tools/install-deps.sh installs it)";
-  // Started is not listening: wait until its socket is on the kernel's receive list (an
-  // unfiltered raw socket joins rcvlist_all), or the bring-up's first frames are not in the log.
-  ASSERT_TRUE(hil::poll_until([&] { return receivers_on(iface()) > receivers_before; }, 60.0))
-      << "candump never opened its socket on " << iface();
+  // would end it with frames still queued). From the master's first frame to the end of the
+  // drives' "stopped" heartbeats the bus is never silent for more than 0.3 s.
+  pid_t dump = -1;
   {
     Plant plant;
     ASSERT_GT(plant.pid(), 0);
     ASSERT_TRUE(plant.ready()) << slurp(plant.log());
+    const int receivers_before = receivers_on(iface());
+    dump = spawn({"candump", "-L", "-r", "8388608", "-T", "5000", iface()}, log,
+                 dir + "/hil-cia402.candump.stderr");
+    ASSERT_GT(dump, 0) << "cannot start candump (can-utils; tools/install-deps.sh installs it)";
+    // Started is not listening: wait until its socket is on the kernel's receive list (an
+    // unfiltered raw socket joins rcvlist_all), or the bring-up's first frames are not in the log.
+    ASSERT_TRUE(hil::poll_until([&] { return receivers_on(iface()) > receivers_before; }, 60.0))
+        << "candump never opened its socket on " << iface();
     cia402::SocketCanBus bus;
     socketcan::OpenText text{};
     ASSERT_EQ(bus.open(iface(), cia402::SocketCanBus::Side::kMaster, &text), socketcan::Status::kOk)
