@@ -70,9 +70,14 @@ struct VirtualDrives::Node {
   bool silent_heartbeat = false;
   std::uint16_t last_emcy = 0;
   float q0 = 0.0f, qdot0 = 0.0f;
-  bool sdo_held = false;            // kSlowSdo: one reply waiting (the master has one in flight)
-  CanFrame sdo_reply{};
-  std::int64_t sdo_due_ns = 0;
+  // Held SDO replies, oldest first: kSlowSdo holds one (the master has one in flight), the
+  // slow-sdo personality up to kHeldSdo (every reply late, even a master's retry's).
+  static constexpr int kHeldSdo = 4;
+  int sdo_held = 0;
+  CanFrame sdo_reply[kHeldSdo]{};
+  std::int64_t sdo_due_ns[kHeldSdo]{};
+  bool booting = false;             // slow-boot: reset done, boot-up not yet sent
+  std::int64_t boot_due_ns = 0;
   std::int32_t position_jump = 0;   // kAbsurdTpdo: added to the next TPDO's 0x6064
 
   Entry* find(std::uint16_t index, std::uint8_t sub) {
@@ -102,42 +107,75 @@ struct VirtualDrives::Node {
     }
     if (entries < kMaxEntries) od[entries++] = Entry{index, sub, size, access, mappable, value};
   }
+  bool is(Personality q) const { return p.personality == q; }
+  bool fixed_mapping() const { return is(Personality::kFixedMapping) || is(Personality::kFixedMappingShort); }
+  // minimal-pdos: RPDO1, TPDO1 and TPDO2 only.
+  bool has_rpdo(int k) const { return !is(Personality::kMinimalPdos) || k == 0; }
+  bool has_tpdo(int k) const { return !is(Personality::kMinimalPdos) || k <= 1; }
   // Communication objects (0x1000-0x1FFF) to their defaults: reset communication.
   void comm_defaults() {
     const std::uint32_t n = p.node_id;
     add(0x1000, 0, 4, kRO, false, 0x00020192u);  // CiA 402, servo drive
     add(0x1001, 0, 1, kRO, true, 0);
     add(0x1005, 0, 4, kRW, false, 0x80);
-    add(0x1006, 0, 4, kRW, false, 0);
+    if (!is(Personality::kRoInterpolation)) add(0x1006, 0, 4, kRW, false, 0);
     add(0x1016, 0, 1, kRO, false, 1);
     add(0x1016, 1, 4, kRW, false, 0);
     add(0x1017, 0, 2, kRW, false, 0);
     add(0x1018, 0, 1, kRO, false, 1);
     add(0x1018, 1, 4, kRO, false, 0x00000A51u);  // vendor id (virtual)
+    // cyclic-status-only: no event-driven TPDO, so the TPDOs ship synchronous (every SYNC).
+    const std::uint32_t tpdo_type = is(Personality::kCyclicStatusOnly) ? 1u : 255u;
     for (std::uint16_t k = 0; k < kPdos; ++k) {
       // Defaults as many drives ship: RPDO1 = controlword, TPDO1 = statusword (event).
-      add(static_cast<std::uint16_t>(0x1400 + k), 0, 1, kRO, false, 5);
-      add(static_cast<std::uint16_t>(0x1400 + k), 1, 4, kRW, false,
-          (k == 0 ? 0u : 0x80000000u) | (0x200u + 0x100u * k + n));
-      add(static_cast<std::uint16_t>(0x1400 + k), 2, 1, kRW, false, 255);
-      add(static_cast<std::uint16_t>(0x1400 + k), 5, 2, kRW, false, 0);
-      add(static_cast<std::uint16_t>(0x1600 + k), 0, 1, kRW, false, k == 0 ? 1u : 0u);
-      for (std::uint8_t s = 1; s <= 8; ++s) {
-        add(static_cast<std::uint16_t>(0x1600 + k), s, 4, kRW, false, (k == 0 && s == 1) ? 0x60400010u : 0u);
+      if (has_rpdo(k)) {
+        add(static_cast<std::uint16_t>(0x1400 + k), 0, 1, kRO, false, 5);
+        add(static_cast<std::uint16_t>(0x1400 + k), 1, 4, kRW, false,
+            (k == 0 ? 0u : 0x80000000u) | (0x200u + 0x100u * k + n));
+        add(static_cast<std::uint16_t>(0x1400 + k), 2, 1, kRW, false, 255);
+        add(static_cast<std::uint16_t>(0x1400 + k), 5, 2, kRW, false, 0);
+        add(static_cast<std::uint16_t>(0x1600 + k), 0, 1, kRW, false, k == 0 ? 1u : 0u);
+        for (std::uint8_t s = 1; s <= 8; ++s) {
+          add(static_cast<std::uint16_t>(0x1600 + k), s, 4, kRW, false, (k == 0 && s == 1) ? 0x60400010u : 0u);
+        }
       }
-      add(static_cast<std::uint16_t>(0x1800 + k), 0, 1, kRO, false, 5);
-      add(static_cast<std::uint16_t>(0x1800 + k), 1, 4, kRW, false,
-          (k == 0 ? 0u : 0x80000000u) | (0x180u + 0x100u * k + n));
-      add(static_cast<std::uint16_t>(0x1800 + k), 2, 1, kRW, false, 255);
-      add(static_cast<std::uint16_t>(0x1800 + k), 5, 2, kRW, false, 0);
-      add(static_cast<std::uint16_t>(0x1A00 + k), 0, 1, kRW, false, k == 0 ? 1u : 0u);
-      for (std::uint8_t s = 1; s <= 8; ++s) {
-        add(static_cast<std::uint16_t>(0x1A00 + k), s, 4, kRW, false, (k == 0 && s == 1) ? 0x60410010u : 0u);
+      if (has_tpdo(k)) {
+        add(static_cast<std::uint16_t>(0x1800 + k), 0, 1, kRO, false, 5);
+        add(static_cast<std::uint16_t>(0x1800 + k), 1, 4, kRW, false,
+            (k == 0 ? 0u : 0x80000000u) | (0x180u + 0x100u * k + n));
+        add(static_cast<std::uint16_t>(0x1800 + k), 2, 1, kRW, false, tpdo_type);
+        add(static_cast<std::uint16_t>(0x1800 + k), 5, 2, kRW, false, 0);
+        add(static_cast<std::uint16_t>(0x1A00 + k), 0, 1, kRW, false, k == 0 ? 1u : 0u);
+        for (std::uint8_t s = 1; s <= 8; ++s) {
+          add(static_cast<std::uint16_t>(0x1A00 + k), s, 4, kRW, false, (k == 0 && s == 1) ? 0x60410010u : 0u);
+        }
+      }
+    }
+    if (fixed_mapping()) {
+      // Static mapping, another order than ours: RPDO1 torque then controlword, TPDO1
+      // velocity then position (fixed-mapping-short: position only), TPDO2 statusword.
+      const bool shrt = is(Personality::kFixedMappingShort);
+      const std::uint32_t rpdo1[8] = {0x60710010u, 0x60400010u};
+      const std::uint32_t tpdo1_long[8] = {0x606C0020u, 0x60640020u};
+      const std::uint32_t tpdo1_short[8] = {0x60640020u};
+      const std::uint32_t tpdo2[8] = {0x60410010u};
+      fix_map(0x1600, 2, rpdo1);
+      fix_map(0x1A00, shrt ? 1u : 2u, shrt ? tpdo1_short : tpdo1_long);
+      fix_map(0x1A01, 1, tpdo2);
+    }
+  }
+  // A read-only mapping object holding `count` entries (the rest zero).
+  void fix_map(std::uint16_t index, std::uint32_t count, const std::uint32_t (&e)[8]) {
+    for (std::uint8_t s = 0; s <= 8; ++s) {
+      if (Entry* x = find(index, s)) {
+        x->access = kRO;
+        x->value = s == 0 ? count : e[s - 1];
       }
     }
   }
   void app_defaults() {
-    add(0x6007, 0, 2, kRW, false, 1);
+    const bool no_speed_limit = is(Personality::kNoSpeedLimit);
+    if (!no_speed_limit) add(0x6007, 0, 2, kRW, false, 1);
     add(0x603F, 0, 2, kRO, true, 0);
     add(0x6040, 0, 2, kRW, true, 0);
     add(0x6041, 0, 2, kRO, true, 0);
@@ -145,21 +183,34 @@ struct VirtualDrives::Node {
     add(0x6060, 0, 1, kRW, true, 0);
     add(0x6061, 0, 1, kRO, true, 0);
     add(0x6064, 0, 4, kRO, true, 0);
-    add(0x606C, 0, 4, kRO, true, 0);
+    add(0x606C, 0, 4, kRO, !is(Personality::kFixedMappingShort), 0);
     add(0x6071, 0, 2, kRW, true, 0);
     add(0x6072, 0, 2, kRW, true, 1000);
     add(0x6076, 0, 4, kRO, false, p.rated_torque_mNm);
     add(0x6077, 0, 2, kRO, true, 0);
-    add(0x6080, 0, 4, kRW, false, 3000);
+    if (!no_speed_limit) add(0x6080, 0, 4, kRW, false, 3000);
+    // no-speed-limit: 0x607F max profile velocity in 0x606C units, 50 motor rev/s (the
+    // 3000 rpm of 0x6080 above).
+    if (no_speed_limit) {
+      const double v = 50.0 * p.velocity_units_per_rev_s;
+      add(0x607F, 0, 4, kRW, false, v >= 4294967295.0 ? 0xFFFFFFFFu : static_cast<std::uint32_t>(std::llround(v)));
+    }
     add(0x608F, 0, 1, kRO, false, 2);
     add(0x608F, 1, 4, kRO, false, p.encoder_increments);
     add(0x608F, 2, 4, kRO, false, p.encoder_revs);
     add(0x6091, 0, 1, kRO, false, 2);
     add(0x6091, 1, 4, kRO, false, p.gear_motor_revs);
     add(0x6091, 2, 4, kRO, false, p.gear_shaft_revs);
+    const std::uint8_t ip_access = is(Personality::kRoInterpolation) ? kRO : kRW;
     add(0x60C2, 0, 1, kRO, false, 2);
-    add(0x60C2, 1, 1, kRW, false, 1);
-    add(0x60C2, 2, 1, kRW, false, 0xFD);
+    add(0x60C2, 1, 1, ip_access, false, 1);     // 1 x 10^-3 s
+    add(0x60C2, 2, 1, ip_access, false, 0xFD);
+    // rpm-velocity: SI unit velocity, rpm. The code: Nanotec's object dictionary documents
+    // 60A9h "Preset value 00B44700h" with bits 24-31 exponent, 16-23 unit, 8-15 time unit
+    // (PD6-C CANopen online manual, object 60A9h), and Synapticon's SOMANET docs give
+    // "1 RPM (value 0x00B44700)" for 0x60A9. Increments/s would be 0x00B50300 (0xB5 inc,
+    // 0x03 s), from the same notation tables (not read in a normative copy of DR 303-2).
+    if (is(Personality::kRpmVelocity)) add(0x60A9, 0, 4, kRO, false, kSiUnitVelocityRpm);
     add(0x6502, 0, 4, kRO, false, 0x00000380u);  // CSP, CSV, CST (bits 7, 8, 9)
     // Digital outputs: bit 0 "set brake"; the mask (sub 2) hands the bit to the master.
     add(0x60FE, 0, 1, kRO, false, 2);
@@ -181,7 +232,26 @@ struct VirtualDrives::Node {
            (static_cast<double>(p.encoder_increments) / static_cast<double>(p.encoder_revs) * gear());
   }
   double velocity_lsb_rad_s() const { return 2.0 * std::numbers::pi / (p.velocity_units_per_rev_s * gear()); }
-  bool pdo_valid(std::uint16_t comm) { return (get(comm, 1) & 0x80000000u) == 0; }
+  // An absent PDO (minimal-pdos) is never valid.
+  bool pdo_valid(std::uint16_t comm) {
+    const Entry* e = find(comm, 1);
+    return e != nullptr && (e->value & 0x80000000u) == 0;
+  }
+  // 0x6007 abort connection option code; without the object the fixed default: fault (1).
+  std::int16_t abort_option() {
+    const Entry* e = find(0x6007, 0);
+    return e != nullptr ? static_cast<std::int16_t>(e->value) : std::int16_t{1};
+  }
+  // The SYNC period the drive expects: 0x1006 (us), or without it (ro-interpolation) the
+  // interpolation time period 0x60C2 (mantissa x 10^exponent s).
+  std::uint32_t cycle_period_us() {
+    if (const Entry* e = find(0x1006, 0)) return e->value;
+    double us = static_cast<double>(get(0x60C2, 1));
+    int exp = static_cast<std::int8_t>(static_cast<std::uint8_t>(get(0x60C2, 2))) + 6;
+    for (; exp > 0; --exp) us *= 10.0;
+    for (; exp < 0; ++exp) us /= 10.0;
+    return us > static_cast<double>(kMaxCyclePeriodUs) ? 0u : static_cast<std::uint32_t>(std::llround(us));
+  }
   bool master_brake() { return (get(0x60FE, 2) & 1u) != 0; }
   // Applied: the master's output bit when it owns the brake, else the drive's own logic
   // (applied whenever the power stage is not in operation enabled).
@@ -215,6 +285,34 @@ const char* to_string(DriveState s) {
   return "?";
 }
 
+const char* to_string(Personality p) {
+  switch (p) {
+    case Personality::kStandard: return "standard";
+    case Personality::kMinimalPdos: return "minimal-pdos";
+    case Personality::kRoInterpolation: return "ro-interpolation";
+    case Personality::kNoSpeedLimit: return "no-speed-limit";
+    case Personality::kFixedMapping: return "fixed-mapping";
+    case Personality::kFixedMappingShort: return "fixed-mapping-short";
+    case Personality::kRpmVelocity: return "rpm-velocity";
+    case Personality::kCyclicStatusOnly: return "cyclic-status-only";
+    case Personality::kScaleMismatch: return "scale-mismatch";
+    case Personality::kSlowBoot: return "slow-boot";
+    case Personality::kSlowSdo: return "slow-sdo";
+  }
+  return "?";
+}
+
+bool personality_from_string(const char* name, Personality& p) {
+  if (name == nullptr) return false;
+  for (Personality q : kPersonalities) {
+    if (std::strcmp(name, to_string(q)) == 0) {
+      p = q;
+      return true;
+    }
+  }
+  return false;
+}
+
 VirtualDrives::VirtualDrives(const VirtualDrivesConfig& cfg) : cfg_(cfg) {
   if (cfg_.count < 1) cfg_.count = 1;
   if (cfg_.count > kMaxVirtualDrives) cfg_.count = kMaxVirtualDrives;
@@ -223,7 +321,11 @@ VirtualDrives::VirtualDrives(const VirtualDrivesConfig& cfg) : cfg_(cfg) {
   plant_ = std::make_unique<SerialArmPlant>(p, cfg.substeps < 1 ? 1 : cfg.substeps);
   nodes_ = std::make_unique<Node[]>(static_cast<std::size_t>(cfg_.count));
   for (int i = 0; i < cfg_.count; ++i) {
-    nodes_[static_cast<std::size_t>(i)].p = cfg_.drive[i];
+    Node& n = nodes_[static_cast<std::size_t>(i)];
+    n.p = cfg_.drive[i];
+    // The drive's own values where the personality says they differ from the params.
+    if (n.is(Personality::kScaleMismatch)) n.p.rated_torque_mNm /= 20u;
+    if (n.is(Personality::kRpmVelocity)) n.p.velocity_units_per_rev_s = 60.0;
     nodes_[static_cast<std::size_t>(i)].comm_defaults();
     nodes_[static_cast<std::size_t>(i)].app_defaults();
   }
@@ -362,7 +464,7 @@ void VirtualDrives::enter_fault(int i, std::uint16_t code) {
 
 void VirtualDrives::abort_connection(int i, std::uint16_t code) {
   Node& n = nodes_[static_cast<std::size_t>(i)];
-  const auto option = static_cast<std::int16_t>(n.get(0x6007, 0));
+  const std::int16_t option = n.abort_option();
   if (option == 1) {
     enter_fault(i, code);
     return;
@@ -467,6 +569,24 @@ void VirtualDrives::boot_node(int i, bool whole_node, std::int64_t now_ns) {
   n.hb_expired = false;
   n.last_rpdo_ns = 0;
   n.rpdo_expired = false;
+  if (n.is(Personality::kSlowBoot)) {
+    // Silent (NMT state initialising) until poll() sends the boot-up kSlowBootNs later. A
+    // power stage that was on reacts to the lost communication now (no EMCY: not allowed
+    // while initialising).
+    n.nmt = 0x00;
+    if (n.state == DriveState::kOperationEnabled || n.state == DriveState::kQuickStopActive) {
+      abort_connection(i, 0x8130);
+    }
+    n.booting = true;
+    n.boot_due_ns = now_ns + kSlowBootNs;
+    return;
+  }
+  finish_boot(i, now_ns);
+}
+
+void VirtualDrives::finish_boot(int i, std::int64_t now_ns) {
+  Node& n = nodes_[static_cast<std::size_t>(i)];
+  n.booting = false;
   n.next_heartbeat_ns = now_ns;
   n.nmt = 0x7F;
   if (n.state == DriveState::kNotReady) set_state(i, DriveState::kSwitchOnDisabled);
@@ -499,6 +619,7 @@ void VirtualDrives::on_nmt(const CanFrame& in, std::int64_t now_ns) {
   for (int i = 0; i < cfg_.count; ++i) {
     Node& n = nodes_[static_cast<std::size_t>(i)];
     if (target != 0 && target != n.p.node_id) continue;
+    if (n.booting) continue;  // slow-boot: not listening yet
     const bool was_operational = n.nmt == 0x05;
     switch (cmd) {
       case 0x01:
@@ -606,6 +727,9 @@ void VirtualDrives::on_sdo(int i, const CanFrame& in, std::int64_t now_ns) {
     if (valid && restricted_can_id(value & 0x7FFu)) return abort(kAbortRange);
   }
   if (comm_obj && sub == 2 && !(value <= 240 || value >= 254)) return abort(kAbortRange);
+  if (comm_obj && sub == 2 && index >= 0x1800 && n.is(Personality::kCyclicStatusOnly) && value > 240) {
+    return abort(kAbortRange);  // only synchronous TPDOs
+  }
   if (index == 0x6060 && value != 8 && value != 9 && value != 10) return abort(kAbortRange);
   if (index == 0x605A && static_cast<std::int16_t>(value) > 8) return abort(kAbortRange);
   // The arm takes one RK4 step per SYNC period: refuse periods it cannot integrate (found by
@@ -652,7 +776,7 @@ void VirtualDrives::on_sync(std::int64_t now_ns) {
       const Node& n = nodes_[static_cast<std::size_t>(i)];
       tau[i] = static_cast<double>(n.active_torque_pm) * n.torque_lsb_Nm();
     }
-    const std::uint32_t us = nodes_[0].get(0x1006, 0);
+    const std::uint32_t us = nodes_[0].cycle_period_us();
     const double period_s = static_cast<double>(us) / 1e6;
     if (us > 0) {
       plant_->step(std::span<const double>(tau, 2), period_s);
@@ -811,17 +935,19 @@ int VirtualDrives::handle(const CanFrame& in, std::int64_t now_ns, CanFrame* out
 void VirtualDrives::hold_sdo_reply(int i, std::uint16_t index, int first, std::int64_t now_ns) {
   const FaultPlan& f = cfg_.fault;
   Node& n = nodes_[static_cast<std::size_t>(i)];
-  if (f.kind != InjectedFault::kSlowSdo || f.node != n.p.node_id ||
-      (f.sdo_index != 0 && f.sdo_index != index)) {
-    return;
-  }
+  const bool personality = n.is(Personality::kSlowSdo);
+  const bool injected = f.kind == InjectedFault::kSlowSdo && f.node == n.p.node_id &&
+                        (f.sdo_index == 0 || f.sdo_index == index);
+  if (!personality && !injected) return;
+  const std::int64_t delay = personality ? kSlowSdoNs : f.sdo_delay_ns;
+  const int room = personality ? Node::kHeldSdo : 1;
   // Move the reply out of this call's frames; side effects (statusword events) stay.
   int w = first;
   for (int r = first; r < out_n_; ++r) {
-    if (out_[r].id == 0x580u + n.p.node_id && !n.sdo_held) {
-      n.sdo_reply = out_[r];
-      n.sdo_held = true;
-      n.sdo_due_ns = now_ns + f.sdo_delay_ns;
+    if (out_[r].id == 0x580u + n.p.node_id && n.sdo_held < room) {
+      n.sdo_reply[n.sdo_held] = out_[r];
+      n.sdo_due_ns[n.sdo_held] = now_ns + delay;
+      ++n.sdo_held;
       ++counters_.sdo_delayed;
       continue;
     }
@@ -835,9 +961,14 @@ int VirtualDrives::poll(std::int64_t now_ns, CanFrame* out) {
   out_n_ = 0;
   for (int i = 0; i < cfg_.count; ++i) {
     Node& n = nodes_[static_cast<std::size_t>(i)];
-    if (n.sdo_held && now_ns >= n.sdo_due_ns) {
-      n.sdo_held = false;
-      emit(n.sdo_reply);
+    if (n.booting && now_ns >= n.boot_due_ns) finish_boot(i, now_ns);
+    while (n.sdo_held > 0 && now_ns >= n.sdo_due_ns[0]) {
+      emit(n.sdo_reply[0]);
+      for (int h = 1; h < n.sdo_held; ++h) {
+        n.sdo_reply[h - 1] = n.sdo_reply[h];
+        n.sdo_due_ns[h - 1] = n.sdo_due_ns[h];
+      }
+      --n.sdo_held;
     }
     const std::uint32_t period_ms = n.get(0x1017, 0);
     if (period_ms > 0 && !n.silent_heartbeat && now_ns >= n.next_heartbeat_ns) {

@@ -32,6 +32,46 @@
 // Resolutions: torque 0.1 % of 0x6076 (round to nearest), position 1 increment of 0x608F,
 // velocity 1 unit of 0x606C (velocity_units_per_rev_s per motor rev/s), all configurable.
 //
+// Personalities (VirtualDriveParams::personality, per node, so one bus can mix them): each
+// node is by default our own idealised drive (`standard`); a personality gives it one
+// documented behaviour of real CiA 402 drives that a master written against the idealised
+// drive may not expect. Absent objects are absent from the dictionary (every read or write
+// aborts 0x06020000, and no internal path sees them). The class of real drive each stands
+// for is described from the drives' published behaviour; none is a model of one product.
+//  - standard: today's behaviour, byte for byte.
+//  - minimal-pdos: only RPDO1 (0x1400/0x1600), TPDO1 (0x1800/0x1A00), TPDO2 (0x1801/0x1A01)
+//    exist, as on small drives that implement fewer than the four PDOs of the predefined
+//    connection set. Tests a master that maps into RPDO2+/TPDO3+.
+//  - ro-interpolation: 0x60C2:1/2 read-only at 1 ms (mantissa 1, exponent -3; writes abort
+//    0x06010002) and no 0x1006 (0x06020000), as on drives with a fixed control cycle that
+//    publish it only through 0x60C2. The node's SYNC period (physics) comes from 0x60C2.
+//    Tests a master that insists on writing 0x1006 or 0x60C2.
+//  - no-speed-limit: no 0x6080 and no 0x6007 (0x06020000); 0x607F max profile velocity
+//    (UNSIGNED32, rw, 0x606C units) instead, as on drives that implement the profile-velocity
+//    limit only. Without 0x6007 the reaction to heartbeat loss / RPDO timeout is the fixed
+//    default: fault. Tests a master that requires 0x6080 / 0x6007.
+//  - fixed-mapping: 0x1600, 0x1A00, 0x1A01 read-only (writes to any sub 0x06010002) with a
+//    default mapping in another order: RPDO1 = 0x6071, 0x6040; TPDO1 = 0x606C, 0x6064;
+//    TPDO2 = 0x6041 (drives with static PDO mapping). The communication objects stay
+//    writable, and the PDOs follow this mapping. Tests a master that assumes its own order.
+//  - fixed-mapping-short: as fixed-mapping, but TPDO1 = 0x6064 only and 0x606C is not
+//    mappable at all (velocity actual in no PDO). Tests a master that needs 0x606C.
+//  - rpm-velocity: 0x606C in rpm (velocity_units_per_rev_s = 60, whatever the params say)
+//    and 0x60A9 SI unit velocity (UNSIGNED32, ro) = 0x00B44700 (rpm), as drives whose
+//    velocity unit defaults to rpm. Tests a master that assumes increments/s.
+//  - cyclic-status-only: TPDO transmission types 254/255 (event-driven) refused with
+//    0x06090030 on every TPDO, only synchronous 0..240 (default 1), as drives that transmit
+//    only on SYNC. Tests a master that relies on an event-driven statusword TPDO.
+//  - scale-mismatch: 0x6076 is 1/20 of the params' rated torque (the drive's real rating
+//    differs from the configuration); the physics uses the drive's 0x6076, so a per-mille
+//    command gives 1/20 of the torque the configuration expects. Tests a master that reads
+//    and checks 0x6076 against its configuration.
+//  - slow-boot: boot-up 3 s (wall clock, released by poll()) after power-on and after every
+//    NMT reset node / reset communication; until then the node answers nothing (drives that
+//    boot slowly: firmware checks, encoder initialisation). Tests the master's boot wait.
+//  - slow-sdo: every SDO reply 20 ms late (held, released by poll()), as drives whose SDO
+//    server runs in a slow background task. Tests the master's SDO timeouts and pacing.
+//
 // Memory: fixed arrays (object dictionary ~90 entries per node), the plant made at
 // construction. Cost of a SYNC: one plant step (RK4 x substeps) + O(nodes x mapped objects).
 #pragma once
@@ -49,6 +89,36 @@ using CanFrame = socketcan::Frame;
 
 inline constexpr int kMaxVirtualDrives = 2;  // the serial arm's joints
 
+enum class Personality : std::uint8_t {
+  kStandard = 0,
+  kMinimalPdos,
+  kRoInterpolation,
+  kNoSpeedLimit,
+  kFixedMapping,
+  kFixedMappingShort,
+  kRpmVelocity,
+  kCyclicStatusOnly,
+  kScaleMismatch,
+  kSlowBoot,
+  kSlowSdo,
+};
+inline constexpr Personality kPersonalities[] = {
+    Personality::kStandard,         Personality::kMinimalPdos,      Personality::kRoInterpolation,
+    Personality::kNoSpeedLimit,     Personality::kFixedMapping,     Personality::kFixedMappingShort,
+    Personality::kRpmVelocity,      Personality::kCyclicStatusOnly, Personality::kScaleMismatch,
+    Personality::kSlowBoot,         Personality::kSlowSdo,
+};
+// The names of the CLI and the docs ("standard", "minimal-pdos", ...).
+const char* to_string(Personality p);
+// A name of to_string() -> true and p set; anything else (or nullptr) -> false, p unchanged.
+bool personality_from_string(const char* name, Personality& p);
+
+// 0x60A9 SI unit velocity of rpm-velocity (DR 303-2 / CiA 402 notation: byte 3 prefix,
+// byte 2 unit, byte 1 denominator): 0x00 prefix, 0xB4 revolution, 0x47 minute.
+inline constexpr std::uint32_t kSiUnitVelocityRpm = 0x00B44700u;
+inline constexpr std::int64_t kSlowBootNs = 3'000'000'000;  // slow-boot: boot-up delay
+inline constexpr std::int64_t kSlowSdoNs = 20'000'000;      // slow-sdo: reply delay
+
 struct VirtualDriveParams {
   std::uint8_t node_id = 1;
   std::uint32_t rated_torque_mNm = 200000;     // 0x6076
@@ -57,6 +127,9 @@ struct VirtualDriveParams {
   std::uint32_t gear_motor_revs = 1;           // 0x6091:1 : 0x6091:2
   std::uint32_t gear_shaft_revs = 1;
   double velocity_units_per_rev_s = 1048576.0; // 0x606C units per motor rev/s
+  // {} (= kStandard, 0): "= Personality::kStandard" breaks `VirtualDrivesConfig c = {}` default
+  // arguments inside a class under GCC 12 (the existing test Bench has one).
+  Personality personality{};
 };
 
 enum class InjectedFault : std::uint8_t {
@@ -165,6 +238,7 @@ class VirtualDrives {
   void reset_plant();
   void boot_node(int i, bool whole_node, std::int64_t now_ns);
   void hold_sdo_reply(int i, std::uint16_t index, int first, std::int64_t now_ns);
+  void finish_boot(int i, std::int64_t now_ns);
 
   VirtualDrivesConfig cfg_;
   std::unique_ptr<SerialArmPlant> plant_;
