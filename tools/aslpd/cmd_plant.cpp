@@ -47,7 +47,19 @@ struct PlantArgs {
   int fault_emcy = 0x2310;
   double fault_sdo_delay_ms = 800.0;
   std::int32_t fault_jump_increments = 1 << 19;
+  std::string personality = "standard";
+  int personality_node = 0;  // 0: every node
 };
+
+// "standard, minimal-pdos, ..." for the CLI's messages.
+std::string personality_names() {
+  std::string s;
+  for (sim::Personality p : sim::kPersonalities) {
+    if (!s.empty()) s += ", ";
+    s += sim::to_string(p);
+  }
+  return s;
+}
 
 // Virtual CiA 402 drives on `iface` (classic frames). Physics slaved to SYNC; watchdogs
 // on CLOCK_MONOTONIC. Wakes at least every 2 ms to run them.
@@ -67,6 +79,13 @@ int run_cia402(const PlantArgs& a) {
     return 2;
   }
   vc.count = static_cast<int>(a.nodes.size());
+  sim::Personality personality = sim::Personality::kStandard;
+  if (!sim::personality_from_string(a.personality.c_str(), personality)) {
+    std::fprintf(stderr, "aslpd plant: error: --personality %s: unknown (one of: %s)\n",
+                 a.personality.c_str(), personality_names().c_str());
+    return 2;
+  }
+  bool personality_node_found = a.personality_node == 0;
   for (int i = 0; i < vc.count; ++i) {
     const int id = a.nodes[static_cast<std::size_t>(i)];
     if (id < 1 || id > 127) {
@@ -77,6 +96,14 @@ int run_cia402(const PlantArgs& a) {
     vc.drive[i].rated_torque_mNm = a.rated_torque_mNm;
     vc.drive[i].encoder_increments = a.encoder_increments;
     vc.drive[i].velocity_units_per_rev_s = a.velocity_units_per_rev_s;
+    if (a.personality_node == 0 || a.personality_node == id) {
+      vc.drive[i].personality = personality;
+      personality_node_found = true;
+    }
+  }
+  if (!personality_node_found) {
+    std::fprintf(stderr, "aslpd plant: error: --personality-node %d is not one of --nodes\n", a.personality_node);
+    return 2;
   }
   vc.disturbance = a.pin_disturbance ? a.disturbance : 1.0;
   const std::map<std::string, sim::InjectedFault> kinds{
@@ -95,8 +122,10 @@ int run_cia402(const PlantArgs& a) {
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   if (!a.quiet) {
-    std::fprintf(stderr, "aslpd plant: %d virtual CiA 402 drive(s) on %s (fault: %s)\n", vc.count,
-                 a.iface.c_str(), a.fault.c_str());
+    char who[32] = "all nodes";
+    if (a.personality_node != 0) std::snprintf(who, sizeof who, "node %d", a.personality_node);
+    std::fprintf(stderr, "aslpd plant: %d virtual CiA 402 drive(s) on %s (fault: %s; personality: %s, %s)\n",
+                 vc.count, a.iface.c_str(), a.fault.c_str(), sim::to_string(personality), who);
   }
   socketcan::Frame in{};
   sim::CanFrame out[sim::VirtualDrives::kMaxOut];
@@ -266,6 +295,10 @@ void register_plant(CLI::App& app, Action& action) {
       ->check(CLI::Range(0.0, 60000.0));
   plant->add_option("--fault-jump-increments", a->fault_jump_increments,
                     "cia402 absurd-tpdo: added to 0x6064 in one TPDO at --fault-step (default 2^19)");
+  plant->add_option("--personality", a->personality,
+                    "cia402: behaviour of a real drive (docs/cia402.md): " + personality_names());
+  plant->add_option("--personality-node", a->personality_node,
+                    "cia402: only this node gets --personality, the others standard (default: all)");
   plant->callback([&action, a, dist] {
     a->pin_disturbance = dist->count() > 0;
     action = [a] { return run_plant(*a); };
