@@ -64,6 +64,12 @@ std::string personality_names() {
 // Virtual CiA 402 drives on `iface` (classic frames). Physics slaved to SYNC; watchdogs
 // on CLOCK_MONOTONIC. Wakes at least every 2 ms to run them.
 int run_cia402(const PlantArgs& a) {
+  sim::Personality personality = sim::Personality::kStandard;
+  if (!sim::personality_from_string(a.personality.c_str(), personality)) {
+    std::fprintf(stderr, "aslpd plant: error: --personality %s: unknown (one of: %s)\n",
+                 a.personality.c_str(), personality_names().c_str());
+    return 2;
+  }
   socketcan::Socket sock;
   socketcan::Options o{};
   o.receive_buffer_bytes = 1 << 20;
@@ -79,12 +85,6 @@ int run_cia402(const PlantArgs& a) {
     return 2;
   }
   vc.count = static_cast<int>(a.nodes.size());
-  sim::Personality personality = sim::Personality::kStandard;
-  if (!sim::personality_from_string(a.personality.c_str(), personality)) {
-    std::fprintf(stderr, "aslpd plant: error: --personality %s: unknown (one of: %s)\n",
-                 a.personality.c_str(), personality_names().c_str());
-    return 2;
-  }
   bool personality_node_found = a.personality_node == 0;
   for (int i = 0; i < vc.count; ++i) {
     const int id = a.nodes[static_cast<std::size_t>(i)];
