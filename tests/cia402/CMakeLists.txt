@@ -10,3 +10,14 @@ foreach(t test_canopen_frames test_virtual_drives test_virtual_drive_personaliti
     GTest::gtest_main aslpd_warnings)
   gtest_discover_tests(${t} PROPERTIES LABELS unit)
 endforeach()
+
+# The personality matrix: the real-arm example against each virtual-drive personality.
+add_executable(test_personality_matrix test_personality_matrix.cpp)
+target_link_libraries(test_personality_matrix PRIVATE aslpd_config aslpd_studies aslpd_hal_cia402
+  aslpd_virtual_drives GTest::gtest_main aslpd_warnings)
+target_compile_definitions(test_personality_matrix PRIVATE ASLPD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(test_personality_matrix PROPERTIES LABELS unit)
+# GCC 12 false -Wrestrict inside std::string (PR 105651), as in tools/config.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(test_personality_matrix PRIVATE -Wno-restrict)
+endif()
