@@ -39,10 +39,14 @@ TEST(Cia402Master, BringUpToOperationEnabledInCstAndOrderlyShutdown) {
     EXPECT_EQ(hal.info(i).rated_torque_mNm, 200000u);
     EXPECT_EQ(hal.info(i).encoder_increments, 1048576u);
   }
-  // The RPDO1 configuration of node 1, byte for byte and in the CiA 301 order.
+  // The RPDO1 configuration of node 1, byte for byte and in the CiA 301 order (the writes:
+  // the probe that reads 0x1400:01 first is not part of it).
   std::vector<socketcan::Frame> pdo;
   for (const auto& f : r.bus->log) {
-    if (f.id == 0x601 && (f.data[2] == 0x14 || f.data[2] == 0x16) && f.data[1] == 0x00) pdo.push_back(f);
+    if (f.id == 0x601 && (f.data[2] == 0x14 || f.data[2] == 0x16) && f.data[1] == 0x00 &&
+        f.data[0] != 0x40) {
+      pdo.push_back(f);
+    }
   }
   const std::uint8_t want[][8] = {
       {0x23, 0x00, 0x14, 0x01, 0x01, 0x02, 0x00, 0x80},  // invalidate COB-ID 0x201

@@ -161,7 +161,7 @@ backend:
 joints:
   - { node_id: 5, encoder_counts_per_rev: 4096, gear_ratio: 50, sign: -1, offset_rad: 0.25,
       motor_rated_torque_Nm: 0.64, max_torque_Nm: 30, velocity_units_per_rev_s: 60,
-      safe_stop: disable-voltage, velocity_from_position: true }
+      safe_stop: disable-voltage, velocity_from_position: true, scale_from_drive: true }
   - { node_id: 6, encoder_counts_per_rev: 131072, motor_rated_torque_Nm: 2.5, max_torque_Nm: 2 }
 controller: {kp0_Nm_per_rad: [20, 10], kd0_Nm_s_per_rad: [20, 10], schedule: {kind: paper},
   limits: [{min_position_rad: -1.5, max_position_rad: 2.0}, {}]}
@@ -188,7 +188,10 @@ task: {reference: {kind: paper-serial}, rate_hz: 500, iterations: 2}
   EXPECT_EQ(d.max_position_rad, 2.0);
   EXPECT_EQ(d.reaction, aslpd::cia402::SafeStopReaction::kDisableVoltage);
   EXPECT_TRUE(d.velocity_from_position);
+  EXPECT_TRUE(d.scale_from_drive);
+  EXPECT_TRUE(k.simulation_reset);  // virtual_drives: true
   const aslpd::cia402::DriveConfig& e = k.drive[1];
+  EXPECT_FALSE(e.scale_from_drive);  // the default: the drive must match the file
   EXPECT_EQ(e.scale.velocity_units_per_rev_s, 131072.0);  // absent: increments/s
   EXPECT_EQ(e.scale.gear_ratio, 1.0);
   EXPECT_EQ(e.scale.rated_torque_mNm, 2500.0);

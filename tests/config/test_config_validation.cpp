@@ -385,6 +385,11 @@ const std::vector<Case> kCases = {
      {{9, J1 ", velocity_from_position: yes }"}},
      "joints[0].velocity_from_position",
      9},
+    {"scale from drive 'yes'",
+     true,
+     {{9, J1 ", scale_from_drive: yes }"}},
+     "joints[0].scale_from_drive",
+     9},
     {"negative drive velocity limit",
      true,
      {{9, J1 ", max_velocity_rad_s: -1 }"}},
@@ -772,6 +777,7 @@ TEST(ConfigValues, DriveAndMasterSettingsReadAsWritten) {
        {10,
         "  - { name: j2, node_id: 2, encoder_counts_per_rev: 4096, motor_rated_torque_Nm: 0.5, "
         "max_torque_Nm: 40, velocity_units_per_rev_s: 60, velocity_from_position: true, "
+        "scale_from_drive: true, "
         "max_velocity_rad_s: 7.5, sdo_timeout_s: 2.5, sdo_retries: 4, boot_timeout_s: 9, "
         "heartbeat_timeout_s: 0.75, state_timeout_s: 1.25, safe_stop: disable-voltage, "
         "quick_stop_option: 6, abort_connection_option: 3 }"}}));
@@ -786,6 +792,8 @@ TEST(ConfigValues, DriveAndMasterSettingsReadAsWritten) {
   const aslpd::config::JointConfig& j = r.config.joints[1];
   EXPECT_EQ(j.velocity_units_per_rev_s, 60);
   EXPECT_TRUE(j.velocity_from_position);
+  EXPECT_TRUE(j.scale_from_drive);
+  EXPECT_FALSE(r.config.joints[0].scale_from_drive);  // the default
   EXPECT_EQ(j.max_velocity_rad_s, 7.5);
   EXPECT_EQ(j.sdo_timeout_s, 2.5);
   EXPECT_EQ(j.sdo_retries, 4);

@@ -92,6 +92,7 @@ cia::Cia402Config config(std::uint8_t setup) {
   c.drives = 2;
   c.statusword_cyclic = (setup & 0x01u) != 0;
   c.max_bus_load = 0.9;
+  c.simulation_reset = true;  // the virtual drives have 0x2F00
   for (int i = 0; i < 2; ++i) {
     cia::DriveConfig& d = c.drive[i];
     d.node_id = static_cast<std::uint8_t>(i + 1);

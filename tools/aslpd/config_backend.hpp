@@ -47,6 +47,9 @@ inline tools::BackendSpec backend_spec(const config::Config& c) {
   k.statusword_cyclic = b.bus.pdo_layout == config::PdoLayout::kStatuswordCyclic;
   k.bitrate_bps = b.bus.bitrate_bit_s;
   k.max_bus_load = b.bus.max_load;
+  // Only `aslpd plant --protocol cia402` has the simulation-reset object 0x2F00 (a return
+  // move clears it again in BackendHolder::open).
+  k.simulation_reset = b.virtual_drives;
   for (int i = 0; i < c.joint_count() && i < cia402::kMaxDrives; ++i) {
     const config::JointConfig& j = c.joints[static_cast<std::size_t>(i)];
     cia402::DriveConfig& d = k.drive[i];
@@ -74,6 +77,7 @@ inline tools::BackendSpec backend_spec(const config::Config& c) {
     d.quick_stop_option = static_cast<std::int16_t>(j.quick_stop_option);
     d.abort_connection_option = static_cast<std::int16_t>(j.abort_connection_option);
     d.velocity_from_position = j.velocity_from_position;
+    d.scale_from_drive = j.scale_from_drive;
     d.brake_control = j.brake_control;
     d.brake_release_s = j.brake_release_s;
     d.brake_apply_s = j.brake_apply_s;

@@ -36,6 +36,9 @@ cia402::Cia402Config paper_cia402_config() {
   c.rpdo_timeout_s = 2.0;
   c.tpdo_timeout_s = 1.0;
   c.master_heartbeat_timeout_s = 3.0;
+  // The virtual drives (sim/virtual_drives) have the simulation-reset object 0x2F00; a real
+  // drive has not, so the HAL's default is off and only this configuration opts in.
+  c.simulation_reset = true;
   for (int i = 0; i < 2; ++i) {
     cia402::DriveConfig& d = c.drive[i];
     d.node_id = static_cast<std::uint8_t>(i + 1);

@@ -1,5 +1,7 @@
 #include "aslpd/cia402/cia402_hal.hpp"
 
+#include "drive_checks.hpp"
+
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -34,7 +36,8 @@ const char* to_string(Error e) noexcept {
     case Error::kConfigNodeId: return "node id outside 1..127, duplicate, or the master's own";
     case Error::kConfigScale: return "scale factor not positive and finite, or sign not +-1";
     case Error::kConfigLimit: return "limit not positive, or beyond what the PDO can carry";
-    case Error::kConfigPeriod: return "SYNC period not positive (or not a whole microsecond count)";
+    case Error::kConfigPeriod:
+      return "SYNC period not positive (or not a whole microsecond count, or not encodable in 0x60C2)";
     case Error::kConfigBusLoad: return "cyclic PDOs exceed the allowed share of the bus";
     case Error::kConfigTimeout: return "timeout or heartbeat period out of range";
     case Error::kBootTimeout: return "no boot-up message";
@@ -46,6 +49,9 @@ const char* to_string(Error e) noexcept {
     case Error::kModeNotReached: return "mode of operation display (0x6061) is not 10 (CST)";
     case Error::kStateTimeout: return "power state machine stuck";
     case Error::kDriveInFault: return "fault reset did not clear the fault";
+    case Error::kScaleMismatch: return "the drive's scale differs from the configuration";
+    case Error::kRequiredObjectAbsent: return "a required object is absent";
+    case Error::kReadOnlyMismatch: return "a read-only object holds another value than needed";
     case Error::kTpdoTimeout: return "TPDO of this SYNC missing";
     case Error::kEmcy: return "emergency message";
     case Error::kDriveFault: return "drive reports fault";
@@ -156,6 +162,18 @@ const char* format_fault(const Cia402Fault& f, char* buf, std::size_t size) noex
                     static_cast<unsigned>(f.value), static_cast<unsigned>(f.limit),
                     static_cast<long long>(f.tick));
       break;
+    case Error::kScaleMismatch:
+    case Error::kRequiredObjectAbsent:
+    case Error::kReadOnlyMismatch:
+      detail::format_check_fault(f, p, left);
+      break;
+    case Error::kConfigPeriod:
+      if (f.value > 0.0) {
+        detail::format_check_fault(f, p, left);
+      } else {
+        std::snprintf(p, left, "%s", to_string(f.error));
+      }
+      break;
     case Error::kModeNotReached:
     case Error::kCstNotSupported:
     case Error::kNotCia402:
@@ -198,6 +216,13 @@ Code Cia402Hal::configure(double period_s) {
   if (!(period_s > 0.0) || !std::isfinite(period_s)) return bad(Error::kConfigPeriod);
   const double us = period_s * 1e6;
   if (std::fabs(us - std::round(us)) > 1e-6 || us < 1.0) return bad(Error::kConfigPeriod);
+  std::uint8_t mantissa = 0;
+  std::int8_t exponent = 0;
+  if (us > 4294967295.0 ||
+      !detail::interpolation_period(static_cast<std::uint32_t>(std::llround(us)), mantissa, exponent)) {
+    fault_.value = std::round(us);  // never rounded to what 0x60C2 can say: refused
+    return bad(Error::kConfigPeriod);
+  }
   if (cfg_.master_node_id < 1 || cfg_.master_node_id > kMaxNodeId) return bad(Error::kConfigNodeId);
   const auto pos = [](double v) { return v > 0.0 && std::isfinite(v); };
   if (!pos(cfg_.master_heartbeat_period_s) || !pos(cfg_.drive_heartbeat_period_s) ||
@@ -232,19 +257,12 @@ Code Cia402Hal::configure(double period_s) {
         !(dc.min_position_rad < dc.max_position_rad)) {
       return bad(Error::kConfigLimit);
     }
-    const double pm = std::ceil(dc.max_torque_Nm / s.torque_lsb_Nm());
-    if (pm > 32767.0) {
-      fault_.value = pm;
-      return bad(Error::kConfigLimit);
-    }
-    max_torque_pm_[d] = static_cast<std::int16_t>(pm);
     if (!(dc.max_position_step_rad >= 0.0) || !std::isfinite(dc.max_position_step_rad) ||
         dc.malformed_frames_allowed < 0) {
       return bad(Error::kConfigLimit);
     }
-    max_step_rad_[d] = dc.max_position_step_rad > 0.0
-                           ? dc.max_position_step_rad
-                           : 1.5 * dc.max_velocity_rad_s * period_s + 2.0 * s.position_lsb_rad();
+    // From the configured scale; bring-up derives them again from the confirmed one.
+    if (const Error e = derive_limits(d, period_s); e != Error::kNone) return bad(e);
     if (!(dc.brake_release_s >= 0.0 && dc.brake_release_s <= 10.0) ||
         !(dc.brake_apply_s >= 0.0 && dc.brake_apply_s <= 10.0)) {
       return bad(Error::kConfigTimeout);
@@ -532,7 +550,10 @@ Error Cia402Hal::wait_boot_ups() {
   // about the reset we are about to ask for: drain them first.
   while (bus_.receive(rx_, bus_.now_ns()) == BusResult::kOk) dispatch(rx_, bus_.now_ns());
   for (int d = 0; d < cfg_.drives; ++d) info_[d].booted = false;
-  ASLPD_TRY(send(nmt(NmtCommand::kResetCommunication, 0)));
+  // Each of our nodes, never the broadcast (node 0): other nodes may share the bus.
+  for (int d = 0; d < cfg_.drives; ++d) {
+    ASLPD_TRY(send(nmt(NmtCommand::kResetCommunication, cfg_.drive[d].node_id)));
+  }
   for (;;) {
     int missing = -1;
     for (int d = 0; d < cfg_.drives; ++d) {
@@ -576,31 +597,10 @@ Error Cia402Hal::configure_pdo(int d, std::uint16_t comm, std::uint16_t map, std
   return Error::kNone;
 }
 
+// Writes the configuration to a drive check_drive() has confirmed (identity, scale, PDOs).
 Error Cia402Hal::configure_drive(int d) {
   const DriveConfig& dc = cfg_.drive[d];
   const std::uint8_t n = dc.node_id;
-  DriveInfo& inf = info_[d];
-  ASLPD_TRY(sdo_read(d, 0x1000, 0, inf.device_type));
-  if ((inf.device_type & 0xFFFFu) != 402u) {
-    fail(Error::kNotCia402, d);
-    fault_.value = inf.device_type;
-    return Error::kNotCia402;
-  }
-  ASLPD_TRY(sdo_read(d, 0x6502, 0, inf.supported_modes));
-  if ((inf.supported_modes & kSupportsCstBit) == 0) {
-    fail(Error::kCstNotSupported, d);
-    fault_.value = inf.supported_modes;
-    return Error::kCstNotSupported;
-  }
-  // For the record only (the configuration rules); absent objects are fine.
-  const Cia402Fault keep = fault_;
-  (void)sdo_read(d, 0x6076, 0, inf.rated_torque_mNm);
-  (void)sdo_read(d, 0x608F, 1, inf.encoder_increments);
-  (void)sdo_read(d, 0x608F, 2, inf.encoder_revs);
-  (void)sdo_read(d, 0x6091, 1, inf.gear_motor_revs);
-  (void)sdo_read(d, 0x6091, 2, inf.gear_shaft_revs);
-  fault_ = keep;
-
   const std::uint32_t rpdo[] = {map_entry(0x6040, 0, 16), map_entry(0x6071, 0, 16)};
   const std::uint32_t tpdo1[] = {map_entry(0x6064, 0, 32), map_entry(0x606C, 0, 32)};
   const std::uint32_t tpdo2[] = {map_entry(0x6041, 0, 16)};
@@ -608,32 +608,52 @@ Error Cia402Hal::configure_drive(int d) {
   ASLPD_TRY(configure_pdo(d, 0x1800, 0x1A00, cob::kTpdo1 + n, 1, tpdo1, 2));
   ASLPD_TRY(configure_pdo(d, 0x1801, 0x1A01, cob::kTpdo2 + n,
                           cfg_.statusword_cyclic ? 1 : 255, tpdo2, 1));
-  // The PDOs we do not use must not load the bus.
-  for (std::uint16_t k = 1; k < 4; ++k) {
-    ASLPD_TRY(sdo_write(d, static_cast<std::uint16_t>(0x1400 + k), 1,
-                        cob::kPdoInvalid | (cob::kRpdo1 + 0x100u * k + n), 4));
+  // The PDOs we do not use must not load the bus: those that exist are invalidated (one
+  // that said it exists but refuses the write as absent is skipped the same way).
+  bool present = false;
+  for (std::uint16_t k = 0; k < 4; ++k) {
+    for (const std::uint16_t base : {std::uint16_t{0x1400}, std::uint16_t{0x1800}}) {
+      const bool used = base == 0x1400 ? k == 0 : k <= 1;
+      const std::uint8_t mask = base == 0x1400 ? rpdo_present_[d] : tpdo_present_[d];
+      if (used || (mask & (1u << k)) == 0) continue;
+      const auto comm = static_cast<std::uint16_t>(base + k);
+      const std::uint32_t cob = (base == 0x1400 ? cob::kRpdo1 : cob::kTpdo1) + 0x100u * k + n;
+      ASLPD_TRY(write_checked(d, comm, 1, cob::kPdoInvalid | cob, 4, true, present));
+      if (!present) add_note(d, comm, 0, NoteKind::kAbsent);
+    }
   }
-  for (std::uint16_t k = 2; k < 4; ++k) {
-    ASLPD_TRY(sdo_write(d, static_cast<std::uint16_t>(0x1800 + k), 1,
-                        cob::kPdoInvalid | (cob::kTpdo1 + 0x100u * k + n), 4));
-  }
-  // Timing: cycle period (us) and interpolation period = mantissa * 10^exponent s.
+  // Timing: cycle period (us) and interpolation period = mantissa * 10^exponent s (exact:
+  // configure() refused a period 0x60C2 cannot encode). Read-only ones must hold it already.
   const auto us = static_cast<std::uint32_t>(std::llround(period_s_ * 1e6));
-  ASLPD_TRY(sdo_write(d, 0x1006, 0, us, 4));
-  std::uint32_t mant = us;
-  int exp10 = -6;
-  while (mant > 255 && mant % 10 == 0) {
-    mant /= 10;
-    ++exp10;
+  ASLPD_TRY(write_checked(d, 0x1006, 0, us, 4, true, present));
+  if (!present) add_note(d, 0x1006, 0, NoteKind::kAbsent);
+  std::uint8_t mant = 0;
+  std::int8_t exp10 = 0;
+  (void)detail::interpolation_period(us, mant, exp10);
+  ASLPD_TRY(write_checked(d, 0x60C2, 1, mant, 1, true, present));
+  if (present) {
+    ASLPD_TRY(write_checked(d, 0x60C2, 2, static_cast<std::uint8_t>(exp10), 1, false, present));
+  } else {
+    add_note(d, 0x60C2, 0, NoteKind::kAbsent);
   }
-  ASLPD_TRY(sdo_write(d, 0x60C2, 1, mant > 255 ? 255 : mant, 1));
-  ASLPD_TRY(sdo_write(d, 0x60C2, 2, static_cast<std::uint8_t>(static_cast<std::int8_t>(exp10)), 1));
-  // Limits from the configuration.
+  // Limits from the configuration (0x6072 from the confirmed scale, see check_drive).
   ASLPD_TRY(sdo_write(d, 0x6072, 0, static_cast<std::uint32_t>(max_torque_pm_[d]), 2));
-  const double rpm = dc.max_velocity_rad_s * dc.scale.gear_ratio * 60.0 / (2.0 * std::numbers::pi);
-  ASLPD_TRY(sdo_write(d, 0x6080, 0, static_cast<std::uint32_t>(std::ceil(rpm)), 4));
-  ASLPD_TRY(sdo_write(d, 0x605A, 0, static_cast<std::uint16_t>(dc.quick_stop_option), 2));
-  ASLPD_TRY(sdo_write(d, 0x6007, 0, static_cast<std::uint16_t>(dc.abort_connection_option), 2));
+  const double motor_rev_s = dc.max_velocity_rad_s * dc.scale.gear_ratio / (2.0 * std::numbers::pi);
+  ASLPD_TRY(write_checked(d, 0x6080, 0, static_cast<std::uint32_t>(std::ceil(motor_rev_s * 60.0)), 4,
+                          true, present));
+  if (!present) {
+    // 0x607F (max profile velocity) is in the units of 0x606C.
+    const double units = std::ceil(motor_rev_s * dc.scale.velocity_units_per_rev_s);
+    const auto v = static_cast<std::uint32_t>(units < 4294967295.0 ? units : 4294967295.0);
+    ASLPD_TRY(write_checked(d, 0x607F, 0, v, 4, true, present));
+    if (present) add_note(d, 0x6080, 0, NoteKind::kMaxSpeedFromProfile, static_cast<double>(v));
+    else add_note(d, 0x6080, 0, NoteKind::kAbsent);
+  }
+  ASLPD_TRY(write_checked(d, 0x605A, 0, static_cast<std::uint16_t>(dc.quick_stop_option), 2, false,
+                          present));
+  ASLPD_TRY(write_checked(d, 0x6007, 0, static_cast<std::uint16_t>(dc.abort_connection_option), 2,
+                          true, present));
+  if (!present) add_note(d, 0x6007, 0, NoteKind::kAbsent);
   if (dc.brake_control) {
     // Brake output under our control, and applied: it stays so until operation enabled.
     // "Set brake" first, then the mask that hands the output to us: never open in between.
@@ -774,6 +794,9 @@ Error Cia402Hal::bring_up() {
   next_heartbeat_ns_ = bus_.now_ns();
   for (int d = 0; d < cfg_.drives; ++d) last_heartbeat_ns_[d] = 0;
   ASLPD_TRY(wait_boot_ups());
+  // Every drive is checked before any is configured: a drive that refuses (scale, absent
+  // object) leaves every drive as it booted, with nothing that carries a torque sent.
+  for (int d = 0; d < cfg_.drives; ++d) ASLPD_TRY(check_drive(d));
   for (int d = 0; d < cfg_.drives; ++d) ASLPD_TRY(configure_drive(d));
   for (int d = 0; d < cfg_.drives; ++d) ASLPD_TRY(send(nmt(NmtCommand::kStart, cfg_.drive[d].node_id)));
   for (int d = 0; d < cfg_.drives; ++d) ASLPD_TRY(enable_drive(d));
@@ -786,6 +809,8 @@ Code Cia402Hal::activate() {
   running_ = false;
   active_ = false;
   for (int d = 0; d < kMaxDrives; ++d) reboot_seen_[d] = false;
+  note_count_ = 0;
+  notes_dropped_ = 0;
   const Error e = bring_up();
   if (e != Error::kNone) {
     // Leave nothing half-enabled: the safe-stop reaction over SDO, best effort.

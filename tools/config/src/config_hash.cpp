@@ -67,6 +67,9 @@ std::uint64_t calibration_hash(const Config& cfg) {
     h.f64(j.motor_rated_torque_Nm);
     // The velocity scale of a drive (0x606C units) is calibration too.
     if (cfg.backend.kind == BackendKind::kCia402) h.i64(j.velocity_units_per_rev_s);
+    // With scale_from_drive the drive's scale rules, whatever the file says: another
+    // calibration (hashed only when set: existing profiles keep their hash).
+    if (cfg.backend.kind == BackendKind::kCia402 && j.scale_from_drive) h.i64(0x5CA1E);
   }
   return h.value();
 }

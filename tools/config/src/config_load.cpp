@@ -146,6 +146,7 @@ void read_joint(Context& ctx, const YAML::Node& node, const std::string& path, B
                "max_torque_Nm",
                "velocity_units_per_rev_s",
                "velocity_from_position",
+               "scale_from_drive",
                "max_velocity_rad_s",
                "sdo_timeout_s",
                "sdo_retries",
@@ -176,7 +177,8 @@ void read_joint(Context& ctx, const YAML::Node& node, const std::string& path, B
   // The drive's own settings (hal/cia402 DriveConfig): cia402 only.
   refuse_unless(
       m, kind == BackendKind::kCia402,
-      {"velocity_units_per_rev_s", "velocity_from_position", "max_velocity_rad_s", "sdo_timeout_s",
+      {"velocity_units_per_rev_s", "velocity_from_position", "scale_from_drive",
+       "max_velocity_rad_s", "sdo_timeout_s",
        "sdo_retries", "boot_timeout_s", "heartbeat_timeout_s", "state_timeout_s", "safe_stop",
        "quick_stop_option", "abort_connection_option", "brake"},
       "applies to the cia402 backend only (a drive setting)");
@@ -184,6 +186,7 @@ void read_joint(Context& ctx, const YAML::Node& node, const std::string& path, B
   m.opt_int("velocity_units_per_rev_s", std::int64_t{1}, std::int64_t{1} << 40,
             j.velocity_units_per_rev_s);
   m.opt_bool("velocity_from_position", j.velocity_from_position);
+  m.opt_bool("scale_from_drive", j.scale_from_drive);
   m.opt_number("max_velocity_rad_s", positive(1e4), j.max_velocity_rad_s);
   // SDO: a short timeout is the usual bring-up failure; 1 ms .. 60 s per attempt.
   m.opt_number("sdo_timeout_s", Range{0.001, 60.0}, j.sdo_timeout_s);

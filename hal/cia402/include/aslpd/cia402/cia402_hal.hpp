@@ -84,6 +84,9 @@ enum class Error : std::uint16_t {
   kModeNotReached = 206,     // 0x6061 != 10 after enabling
   kStateTimeout = 207,       // the power state machine did not reach the next state
   kDriveInFault = 208,       // fault reset did not clear the fault
+  kScaleMismatch = 209,      // 0x6076 / 0x608F / 0x6091 differ from the configuration (> 0.1 %)
+  kRequiredObjectAbsent = 210,  // an object CST or the scale check cannot do without is absent
+  kReadOnlyMismatch = 211,   // a read-only object does not hold the value we would have written
   // 3xx run time
   kTpdoTimeout = 300,        // a drive's TPDO for this SYNC did not arrive in time
   kEmcy = 301,               // emergency message (code in the fault)
@@ -168,6 +171,11 @@ struct DriveConfig {
   bool brake_control = false;
   double brake_release_s = 0.05;
   double brake_apply_s = 0.05;
+  // false: the drive's 0x6076 / 0x608F / 0x6091 must match `scale` within 0.1 % (else
+  // bring-up refuses: kScaleMismatch). true: the drive's values replace `scale`'s rated
+  // torque, increments per rev and gear ratio (recorded as notes), and everything derived
+  // from them is recomputed before anything carrying a torque is sent.
+  bool scale_from_drive = false;
 };
 
 struct Cia402Config {
@@ -186,7 +194,9 @@ struct Cia402Config {
   bool statusword_cyclic = false;           // TPDO2 every SYNC instead of on change
   double bitrate_bps = 1e6;
   double max_bus_load = 0.6;                // share of the bus the cyclic frames may take
-  bool simulation_reset = true;             // prepare_iteration resets the virtual plant (0x2F00)
+  // prepare_iteration resets the virtual plant (0x2F00, sim/virtual_drives only): a real
+  // drive has no such object, so only the virtual drives' configurations opt in.
+  bool simulation_reset = false;
 };
 
 // What went wrong, as numbers (formatted after the run, never on the tick path).
@@ -226,7 +236,31 @@ struct Cia402Counters {
   std::uint64_t safe_stops = 0;
 };
 
-// What a drive reported at bring-up (the configuration rules; these are for the record).
+// What bring-up found worth saying about a drive that did not stop it: an optional object
+// absent, a read-only object that held our value, the scale taken from the drive. Numbers
+// only (the HAL builds no strings); format_note() turns one into text after bring-up.
+enum class NoteKind : std::uint8_t {
+  kAbsent = 0,            // optional object absent (0x06020000 / 0x06090011): skipped
+  kReadOnlyVerified = 1,  // write refused as read-only; read back: holds `drive_value`
+  kMaxSpeedFromProfile = 2,  // 0x6080 absent: 0x607F (max profile velocity) = drive_value set
+  kScaleFromDrive = 3,    // scale_from_drive: the drive's `drive_value` replaces `config_value`
+};
+struct Cia402Note {
+  int drive = -1;
+  std::uint8_t node = 0;
+  std::uint16_t index = 0;
+  std::uint8_t sub = 0;
+  NoteKind kind = NoteKind::kAbsent;
+  double drive_value = 0.0;
+  double config_value = 0.0;
+};
+inline constexpr int kMaxNotes = 64;  // 12 drives x ~5 notes; further ones are counted only
+// "drive 2 (node 2): 0x6080 absent (optional): max speed not set". Returns buf. snprintf:
+// call it off the tick path (the CLI prints each note once after bring-up).
+const char* format_note(const Cia402Note& n, char* buf, std::size_t size) noexcept;
+
+// What a drive reported at bring-up (0x6076 / 0x608F / 0x6091 are checked against the
+// configuration, or with scale_from_drive replace it).
 struct DriveInfo {
   std::uint32_t device_type = 0;
   std::uint32_t supported_modes = 0;
@@ -273,6 +307,11 @@ class Cia402Hal final : public hal::Hal {
   // stop (nullptr: zero preload; the safe stop repeats the last command). Not owned; must
   // outlive the HAL and have joints() == drives. Set before activate().
   void set_gravity_model(const hal::GravityModel* model) { gravity_ = model; }
+  // Notes of the last activate() (each said once), in the order found.
+  int note_count() const { return note_count_; }
+  const Cia402Note& note(int i) const { return notes_[i]; }
+  int notes_dropped() const { return notes_dropped_; }
+
   // Per mille written to 0x6071 just before drive d's last "enable operation".
   std::int16_t preload_pm(int drive) const { return preload_pm_[drive]; }
 
@@ -284,6 +323,25 @@ class Cia402Hal final : public hal::Hal {
  private:
   Error bring_up();
   Error configure_drive(int d);
+  // drive_checks.cpp: what the drive is and has, before anything is written to it.
+  Error check_drive(int d);
+  Error check_scale(int d);
+  Error probe_pdos(int d);
+  // max_torque_pm_[d], max_step_rad_[d] from cfg_.drive[d].scale (configure, and again
+  // after the scale was taken from the drive). kConfigLimit: the limit does not fit 0x6072.
+  Error derive_limits(int d, double period_s);
+  // Reads index:sub; an absent object (0x06020000 / 0x06090011) gives present = false and
+  // leaves no fault. Any other failure is the error.
+  Error read_optional(int d, std::uint16_t index, std::uint8_t sub, std::uint32_t& value,
+                      bool& present);
+  // Writes index:sub. Read-only (0x06010002): read back, must hold `value` (note), else
+  // kReadOnlyMismatch. Absent and `optional`: present = false, no fault (the caller notes
+  // why it matters); absent and required: the abort is the error.
+  Error write_checked(int d, std::uint16_t index, std::uint8_t sub, std::uint32_t value,
+                      std::uint8_t size, bool optional, bool& present);
+  void add_note(int d, std::uint16_t index, std::uint8_t sub, NoteKind kind,
+                double drive_value = 0.0, double config_value = 0.0);
+  Error refuse_absent(int d, std::uint16_t index, std::uint8_t sub);
   Error configure_pdo(int d, std::uint16_t comm, std::uint16_t map, std::uint32_t cob_id,
                       std::uint8_t type, const std::uint32_t* entries, int count);
   Error enable_drive(int d);
@@ -345,6 +403,11 @@ class Cia402Hal final : public hal::Hal {
   int malformed_[kMaxDrives]{};         // wrong-length frames this iteration
   bool reboot_seen_[kMaxDrives]{};      // boot-up after bring-up (activate clears it)
   std::int16_t preload_pm_[kMaxDrives]{};
+  std::uint8_t rpdo_present_[kMaxDrives]{};  // bit k: 0x1400 + k exists (probe_pdos)
+  std::uint8_t tpdo_present_[kMaxDrives]{};  // bit k: 0x1800 + k exists
+  Cia402Note notes_[kMaxNotes]{};
+  int note_count_ = 0;
+  int notes_dropped_ = 0;
   std::int16_t last_pm_[kMaxDrives]{};   // last target torque sent by RPDO
   const hal::GravityModel* gravity_ = nullptr;
   JointVector g_q_rad_;                  // gravity model in/out, sized at configure

@@ -83,6 +83,10 @@ struct JointConfig {
   // cia402 only: the drive (defaults: hal/cia402's DriveConfig).
   std::int64_t velocity_units_per_rev_s = 0;  // 0x606C units per motor rev/s; 0 = increments/s
   bool velocity_from_position = false;        // derive q' from positions (coarse 0x606C)
+  // false: bring-up refuses a drive whose 0x6076 / 0x608F / 0x6091 differ from
+  // motor_rated_torque_Nm / encoder_counts_per_rev / gear_ratio by more than 0.1 %;
+  // true: the drive's values are used (and printed as notes).
+  bool scale_from_drive = false;
   double max_velocity_rad_s = 20.0;           // joint side; sets 0x6080
   double sdo_timeout_s = 1.0;                 // per SDO attempt
   int sdo_retries = 2;                        // extra attempts after a timeout

@@ -1,0 +1,376 @@
+// What Cia402Hal learns about a drive before it writes anything to it (issue 14): without an
+// EDS the master probes. Drives written by others leave objects out that CiA 402 makes
+// optional, or make them read-only; and a drive whose scale differs from the configuration
+// turns every torque command into a wrong torque (a rated torque 20x smaller than configured
+// drove the arm at 1/20 of the command; 20x larger would be 20x the torque on a real arm).
+//
+//  - check_drive(d), run for every drive before any drive is configured: device type
+//    (0x1000), CST support (0x6502), the scale (0x6076, 0x608F:1/2, 0x6091:1/2) against the
+//    configuration within 0.1 % (or, scale_from_drive, taken from the drive and the limits
+//    derived from it recomputed), and which PDOs exist (sub 1 of 0x1400..0x1403 and
+//    0x1800..0x1803; RPDO1, TPDO1 and TPDO2 are required). So nothing carrying a torque
+//    (PDO mapping, 0x6072, the 0x6071 preload, an RPDO) is ever sent at an unconfirmed scale,
+//    and a missing required object refuses before any power stage is touched.
+//  - read_optional / write_checked: an absent object (abort 0x06020000 or 0x06090011) is a
+//    note where it is optional; a read-only one (0x06010002 on write) is read back and must
+//    hold what we would have written.
+//  - notes: numbers in a fixed array (drive, object, kind, values), each said once; the CLI
+//    formats them after bring-up with format_note().
+//
+// Costs: bring-up only. check_drive is 2 + 5 + 8 expedited SDO reads per drive (blocking,
+// bounded by the drive's sdo_timeout_s and retries each); write_checked is one SDO write,
+// plus one read when the object is read-only. No heap, no exceptions, no locks; no text is
+// built here except by format_note / format_check_fault (snprintf, called by the CLI).
+#include "drive_checks.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+namespace aslpd::cia402 {
+
+#define ASLPD_TRY(expr)                                         \
+  do {                                                          \
+    if (const Error e_ = (expr); e_ != Error::kNone) return e_; \
+  } while (0)
+
+namespace {
+
+constexpr double kScaleTolerance = 1e-3;  // 0.1 %: beyond any rounding of a real data sheet
+
+bool absent_code(std::uint32_t code) {
+  return code == abort_code::kNoObject || code == abort_code::kNoSubindex;
+}
+
+bool differs(double drive, double config) {
+  return !(std::fabs(drive - config) <= kScaleTolerance * std::fabs(config));
+}
+
+// What an object is, and why the master needs it (for the refusal of an absent one).
+struct ObjectText {
+  const char* name;
+  const char* why;  // required: what depends on it; optional: what its absence means
+};
+
+ObjectText object_text(std::uint16_t index) {
+  switch (index) {
+    case 0x1006: return {"communication cycle period", "the drive is not told the SYNC period"};
+    case 0x1400: return {"RPDO1", "it carries the controlword and the target torque every SYNC"};
+    case 0x1800: return {"TPDO1", "it carries position and velocity every SYNC"};
+    case 0x1801: return {"TPDO2", "it carries the statusword the run is supervised by"};
+    case 0x6007: return {"abort connection option code", "the drive's own reaction to a lost master applies"};
+    case 0x607F: return {"max profile velocity", "max speed not set"};
+    case 0x6080: return {"max motor speed", "max speed not set"};
+    case 0x6076: return {"rated torque", "every torque command is in per mille of it"};
+    case 0x608F: return {"position encoder resolution", "the position scale cannot be confirmed without it"};
+    case 0x6091: return {"gear ratio", "the CiA 402 default 1:1 applies"};
+    case 0x60C2: return {"interpolation time period", "the drive is not told the SYNC period"};
+    default: break;
+  }
+  if ((index & 0xFF00u) == 0x1400u || (index & 0xFF00u) == 0x1800u) {
+    return {"PDO", "unused PDO, nothing to invalidate"};
+  }
+  return {"object", "not set"};
+}
+
+const char* scale_unit(std::uint16_t index) {
+  switch (index) {
+    case 0x6076: return "mN m";
+    case 0x608F: return "increments per motor rev";
+    default: return "motor revs per shaft rev";
+  }
+}
+
+// Objects whose value is signed (so a read-back prints as the configuration wrote it).
+double as_value(std::uint16_t index, std::uint8_t sub, double v) {
+  const auto u = static_cast<std::uint32_t>(v);
+  if (index == 0x60C2 && sub == 2) return static_cast<double>(static_cast<std::int8_t>(u & 0xFFu));
+  if (index == 0x605A || index == 0x6007) {
+    return static_cast<double>(static_cast<std::int16_t>(u & 0xFFFFu));
+  }
+  return v;
+}
+
+}  // namespace
+
+namespace detail {
+
+bool interpolation_period(std::uint32_t us, std::uint8_t& mantissa, std::int8_t& exponent) noexcept {
+  if (us == 0) return false;
+  std::uint32_t m = us;
+  int e = -6;
+  while (m > 255 && m % 10 == 0) {
+    m /= 10;
+    ++e;
+  }
+  if (m > 255) return false;
+  mantissa = static_cast<std::uint8_t>(m);
+  exponent = static_cast<std::int8_t>(e);
+  return true;
+}
+
+void format_check_fault(const Cia402Fault& f, char* buf, std::size_t size) noexcept {
+  const ObjectText t = object_text(f.index);
+  switch (f.error) {
+    case Error::kScaleMismatch:
+      if (f.abort_code != 0) {
+        std::snprintf(buf, size,
+                      "0x%04X %s: drive has none (the CiA 402 default 1 applies), configuration "
+                      "%.9g %s (put gear_ratio 1 in the configuration, or scale_from_drive: true)",
+                      f.index, t.name, f.limit, scale_unit(f.index));
+      } else if (!(f.value > 0.0)) {
+        std::snprintf(buf, size,
+                      "0x%04X %s: drive %.9g %s, configuration %.9g %s (the drive gives no usable "
+                      "scale)",
+                      f.index, t.name, f.value, scale_unit(f.index), f.limit, scale_unit(f.index));
+      } else {
+        std::snprintf(buf, size,
+                      "0x%04X %s: drive %.9g %s, configuration %.9g %s (differs by more than "
+                      "0.1 %%; put the drive's value in the configuration, or scale_from_drive: "
+                      "true)",
+                      f.index, t.name, f.value, scale_unit(f.index), f.limit, scale_unit(f.index));
+      }
+      break;
+    case Error::kRequiredObjectAbsent:
+      std::snprintf(buf, size, "0x%04X:%02X (%s) absent (abort 0x%08X): required, %s", f.index,
+                    f.sub, t.name, f.abort_code, t.why);
+      break;
+    case Error::kReadOnlyMismatch:
+      std::snprintf(buf, size,
+                    "0x%04X:%02X (%s) is read-only and holds %.9g, not the %.9g this "
+                    "configuration needs",
+                    f.index, f.sub, t.name, as_value(f.index, f.sub, f.value),
+                    as_value(f.index, f.sub, f.limit));
+      break;
+    case Error::kConfigPeriod:
+      std::snprintf(buf, size,
+                    "SYNC period %.0f us cannot be written to 0x60C2 exactly (mantissa 1..255 "
+                    "times a power of ten); it is refused, not rounded",
+                    f.value);
+      break;
+    default:
+      std::snprintf(buf, size, "%s", to_string(f.error));
+      break;
+  }
+}
+
+}  // namespace detail
+
+const char* format_note(const Cia402Note& n, char* buf, std::size_t size) noexcept {
+  if (size == 0) return buf;
+  const int k = std::snprintf(buf, size, "drive %d (node %u): ", n.drive + 1,
+                              static_cast<unsigned>(n.node));
+  if (k < 0 || static_cast<std::size_t>(k) >= size) return buf;
+  char* p = buf + k;
+  const std::size_t left = size - static_cast<std::size_t>(k);
+  const ObjectText t = object_text(n.index);
+  switch (n.kind) {
+    case NoteKind::kAbsent:
+      std::snprintf(p, left, "0x%04X absent (optional): %s", n.index, t.why);
+      break;
+    case NoteKind::kReadOnlyVerified:
+      std::snprintf(p, left, "0x%04X:%02X (%s) is read-only; it holds %.9g, as required", n.index,
+                    n.sub, t.name, as_value(n.index, n.sub, n.drive_value));
+      break;
+    case NoteKind::kMaxSpeedFromProfile:
+      std::snprintf(p, left,
+                    "0x6080 absent (optional): max speed set as 0x607F (max profile velocity) "
+                    "= %.9g velocity units",
+                    n.drive_value);
+      break;
+    case NoteKind::kScaleFromDrive:
+      std::snprintf(p, left, "scale from the drive: 0x%04X %.9g %s (configuration said %.9g)",
+                    n.index, n.drive_value, scale_unit(n.index), n.config_value);
+      break;
+  }
+  return buf;
+}
+
+void Cia402Hal::add_note(int d, std::uint16_t index, std::uint8_t sub, NoteKind kind,
+                         double drive_value, double config_value) {
+  for (int i = 0; i < note_count_; ++i) {
+    const Cia402Note& o = notes_[i];
+    if (o.drive == d && o.index == index && o.sub == sub && o.kind == kind) return;  // said once
+  }
+  if (note_count_ >= kMaxNotes) {
+    ++notes_dropped_;
+    return;
+  }
+  notes_[note_count_++] = {d, cfg_.drive[d].node_id, index, sub, kind, drive_value, config_value};
+}
+
+Error Cia402Hal::refuse_absent(int d, std::uint16_t index, std::uint8_t sub) {
+  fail(Error::kRequiredObjectAbsent, d);
+  fault_.index = index;
+  fault_.sub = sub;
+  fault_.write = false;
+  fault_.abort_code = sdo_reply_.value;  // the abort that said "absent"
+  return Error::kRequiredObjectAbsent;
+}
+
+Error Cia402Hal::read_optional(int d, std::uint16_t index, std::uint8_t sub, std::uint32_t& value,
+                               bool& present) {
+  const Cia402Fault keep = fault_;
+  const Error e = sdo_read(d, index, sub, value);
+  present = e == Error::kNone;
+  if (e == Error::kSdoAbort && absent_code(sdo_reply_.value)) {
+    fault_ = keep;  // absence is an answer, not a failure: the caller decides
+    return Error::kNone;
+  }
+  return e;
+}
+
+Error Cia402Hal::write_checked(int d, std::uint16_t index, std::uint8_t sub, std::uint32_t value,
+                               std::uint8_t size, bool optional, bool& present) {
+  present = true;
+  const Cia402Fault keep = fault_;
+  const Error e = sdo_write(d, index, sub, value, size);
+  if (e != Error::kSdoAbort) return e;
+  const std::uint32_t code = sdo_reply_.value;
+  if (code == abort_code::kReadOnly) {
+    // Read-only where CiA 402 allows it (0x60C2 fixed by the drive's firmware): fine if it
+    // already holds what we need, and never silently different.
+    fault_ = keep;
+    std::uint32_t held = 0;
+    ASLPD_TRY(sdo_read(d, index, sub, held));
+    const std::uint32_t mask = size >= 4 ? 0xFFFFFFFFu : (1u << (8u * size)) - 1u;
+    if ((held & mask) != (value & mask)) {
+      fail(Error::kReadOnlyMismatch, d);
+      fault_.index = index;
+      fault_.sub = sub;
+      fault_.write = true;
+      fault_.value = static_cast<double>(held & mask);
+      fault_.limit = static_cast<double>(value & mask);
+      return Error::kReadOnlyMismatch;
+    }
+    add_note(d, index, sub, NoteKind::kReadOnlyVerified, static_cast<double>(held & mask));
+    return Error::kNone;
+  }
+  if (optional && absent_code(code)) {
+    fault_ = keep;
+    present = false;
+    return Error::kNone;
+  }
+  return e;
+}
+
+Error Cia402Hal::derive_limits(int d, double period_s) {
+  const DriveConfig& dc = cfg_.drive[d];
+  const JointScale& s = dc.scale;
+  const double pm = std::ceil(dc.max_torque_Nm / s.torque_lsb_Nm());
+  if (pm > 32767.0) {
+    fault_.value = pm;
+    return Error::kConfigLimit;
+  }
+  max_torque_pm_[d] = static_cast<std::int16_t>(pm);
+  max_step_rad_[d] = dc.max_position_step_rad > 0.0
+                         ? dc.max_position_step_rad
+                         : 1.5 * dc.max_velocity_rad_s * period_s + 2.0 * s.position_lsb_rad();
+  return Error::kNone;
+}
+
+Error Cia402Hal::check_scale(int d) {
+  DriveConfig& dc = cfg_.drive[d];
+  DriveInfo& inf = info_[d];
+  bool present = false;
+  ASLPD_TRY(read_optional(d, 0x6076, 0, inf.rated_torque_mNm, present));
+  if (!present) return refuse_absent(d, 0x6076, 0);
+  ASLPD_TRY(read_optional(d, 0x608F, 1, inf.encoder_increments, present));
+  if (!present) return refuse_absent(d, 0x608F, 1);
+  ASLPD_TRY(read_optional(d, 0x608F, 2, inf.encoder_revs, present));
+  if (!present) return refuse_absent(d, 0x608F, 2);
+  ASLPD_TRY(read_optional(d, 0x6091, 1, inf.gear_motor_revs, present));
+  if (present) ASLPD_TRY(read_optional(d, 0x6091, 2, inf.gear_shaft_revs, present));
+  const bool gear_absent = !present;
+  if (gear_absent) {
+    inf.gear_motor_revs = 1;  // CiA 402: 0x6091 defaults to 1:1
+    inf.gear_shaft_revs = 1;
+  }
+  struct Item {
+    std::uint16_t index;
+    double drive;
+    double* config;
+  };
+  const auto ratio = [](std::uint32_t num, std::uint32_t den) {
+    return den == 0 ? 0.0 : static_cast<double>(num) / static_cast<double>(den);
+  };
+  JointScale& s = dc.scale;
+  const Item items[] = {
+      {0x6076, static_cast<double>(inf.rated_torque_mNm), &s.rated_torque_mNm},
+      {0x608F, ratio(inf.encoder_increments, inf.encoder_revs), &s.increments_per_rev},
+      {0x6091, ratio(inf.gear_motor_revs, inf.gear_shaft_revs), &s.gear_ratio},
+  };
+  // Every item is checked before any is taken over: a refusal leaves the configuration as given.
+  for (const Item& it : items) {
+    const bool unusable = !(it.drive > 0.0);  // zero rated torque or a zero denominator
+    if (unusable || (!dc.scale_from_drive && differs(it.drive, *it.config))) {
+      fail(Error::kScaleMismatch, d);
+      fault_.index = it.index;
+      fault_.sub = 0;
+      fault_.value = it.drive;
+      fault_.limit = *it.config;
+      fault_.abort_code = it.index == 0x6091 && gear_absent ? abort_code::kNoObject : 0;
+      return Error::kScaleMismatch;
+    }
+  }
+  if (gear_absent) add_note(d, 0x6091, 0, NoteKind::kAbsent);
+  if (dc.scale_from_drive) {
+    for (const Item& it : items) {
+      add_note(d, it.index, 0, NoteKind::kScaleFromDrive, it.drive, *it.config);
+      *it.config = it.drive;
+    }
+  }
+  return Error::kNone;
+}
+
+Error Cia402Hal::probe_pdos(int d) {
+  rpdo_present_[d] = 0;
+  tpdo_present_[d] = 0;
+  for (int k = 0; k < 4; ++k) {
+    for (const std::uint16_t base : {std::uint16_t{0x1400}, std::uint16_t{0x1800}}) {
+      const auto comm = static_cast<std::uint16_t>(base + k);
+      std::uint32_t cob_id = 0;
+      bool present = false;
+      ASLPD_TRY(read_optional(d, comm, 1, cob_id, present));
+      const bool required = base == 0x1400 ? k == 0 : k <= 1;  // RPDO1, TPDO1, TPDO2
+      if (present) {
+        (base == 0x1400 ? rpdo_present_[d] : tpdo_present_[d]) |= static_cast<std::uint8_t>(1u << k);
+      } else if (required) {
+        return refuse_absent(d, comm, 1);
+      } else {
+        add_note(d, comm, 0, NoteKind::kAbsent);
+      }
+    }
+  }
+  return Error::kNone;
+}
+
+Error Cia402Hal::check_drive(int d) {
+  DriveInfo& inf = info_[d];
+  ASLPD_TRY(sdo_read(d, 0x1000, 0, inf.device_type));
+  if ((inf.device_type & 0xFFFFu) != 402u) {
+    fail(Error::kNotCia402, d);
+    fault_.value = inf.device_type;
+    return Error::kNotCia402;
+  }
+  ASLPD_TRY(sdo_read(d, 0x6502, 0, inf.supported_modes));
+  if ((inf.supported_modes & kSupportsCstBit) == 0) {
+    fail(Error::kCstNotSupported, d);
+    fault_.value = inf.supported_modes;
+    return Error::kCstNotSupported;
+  }
+  ASLPD_TRY(check_scale(d));
+  ASLPD_TRY(probe_pdos(d));
+  // The torque limit, the LSB and the plausibility bound follow the confirmed scale (with
+  // scale_from_drive: the drive's), before 0x6072, the preload or any RPDO is sent.
+  if (const Error e = derive_limits(d, period_s_); e != Error::kNone) {
+    const double pm = fault_.value;
+    fail(e, d);
+    fault_.value = pm;
+    return e;
+  }
+  return Error::kNone;
+}
+
+#undef ASLPD_TRY
+
+}  // namespace aslpd::cia402
