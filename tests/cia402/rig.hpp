@@ -27,6 +27,11 @@ struct Cia402Rig {
     cfg.tpdo_timeout_s = 0.25;
     cfg.master_heartbeat_timeout_s = 1.0;
     cfg.drive[0].heartbeat_timeout_s = cfg.drive[1].heartbeat_timeout_s = 1.0;
+    rebuild();
+  }
+  // The drives (and the bus to them) anew from vcfg: for a test that changes the drives.
+  void rebuild() {
+    bus.reset();
     vd = std::make_unique<sim::VirtualDrives>(vcfg);
     bus = std::make_unique<Loopback>(*vd);
   }

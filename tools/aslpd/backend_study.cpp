@@ -152,6 +152,17 @@ std::string BackendHolder::fault_text() const {
   return cia402::format_fault(cia_hal_->fault(), text, sizeof text);
 }
 
+void BackendHolder::print_notes(std::FILE* out) const {
+  if (!cia_hal_) return;
+  char text[256];
+  for (int i = 0; i < cia_hal_->note_count(); ++i) {
+    std::fprintf(out, "aslpd: note: %s\n", cia402::format_note(cia_hal_->note(i), text, sizeof text));
+  }
+  if (cia_hal_->notes_dropped() > 0) {
+    std::fprintf(out, "aslpd: note: %d more notes not kept\n", cia_hal_->notes_dropped());
+  }
+}
+
 std::string BackendHolder::describe_configure_failure(Code c) {
   switch (spec_.backend) {
     case Backend::kCia402:

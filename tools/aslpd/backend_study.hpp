@@ -101,6 +101,10 @@ class BackendHolder {
   void print_counters(std::FILE* out, double rate_hz);
   // After a fault: the drive and the cause (CiA 402), or empty.
   std::string fault_text() const;
+  // cia402: what bring-up noted (absent optional objects, read-only ones verified, the
+  // scale taken from the drive), one line each ("aslpd: note: drive 2 (node 2): ..."),
+  // after activate(); nothing for the other backends or when there is nothing to say.
+  void print_notes(std::FILE* out) const;
 
   hal::InProcessHal* inprocess_hal() { return inproc_.get(); }
   hal::SimCanHal* sim_can_hal() { return sim_hal_.get(); }

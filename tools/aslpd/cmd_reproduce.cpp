@@ -117,6 +117,7 @@ int run_serial_variant(const SerialStudyConfig& cfg, const std::string& out_dir,
     json.cause(err);
     return study.bus_unavailable() ? 4 : 2;
   }
+  study.backend().print_notes(stderr);  // cia402: what bring-up noted, each once
   std::printf("\n== %s: serial arm, %s: %.0f Hz, a = %g, delay %d tick(s), "
               "%d iterations (0..%d)\n",
               label,

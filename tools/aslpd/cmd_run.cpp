@@ -309,6 +309,7 @@ int run_body(const Options& opt, JsonLines& json) {
     // its configuration or its power state machine is a configuration problem (2).
     return fail(json, backend.bus_unavailable() ? 4 : 2, opt.path + ": " + why);
   }
+  backend.print_notes(stderr);  // each once, after bring-up (no text is built in the HAL)
   // Between iterations on a real arm: back to the task's start, settled (the executive calls
   // it before every iteration; nothing moves here).
   ReturnMove mover;

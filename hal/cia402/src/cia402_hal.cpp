@@ -627,15 +627,7 @@ Error Cia402Hal::configure_drive(int d) {
   const auto us = static_cast<std::uint32_t>(std::llround(period_s_ * 1e6));
   ASLPD_TRY(write_checked(d, 0x1006, 0, us, 4, true, present));
   if (!present) add_note(d, 0x1006, 0, NoteKind::kAbsent);
-  std::uint8_t mant = 0;
-  std::int8_t exp10 = 0;
-  (void)detail::interpolation_period(us, mant, exp10);
-  ASLPD_TRY(write_checked(d, 0x60C2, 1, mant, 1, true, present));
-  if (present) {
-    ASLPD_TRY(write_checked(d, 0x60C2, 2, static_cast<std::uint8_t>(exp10), 1, false, present));
-  } else {
-    add_note(d, 0x60C2, 0, NoteKind::kAbsent);
-  }
+  ASLPD_TRY(set_interpolation_period(d, us));
   // Limits from the configuration (0x6072 from the confirmed scale, see check_drive).
   ASLPD_TRY(sdo_write(d, 0x6072, 0, static_cast<std::uint32_t>(max_torque_pm_[d]), 2));
   const double motor_rev_s = dc.max_velocity_rad_s * dc.scale.gear_ratio / (2.0 * std::numbers::pi);

@@ -135,6 +135,13 @@ void format_check_fault(const Cia402Fault& f, char* buf, std::size_t size) noexc
                     f.sub, t.name, f.abort_code, t.why);
       break;
     case Error::kReadOnlyMismatch:
+      if (f.index == 0x60C2) {
+        std::snprintf(buf, size,
+                      "0x60C2 (%s) is read-only and holds %.9g us, not the %.9g us of the SYNC "
+                      "period",
+                      t.name, f.value, f.limit);
+        break;
+      }
       std::snprintf(buf, size,
                     "0x%04X:%02X (%s) is read-only and holds %.9g, not the %.9g this "
                     "configuration needs",
@@ -168,6 +175,11 @@ const char* format_note(const Cia402Note& n, char* buf, std::size_t size) noexce
       std::snprintf(p, left, "0x%04X absent (optional): %s", n.index, t.why);
       break;
     case NoteKind::kReadOnlyVerified:
+      if (n.index == 0x60C2) {
+        std::snprintf(p, left, "0x60C2 (%s) is read-only; it holds %.9g us, the SYNC period",
+                      t.name, n.drive_value);
+        break;
+      }
       std::snprintf(p, left, "0x%04X:%02X (%s) is read-only; it holds %.9g, as required", n.index,
                     n.sub, t.name, as_value(n.index, n.sub, n.drive_value));
       break;
@@ -251,6 +263,46 @@ Error Cia402Hal::write_checked(int d, std::uint16_t index, std::uint8_t sub, std
     return Error::kNone;
   }
   return e;
+}
+
+Error Cia402Hal::set_interpolation_period(int d, std::uint32_t period_us) {
+  std::uint8_t mant = 0;
+  std::int8_t exp10 = 0;
+  (void)detail::interpolation_period(period_us, mant, exp10);  // configure() refused the rest
+  const Cia402Fault keep = fault_;
+  std::uint8_t refused_sub = 1;
+  Error e = sdo_write(d, 0x60C2, 1, mant, 1);
+  if (e == Error::kNone) {
+    refused_sub = 2;
+    e = sdo_write(d, 0x60C2, 2, static_cast<std::uint8_t>(exp10), 1);
+  }
+  if (e != Error::kSdoAbort) return e;
+  const std::uint32_t code = sdo_reply_.value;
+  if (absent_code(code) && refused_sub == 1) {  // the object, not just its exponent
+    fault_ = keep;
+    add_note(d, 0x60C2, 0, NoteKind::kAbsent);
+    return Error::kNone;
+  }
+  if (code != abort_code::kReadOnly) return e;
+  // Read-only: 1 x 10^-3 s and 100 x 10^-5 s are the same period, so the period is compared,
+  // not the bytes we would have written.
+  fault_ = keep;
+  std::uint32_t m = 0, x = 0;
+  ASLPD_TRY(sdo_read(d, 0x60C2, 1, m));
+  ASLPD_TRY(sdo_read(d, 0x60C2, 2, x));
+  const double held_us =
+      static_cast<double>(m & 0xFFu) * std::pow(10.0, static_cast<std::int8_t>(x & 0xFFu) + 6);
+  if (!(std::fabs(held_us - period_us) <= 1e-9 * period_us)) {
+    fail(Error::kReadOnlyMismatch, d);
+    fault_.index = 0x60C2;
+    fault_.sub = 0;
+    fault_.write = true;
+    fault_.value = held_us;
+    fault_.limit = static_cast<double>(period_us);
+    return Error::kReadOnlyMismatch;
+  }
+  add_note(d, 0x60C2, 0, NoteKind::kReadOnlyVerified, held_us);
+  return Error::kNone;
 }
 
 Error Cia402Hal::derive_limits(int d, double period_s) {

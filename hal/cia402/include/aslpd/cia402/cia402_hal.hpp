@@ -339,6 +339,9 @@ class Cia402Hal final : public hal::Hal {
   // why it matters); absent and required: the abort is the error.
   Error write_checked(int d, std::uint16_t index, std::uint8_t sub, std::uint32_t value,
                       std::uint8_t size, bool optional, bool& present);
+  // 0x60C2 = period_us exactly; read-only: the period it holds (in whatever encoding) must
+  // be period_us; absent: note.
+  Error set_interpolation_period(int d, std::uint32_t period_us);
   void add_note(int d, std::uint16_t index, std::uint8_t sub, NoteKind kind,
                 double drive_value = 0.0, double config_value = 0.0);
   Error refuse_absent(int d, std::uint16_t index, std::uint8_t sub);
