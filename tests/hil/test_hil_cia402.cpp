@@ -319,7 +319,7 @@ TEST(HilCia402, CandumpArtefactOfABringUpDecodesAsCanopen) {
   const std::string text = slurp(decoded);
   for (
       const char* want :
-      {"NMT reset communication all nodes", "boot-up node 1", "boot-up node 2", "NMT start node 1",
+      {"NMT reset communication node 1", "NMT reset communication node 2", "boot-up node 1", "boot-up node 2", "NMT start node 1",
        "NMT start node 2", "SDO request node 1: upload 0x1000:00 (device type)",
        "SDO reply node 2: upload 0x1000:00 (device type) = 0x00020192 (131474)",
        "SDO request node 1: download 0x1400:01 (RPDO communication parameter, COB-ID) = 0x80000201",

@@ -5,16 +5,20 @@
 // Lifecycle:
 //  configure(period): checks the configuration (node ids, scales, limits) and the bus load
 //    of the PDO layout at this rate (refused above max_bus_load); no bus traffic.
-//  activate(): bring-up: NMT reset communication, wait for every boot-up (boot_timeout_s per
-//    drive), then per drive over SDO (expedited, per-drive timeout and retries): device type,
-//    0x6502 (CST supported?), 0x6076/0x608F/0x6091 read for the record (the configuration
-//    rules), PDO configuration in the order CiA 301 requires (invalidate COB-ID, sub0 = 0,
+//  activate(): bring-up: NMT reset communication to each of our nodes (never the broadcast:
+//    other nodes may share the bus), wait for every boot-up (boot_timeout_s per drive), then
+//    every drive is checked before any is configured (drive_checks.cpp): device type, 0x6502
+//    (CST supported?), the scale 0x6076/0x608F/0x6091 against the configuration within 0.1 %
+//    (kScaleMismatch) or taken from the drive (scale_from_drive), which PDOs exist. Then per
+//    drive over SDO (expedited, per-drive timeout and retries): PDO configuration in the order CiA 301 requires (invalidate COB-ID, sub0 = 0,
 //    entries, sub0 = count, validate), RPDO1 = controlword + target torque (sync, event
 //    timer = rpdo_timeout), TPDO1 = position + velocity actual (sync, type 1), TPDO2 =
 //    statusword (event-driven, type 255, by default: it changes rarely, and sending it every
-//    SYNC costs 75 bits per drive per cycle), unused PDOs invalidated, 0x1006 / 0x60C2 = the
-//    period, 0x6072 / 0x6080 from the limits, 0x605A, 0x6007, 0x1016 (consume our
-//    heartbeat), 0x1017 (produce theirs); NMT start; then the power state machine over SDO:
+//    SYNC costs 75 bits per drive per cycle), unused PDOs that exist invalidated, 0x1006 /
+//    0x60C2 = the period, 0x6072 / 0x6080 (absent: 0x607F) from the limits, 0x605A, 0x6007,
+//    0x1016 (consume our
+//    heartbeat), 0x1017 (produce theirs); optional objects absent are skipped with a note
+//    (notes()), read-only ones must already hold our value; NMT start; then the power state machine over SDO:
 //    fault reset if needed, mode 10, shutdown -> switch on -> (preload) -> enable operation,
 //    each step checked through 0x6041 within state_timeout_s, and 0x6061 == 10 at the end.
 //    Preload: before "enable operation" the master reads every drive's position (0x6064),
