@@ -77,3 +77,15 @@ add_test(NAME hil.cia402_real_arm
          COMMAND ${ASLPD_WITH_VCAN} -- $<TARGET_FILE:test_hil_cia402_real_arm>)
 set_tests_properties(hil.cia402_real_arm PROPERTIES LABELS hil TIMEOUT 1800 RUN_SERIAL TRUE
   ENVIRONMENT "ASLPD_VM_TIMEOUT=1500")
+
+# The personality matrix's main rows (issue 14): `aslpd run` on the real-arm example against
+# virtual drives that behave as drives we did not write (`aslpd plant --personality`).
+add_executable(test_hil_personalities test_hil_personalities.cpp)
+target_link_libraries(test_hil_personalities PRIVATE aslpd_socketcan GTest::gtest_main
+  Threads::Threads aslpd_warnings)
+target_compile_definitions(test_hil_personalities PRIVATE ASLPD_CLI="$<TARGET_FILE:aslpd>"
+  ASLPD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(test_hil_personalities aslpd)
+add_test(NAME hil.personalities COMMAND ${ASLPD_WITH_VCAN} -- $<TARGET_FILE:test_hil_personalities>)
+set_tests_properties(hil.personalities PROPERTIES LABELS hil TIMEOUT 1800 RUN_SERIAL TRUE
+  ENVIRONMENT "ASLPD_VM_TIMEOUT=1500")
