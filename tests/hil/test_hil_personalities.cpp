@@ -7,7 +7,7 @@
 //    drives (a personality changes the protocol, not the arm; the lockstep makes the run
 //    deterministic). Catches a master whose adaptation works in memory but not on a bus:
 //    a PDO it did not reconfigure still sending, a frame length it decodes wrongly;
-//  - refusing rows: exit 4 or 3 before enable, the one line naming drive, object and
+//  - refusing rows: exit 2 before enable, the one line naming drive, object and
 //    values, and on the wire (a monitor socket, decoded by hand) not one RPDO and no SDO
 //    write to 0x6071: a drive of another scale never sees a torque.
 #include <gtest/gtest.h>
@@ -131,7 +131,7 @@ INSTANTIATE_TEST_SUITE_P(Personalities, Completes,
 TEST(Refuses, ScaleMismatchSendsNoTorqueAndNamesBothValues) {
   std::vector<Monitor::Rec> recs;
   const Outcome o = run_against("scale-mismatch", "scale-mismatch", &recs);
-  EXPECT_NE(o.code, 0);
+  EXPECT_EQ(o.code, 2) << o.err;  // the configuration does not fit the drive
   EXPECT_NE(o.err.find("drive 1 (node 1"), std::string::npos) << o.err;
   EXPECT_NE(o.err.find("0x6076 rated torque: drive 10000 mN m, configuration 200000 mN m"),
             std::string::npos)
