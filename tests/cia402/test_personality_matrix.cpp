@@ -37,6 +37,8 @@ struct Row {
   bool completes;
   // Refusal rows: what the one line must name besides the drive ("drive 1 (node 1)").
   std::vector<std::string> names;
+  // > 0: backend.bus.max_load for this row instead of the example's 0.6.
+  double max_bus_load = 0.0;
 };
 
 // The real-arm example's drives and task, two iterations.
@@ -83,6 +85,7 @@ TEST_P(Matrix, CompletesEqualToTheTwinOrRefusesBeforeEnableNamingTheObject) {
   r.bus = std::make_unique<testing::Loopback>(*r.vd);
   tools::SerialStudyConfig c = real_arm_study();
   c.cia402_bus = r.bus.get();
+  if (row.max_bus_load > 0.0) c.cia402.max_bus_load = row.max_bus_load;
   const cia402::Cia402Config drives = c.cia402;
   tools::SerialStudy over;
   const std::string err = over.configure(c);
@@ -146,6 +149,93 @@ TEST_P(Matrix, CompletesEqualToTheTwinOrRefusesBeforeEnableNamingTheObject) {
               standard ? "the in-process twin" : "the run over standard drives");
 }
 
+// A personality run with a configuration change against the run over standard drives with
+// the same change (scale_from_drive aside: standard drives hold the configuration's scale).
+// Iteration 0 starts at rest on both, so every cell must agree within 2 LSB. A later
+// iteration starts where a return move ended, and with velocity_from_position the first
+// velocity sample of each run is still the drive's own 0x606C (test_cia402_master,
+// VelocityFromPositionDifferences): 1 rpm there, absent (0) on fixed-mapping-short, one
+// increment/s on a standard drive. That one sample differs, the return move ends in a
+// slightly different state, and the cells of later iterations agree only within
+// `later_rel` of their value (measured below, printed).
+void expect_completes_like_standard(Personality personality, bool scale_from_drive, double later_rel) {
+  testing::Cia402Rig r;
+  for (int i = 0; i < 2; ++i) r.vcfg.drive[i].personality = personality;
+  r.rebuild();
+  tools::SerialStudyConfig c = real_arm_study();
+  const cia402::Cia402Config drives = c.cia402;
+  for (int i = 0; i < 2; ++i) {
+    c.cia402.drive[i].scale_from_drive = scale_from_drive;
+    c.cia402.drive[i].velocity_from_position = true;
+  }
+  c.cia402_bus = r.bus.get();
+  tools::SerialStudy over;
+  ASSERT_EQ(over.configure(c), "") << sim::to_string(personality);
+  testing::Cia402Rig s;
+  tools::SerialStudyConfig t = real_arm_study();
+  for (int i = 0; i < 2; ++i) t.cia402.drive[i].velocity_from_position = true;
+  t.cia402_bus = s.bus.get();
+  tools::SerialStudy std_run;
+  ASSERT_EQ(std_run.configure(t), "");
+  double worst_lsb0 = 0.0, worst_rel = 0.0;
+  for (int j = 0; j < c.iterations; ++j) {
+    const IterationReport x = over.run_iteration(j);
+    const IterationReport y = std_run.run_iteration(j);
+    ASSERT_EQ(x.result, Code::kOk) << "iteration " << j << ": " << text(over.cia402_hal()->fault());
+    ASSERT_EQ(y.result, Code::kOk) << "reference iteration " << j;
+    for (int i = 0; i < 4; ++i) {
+      const double lsb = i < 2 ? drives.drive[i].scale.position_lsb_rad()
+                               : drives.drive[i - 2].scale.velocity_lsb_rad_s();
+      const double d = std::fabs(cell(x, i) - cell(y, i));
+      if (j == 0) {
+        EXPECT_LE(d, 2.0 * lsb) << "iteration 0 cell " << i;
+        worst_lsb0 = std::fmax(worst_lsb0, d / lsb);
+      } else {
+        EXPECT_LE(d, later_rel * std::fabs(cell(y, i))) << "iteration " << j << " cell " << i;
+        worst_rel = std::fmax(worst_rel, d / std::fabs(cell(y, i)));
+      }
+    }
+  }
+  std::printf("%-20s completed (scale_from_drive %d, velocity_from_position 1): iteration 0 "
+              "worst cell %.2f LSB, later iterations %.4f %% from standard drives\n",
+              sim::to_string(personality), scale_from_drive, worst_lsb0, 100.0 * worst_rel);
+}
+
+// cyclic-status-only at the example's max_load 0.6: the statusword every SYNC costs two
+// more frames per cycle; the second drive's plan takes the bus to 66.7 %: refused naming it,
+// before any drive is enabled.
+TEST(MatrixWithConfiguration, CyclicStatusOnlyAboveTheBusLoadIsRefusedNamingTheDrive) {
+  testing::Cia402Rig r;
+  for (int i = 0; i < 2; ++i) r.vcfg.drive[i].personality = Personality::kCyclicStatusOnly;
+  r.rebuild();
+  tools::SerialStudyConfig c = real_arm_study();
+  c.cia402_bus = r.bus.get();
+  tools::SerialStudy over;
+  const std::string err = over.configure(c);
+  EXPECT_NE(err.find("drive 2 (node 2, joint 2): with this drive's PDO layout the cyclic frames "
+                     "need 66.7 % of the bus (665 bits per cycle), above max_bus_load 60.0 %"),
+            std::string::npos)
+      << err;
+  EXPECT_EQ(torque_frames(r.bus->log), 0) << err;
+  for (int i = 0; i < 2; ++i) EXPECT_EQ(r.vd->enables(i), 0u) << err;
+}
+
+// rpm-velocity with the drive's scale: 0x60A9 says rpm, so 0x606C is read at 60 units per
+// motor rev/s, a resolution of 1 rpm (0.105 rad/s). With scale_from_drive alone the run does
+// not complete: the return move's D term (80 N m s/rad) on 1-rpm steps chatters by 8 N m
+// and never settles within 1e-2 rad/s (kReturnTimeout, seen). Hence velocity_from_position as
+// well, which docs/cia402.md advises for an rpm drive; the velocity cells are then compared
+// too, since the velocity comes from positions (2^20 increments per rev) on both sides.
+TEST(MatrixWithConfiguration, RpmVelocityWithScaleFromDriveCompletes) {
+  expect_completes_like_standard(Personality::kRpmVelocity, true, 5e-3);
+}
+
+// fixed-mapping-short with velocity_from_position: 0x606C is not needed (in no PDO: the
+// first sample's velocity is 0), the velocity comes from position differences.
+TEST(MatrixWithConfiguration, FixedMappingShortWithVelocityFromPositionCompletes) {
+  expect_completes_like_standard(Personality::kFixedMappingShort, false, 5e-3);
+}
+
 INSTANTIATE_TEST_SUITE_P(
     Personalities, Matrix,
     ::testing::Values(Row{Personality::kStandard, true, {}},
@@ -154,7 +244,19 @@ INSTANTIATE_TEST_SUITE_P(
                       Row{Personality::kNoSpeedLimit, true, {}},
                       Row{Personality::kSlowBoot, true, {}},
                       Row{Personality::kSlowSdo, true, {}},
-                      Row{Personality::kScaleMismatch, false, {"0x6076", "10000", "200000"}}),
+                      Row{Personality::kScaleMismatch, false, {"0x6076", "10000", "200000"}},
+                      // The master reads the static mapping (another order) and follows it.
+                      Row{Personality::kFixedMapping, true, {}},
+                      Row{Personality::kFixedMappingShort, false,
+                          {"0x606C (velocity actual value) is in none of the drive's TPDOs and "
+                           "its mapping is fixed"}},
+                      // TPDO2 type 255 refused: the statusword goes every SYNC instead,
+                      // 75 bits more per drive and cycle: 66.7 % of the bus at 1 kHz for
+                      // two drives, above the example's max_load 0.6 (refused, test below),
+                      // so this row allows 0.7.
+                      Row{Personality::kCyclicStatusOnly, true, {}, 0.7},
+                      Row{Personality::kRpmVelocity, false, {"0x60A9", "0x00B44700", "drive 60 ",
+                                                              "configuration 1048576 "}}),
     [](const ::testing::TestParamInfo<Row>& i) {
       std::string s = sim::to_string(i.param.personality);
       for (char& ch : s) ch = ch == '-' ? '_' : ch;

@@ -52,6 +52,8 @@ const char* to_string(Error e) noexcept {
     case Error::kScaleMismatch: return "the drive's scale differs from the configuration";
     case Error::kRequiredObjectAbsent: return "a required object is absent";
     case Error::kReadOnlyMismatch: return "a read-only object holds another value than needed";
+    case Error::kPdoMappingFixed: return "the drive's fixed PDO mapping lacks what the master needs";
+    case Error::kVelocityUnit: return "the drive's velocity unit (0x60A9) cannot be decoded";
     case Error::kTpdoTimeout: return "TPDO of this SYNC missing";
     case Error::kEmcy: return "emergency message";
     case Error::kDriveFault: return "drive reports fault";
@@ -165,7 +167,16 @@ const char* format_fault(const Cia402Fault& f, char* buf, std::size_t size) noex
     case Error::kScaleMismatch:
     case Error::kRequiredObjectAbsent:
     case Error::kReadOnlyMismatch:
+    case Error::kPdoMappingFixed:
+    case Error::kVelocityUnit:
       detail::format_check_fault(f, p, left);
+      break;
+    case Error::kConfigBusLoad:
+      if (f.drive >= 0) {
+        detail::format_check_fault(f, p, left);  // bring-up: the drive's PDO plan
+      } else {
+        std::snprintf(p, left, "%s", to_string(f.error));
+      }
       break;
     case Error::kConfigPeriod:
       if (f.value > 0.0) {
@@ -279,6 +290,9 @@ Code Cia402Hal::configure(double period_s) {
   }
   g_q_rad_.setZero(cfg_.drives);
   g_torque_Nm_.setZero(cfg_.drives);
+  for (int d = 0; d < cfg_.drives; ++d) {
+    plan_[d] = default_plan(cfg_.drive[d].node_id, cfg_.statusword_cyclic);
+  }
   load_ = cia402::bus_load(cfg_.drives, cfg_.statusword_cyclic, period_s, cfg_.bitrate_bps,
                            cfg_.master_heartbeat_period_s);
   if (load_.load > cfg_.max_bus_load) {
@@ -353,6 +367,13 @@ bool Cia402Hal::check_heartbeats(std::int64_t now_ns) {
 }
 
 void Cia402Hal::dispatch(const Frame& f, std::int64_t now_ns) {
+  // TPDOs by each drive's plan first: a fixed mapping may use any COB-ID (pdo_setup.cpp).
+  for (int e = 0; e < cfg_.drives; ++e) {
+    if (const int k = tpdo_of(plan_[e], f); k >= 0) {
+      on_tpdo(e, k, f);
+      return;
+    }
+  }
   const std::uint32_t fn = f.id & 0x780u;
   const auto node = static_cast<std::uint8_t>(f.id & 0x7Fu);
   const int d = drive_of(node);
@@ -366,14 +387,7 @@ void Cia402Hal::dispatch(const Frame& f, std::int64_t now_ns) {
     fault_.tick = sync_sent_;
     return true;
   };
-  const auto malformed = [&]() {
-    ++counters_.malformed;
-    if (running_ && ++malformed_[d] > cfg_.drive[d].malformed_frames_allowed &&
-        record(Error::kMalformedFrames)) {
-      fault_.value = static_cast<double>(f.id);
-      fault_.limit = static_cast<double>(f.len);
-    }
-  };
+  const auto malformed = [&]() { on_malformed(d, f); };
   switch (fn) {
     case cob::kHeartbeat: {
       std::uint8_t n = 0;
@@ -408,41 +422,6 @@ void Cia402Hal::dispatch(const Frame& f, std::int64_t now_ns) {
       if (e.code != 0 && (running_ || active_) && record(Error::kEmcy)) {
         fault_.emcy_code = e.code;
         fault_.error_register = e.error_register;
-      }
-      return;
-    }
-    case cob::kTpdo1: {
-      Tpdo1 t{};
-      if (parse_tpdo1(f, node, t) != Parse::kOk) {
-        malformed();
-        return;
-      }
-      const std::uint32_t bit = 1u << d;
-      if ((got_mask_ & bit) != 0 || sync_sent_ < 0) {
-        ++counters_.stale_or_duplicate;
-        return;
-      }
-      tpdo_[d] = t;
-      got_mask_ |= bit;
-      ++counters_.tpdos_received;
-      return;
-    }
-    case cob::kTpdo2: {
-      std::uint16_t sw = 0;
-      if (parse_tpdo2(f, node, sw) != Parse::kOk) {
-        malformed();
-        return;
-      }
-      ++counters_.statuswords_received;
-      statusword_[d] = sw;
-      const PowerState st = decode_statusword(sw);
-      info_[d].state = st;
-      if (running_ && st != PowerState::kOperationEnabled) {
-        const bool faulted = st == PowerState::kFault || st == PowerState::kFaultReactionActive;
-        if (record(faulted ? Error::kDriveFault : Error::kLeftOperation)) {
-          fault_.statusword = sw;
-          fault_.state = st;
-        }
       }
       return;
     }
@@ -580,34 +559,11 @@ Error Cia402Hal::wait_boot_ups() {
   }
 }
 
-Error Cia402Hal::configure_pdo(int d, std::uint16_t comm, std::uint16_t map, std::uint32_t cob_id,
-                               std::uint8_t type, const std::uint32_t* entries, int count) {
-  // CiA 301 order: invalidate, (parameters), sub0 = 0, entries, sub0 = count, validate.
-  ASLPD_TRY(sdo_write(d, comm, 1, cob::kPdoInvalid | cob_id, 4));
-  ASLPD_TRY(sdo_write(d, comm, 2, type, 1));
-  if ((cob_id & 0x780u) == cob::kRpdo1) {
-    ASLPD_TRY(sdo_write(d, comm, 5, static_cast<std::uint32_t>(std::lround(cfg_.rpdo_timeout_s * 1e3)), 2));
-  }
-  ASLPD_TRY(sdo_write(d, map, 0, 0, 1));
-  for (int i = 0; i < count; ++i) {
-    ASLPD_TRY(sdo_write(d, map, static_cast<std::uint8_t>(i + 1), entries[i], 4));
-  }
-  ASLPD_TRY(sdo_write(d, map, 0, static_cast<std::uint32_t>(count), 1));
-  ASLPD_TRY(sdo_write(d, comm, 1, cob_id, 4));
-  return Error::kNone;
-}
-
 // Writes the configuration to a drive check_drive() has confirmed (identity, scale, PDOs).
 Error Cia402Hal::configure_drive(int d) {
   const DriveConfig& dc = cfg_.drive[d];
   const std::uint8_t n = dc.node_id;
-  const std::uint32_t rpdo[] = {map_entry(0x6040, 0, 16), map_entry(0x6071, 0, 16)};
-  const std::uint32_t tpdo1[] = {map_entry(0x6064, 0, 32), map_entry(0x606C, 0, 32)};
-  const std::uint32_t tpdo2[] = {map_entry(0x6041, 0, 16)};
-  ASLPD_TRY(configure_pdo(d, 0x1400, 0x1600, cob::kRpdo1 + n, 1, rpdo, 2));
-  ASLPD_TRY(configure_pdo(d, 0x1800, 0x1A00, cob::kTpdo1 + n, 1, tpdo1, 2));
-  ASLPD_TRY(configure_pdo(d, 0x1801, 0x1A01, cob::kTpdo2 + n,
-                          cfg_.statusword_cyclic ? 1 : 255, tpdo2, 1));
+  ASLPD_TRY(plan_pdos(d));  // pdo_setup.cpp: ours, or the drive's fixed mapping followed
   // The PDOs we do not use must not load the bus: those that exist are invalidated (one
   // that said it exists but refuses the write as absent is skipped the same way).
   bool present = false;
@@ -1013,7 +969,7 @@ Code Cia402Hal::write_torque(Tick k, const JointVector& torque_Nm) {
     // Round to nearest: truncation would bias every command towards zero by half a step.
     const long long pm = std::llround(static_cast<double>(dc.scale.sign) * t / dc.scale.torque_lsb_Nm());
     pms[d] = static_cast<std::int16_t>(pm);
-    frames[d] = rpdo1(dc.node_id, controlword::kEnableOperation, pms[d]);
+    frames[d] = encode_rpdo(plan_[d], controlword::kEnableOperation, pms[d]);
   }
   for (int d = 0; d < n; ++d) last_pm_[d] = pms[d];
   for (int d = 0; d < n; ++d) {
@@ -1072,7 +1028,7 @@ Code Cia402Hal::request_safe_stop(const FaultDetail& why) {
     bool hold_ok = false;
     std::int16_t pm = have_tick_ >= 0 ? hold_pm(d, q_rad_, hold_ok) : 0;
     if (!hold_ok || gravity_ == nullptr) pm = last_pm_[d];
-    (void)send_until(rpdo1(cfg_.drive[d].node_id, cw, pm), until);
+    (void)send_until(encode_rpdo(plan_[d], cw, pm), until);
   }
   // The SYNC makes the synchronous RPDO act now, not one period later than needed.
   (void)send_until(sync(), until);

@@ -58,6 +58,15 @@ ObjectText object_text(std::uint16_t index) {
     case 0x1800: return {"TPDO1", "it carries position and velocity every SYNC"};
     case 0x1801: return {"TPDO2", "it carries the statusword the run is supervised by"};
     case 0x6007: return {"abort connection option code", "the drive's own reaction to a lost master applies"};
+    case 0x6040: return {"controlword", "the master commands the power state by it every SYNC"};
+    case 0x6041: return {"statusword", "the run is supervised by it"};
+    case 0x6064: return {"position actual value", "the controller's position feedback"};
+    case 0x606C: return {"velocity actual value", "the controller's velocity feedback"};
+    case 0x6071: return {"target torque", "it carries the torque command every SYNC"};
+    case 0x60A9: return {"SI unit velocity", "the velocity unit is not verified"};
+    case 0x1600: return {"RPDO1 mapping", "the drive's own mapping applies"};
+    case 0x1A00: return {"TPDO1 mapping", "the drive's own mapping applies"};
+    case 0x1A01: return {"TPDO2 mapping", "the drive's own mapping applies"};
     case 0x607F: return {"max profile velocity", "max speed not set"};
     case 0x6080: return {"max motor speed", "max speed not set"};
     case 0x6076: return {"rated torque", "every torque command is in per mille of it"};
@@ -76,6 +85,7 @@ const char* scale_unit(std::uint16_t index) {
   switch (index) {
     case 0x6076: return "mN m";
     case 0x608F: return "increments per motor rev";
+    case 0x60A9: return "velocity units per motor rev/s";
     default: return "motor revs per shaft rev";
   }
 }
@@ -108,11 +118,32 @@ bool interpolation_period(std::uint32_t us, std::uint8_t& mantissa, std::int8_t&
   return true;
 }
 
+double si_velocity_units_per_rev_s(std::uint32_t code, double increments_per_rev) noexcept {
+  const auto prefix = static_cast<std::int8_t>((code >> 24) & 0xFFu);
+  const std::uint32_t unit = (code >> 16) & 0xFFu, time = (code >> 8) & 0xFFu;
+  if ((code & 0xFFu) != 0 || prefix < -9 || prefix > 9) return 0.0;
+  double rev_per_unit = 0.0;  // of the numerator unit
+  if (unit == 0xB4u) rev_per_unit = 1.0;
+  else if (unit == 0xB5u && increments_per_rev > 0.0) rev_per_unit = 1.0 / increments_per_rev;
+  double s_per_time = 0.0;
+  if (time == 0x03u) s_per_time = 1.0;
+  else if (time == 0x47u) s_per_time = 60.0;
+  if (rev_per_unit == 0.0 || s_per_time == 0.0) return 0.0;
+  // One 0x606C unit is 10^prefix * rev_per_unit revs per s_per_time seconds.
+  return s_per_time / (std::pow(10.0, prefix) * rev_per_unit);
+}
+
 void format_check_fault(const Cia402Fault& f, char* buf, std::size_t size) noexcept {
   const ObjectText t = object_text(f.index);
   switch (f.error) {
     case Error::kScaleMismatch:
-      if (f.abort_code != 0) {
+      if (f.index == 0x60A9) {
+        std::snprintf(buf, size,
+                      "0x60A9 %s 0x%08X: drive %.9g %s, configuration %.9g %s (differs by more "
+                      "than 0.1 %%; put the drive's value in velocity_units_per_rev_s, or "
+                      "scale_from_drive: true)",
+                      t.name, f.abort_code, f.value, scale_unit(f.index), f.limit, scale_unit(f.index));
+      } else if (f.abort_code != 0) {
         std::snprintf(buf, size,
                       "0x%04X %s: drive has none (the CiA 402 default 1 applies), configuration "
                       "%.9g %s (put gear_ratio 1 in the configuration, or scale_from_drive: true)",
@@ -147,6 +178,56 @@ void format_check_fault(const Cia402Fault& f, char* buf, std::size_t size) noexc
                     "configuration needs",
                     f.index, f.sub, t.name, as_value(f.index, f.sub, f.value),
                     as_value(f.index, f.sub, f.limit));
+      break;
+    case Error::kVelocityUnit:
+      std::snprintf(buf, size,
+                    "0x60A9 (%s) = 0x%08X is a velocity unit the master cannot decode (it knows "
+                    "rev or increments per s or min, 10^-9..10^9): 0x606C cannot be scaled "
+                    "(velocity_from_position: true derives the velocity from position instead)",
+                    t.name, f.abort_code);
+      break;
+    case Error::kPdoMappingFixed: {
+      const auto problem = static_cast<PlanProblem>(f.sub);
+      const bool rpdo = f.index == 0x6040 || f.index == 0x6071;
+      if (f.sub == 0xFF) {
+        std::snprintf(buf, size,
+                      "0x%04X (%s) is read-only and holds %.0f entries or more than 64 bits: not "
+                      "a PDO mapping the master can follow",
+                      f.index, t.name, f.value);
+      } else if (problem == PlanProblem::kMissing) {
+        std::snprintf(buf, size,
+                      "0x%04X (%s) is in none of the drive's %s and its mapping is fixed: "
+                      "%s read-only without it (%s)",
+                      f.index, t.name, rpdo ? "RPDOs" : "TPDOs",
+                      rpdo ? "0x1600 is" : "0x1A00 / 0x1A01 are",
+                      f.index == 0x606C ? "velocity_from_position: true derives the velocity from "
+                                          "position instead"
+                                        : "the master cannot run without it");
+      } else if (problem == PlanProblem::kWrongSize) {
+        std::snprintf(buf, size,
+                      "0x%04X (%s) is mapped with %.0f bits in the drive's fixed PDO mapping, not "
+                      "the %d of its data type",
+                      f.index, t.name, f.value,
+                      (f.index == 0x6064 || f.index == 0x606C) ? 32 : 16);
+      } else if (problem == PlanProblem::kForeignRpdoEntry) {
+        std::snprintf(buf, size,
+                      "the drive's fixed RPDO1 (0x1600, read-only) carries 0x%04X, which the "
+                      "master does not write (it would be sent as 0 every SYNC; only 0x6040, "
+                      "0x6071 and dummy entries are followed)",
+                      f.index);
+      } else {
+        std::snprintf(buf, size,
+                      "0x%04X (%s) is only in TPDO2 of the drive's fixed mapping; the master "
+                      "reads position and velocity from TPDO1, which goes every SYNC",
+                      f.index, t.name);
+      }
+      break;
+    }
+    case Error::kConfigBusLoad:
+      std::snprintf(buf, size,
+                    "with this drive's PDO layout the cyclic frames need %.1f %% of the bus "
+                    "(%u bits per cycle), above max_bus_load %.1f %%",
+                    100.0 * f.value, f.abort_code, 100.0 * f.limit);
       break;
     case Error::kConfigPeriod:
       std::snprintf(buf, size,
@@ -192,6 +273,22 @@ const char* format_note(const Cia402Note& n, char* buf, std::size_t size) noexce
     case NoteKind::kScaleFromDrive:
       std::snprintf(p, left, "scale from the drive: 0x%04X %.9g %s (configuration said %.9g)",
                     n.index, n.drive_value, scale_unit(n.index), n.config_value);
+      break;
+    case NoteKind::kStatuswordEverySync:
+      std::snprintf(p, left,
+                    "0x%04X:02 (TPDO2 transmission type) refuses 255, event-driven (0x06090030): "
+                    "the statusword goes every SYNC (type %.0f), %+.0f bits per cycle on the bus",
+                    n.index, n.drive_value, n.config_value);
+      break;
+    case NoteKind::kFixedMapping:
+      std::snprintf(p, left, "0x%04X (%s) is read-only: the drive's %.0f entries are followed",
+                    n.index, t.name, n.drive_value);
+      break;
+    case NoteKind::kVelocityUnitUnused:
+      std::snprintf(p, left,
+                    "0x60A9 (SI unit velocity) = 0x%08X not decoded: unused, the velocity comes "
+                    "from position (velocity_from_position)",
+                    static_cast<unsigned>(n.drive_value));
       break;
   }
   return buf;
@@ -337,6 +434,12 @@ Error Cia402Hal::check_scale(int d) {
     inf.gear_motor_revs = 1;  // CiA 402: 0x6091 defaults to 1:1
     inf.gear_shaft_revs = 1;
   }
+  // 0x60A9 SI unit velocity (optional): where present, the unit of 0x606C is checked like
+  // the scale. Absent: velocity_units_per_rev_s is taken as configured, without a note (most
+  // drives have no 0x60A9; a note on every one would say nothing).
+  std::uint32_t vel_code = 0;
+  bool vel_present = false;
+  ASLPD_TRY(read_optional(d, 0x60A9, 0, vel_code, vel_present));
   struct Item {
     std::uint16_t index;
     double drive;
@@ -346,13 +449,30 @@ Error Cia402Hal::check_scale(int d) {
     return den == 0 ? 0.0 : static_cast<double>(num) / static_cast<double>(den);
   };
   JointScale& s = dc.scale;
-  const Item items[] = {
+  const double increments = ratio(inf.encoder_increments, inf.encoder_revs);
+  Item items[] = {
       {0x6076, static_cast<double>(inf.rated_torque_mNm), &s.rated_torque_mNm},
-      {0x608F, ratio(inf.encoder_increments, inf.encoder_revs), &s.increments_per_rev},
+      {0x608F, increments, &s.increments_per_rev},
       {0x6091, ratio(inf.gear_motor_revs, inf.gear_shaft_revs), &s.gear_ratio},
+      {0x60A9, 0.0, &s.velocity_units_per_rev_s},
   };
+  int item_count = 3;
+  if (vel_present) {
+    items[3].drive = detail::si_velocity_units_per_rev_s(vel_code, increments);
+    if (items[3].drive > 0.0) {
+      item_count = 4;
+    } else if (dc.velocity_from_position) {
+      add_note(d, 0x60A9, 0, NoteKind::kVelocityUnitUnused, static_cast<double>(vel_code));
+    } else {
+      fail(Error::kVelocityUnit, d);
+      fault_.index = 0x60A9;
+      fault_.abort_code = vel_code;
+      return Error::kVelocityUnit;
+    }
+  }
   // Every item is checked before any is taken over: a refusal leaves the configuration as given.
-  for (const Item& it : items) {
+  for (int i = 0; i < item_count; ++i) {
+    const Item& it = items[i];
     const bool unusable = !(it.drive > 0.0);  // zero rated torque or a zero denominator
     if (unusable || (!dc.scale_from_drive && differs(it.drive, *it.config))) {
       fail(Error::kScaleMismatch, d);
@@ -360,13 +480,16 @@ Error Cia402Hal::check_scale(int d) {
       fault_.sub = 0;
       fault_.value = it.drive;
       fault_.limit = *it.config;
-      fault_.abort_code = it.index == 0x6091 && gear_absent ? abort_code::kNoObject : 0;
+      fault_.abort_code = it.index == 0x6091 && gear_absent ? abort_code::kNoObject
+                          : it.index == 0x60A9                ? vel_code
+                                                              : 0;
       return Error::kScaleMismatch;
     }
   }
   if (gear_absent) add_note(d, 0x6091, 0, NoteKind::kAbsent);
   if (dc.scale_from_drive) {
-    for (const Item& it : items) {
+    for (int i = 0; i < item_count; ++i) {
+      const Item& it = items[i];
       add_note(d, it.index, 0, NoteKind::kScaleFromDrive, it.drive, *it.config);
       *it.config = it.drive;
     }

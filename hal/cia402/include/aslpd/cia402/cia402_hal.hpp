@@ -45,7 +45,7 @@
 //    falls. Safe Torque Off is the drive hardware's job (wired STO input), not the bus's.
 //  deactivate(): orderly shutdown: the safe-stop reaction, disable voltage, NMT stop.
 //
-// Memory: sizeof(Cia402Hal) ~ 4 KB, all fixed arrays (kMaxDrives drives); no heap ever.
+// Memory: sizeof(Cia402Hal) ~ 6 KB, all fixed arrays (kMaxDrives drives); no heap ever.
 // Per tick: read_state: n TPDO receives (+ ppoll while waiting), a few compares, one clock
 // read (stall check) and n plausibility checks; write_torque: n + 1 sends (+1 heartbeat every
 // master_heartbeat_period_s), n + 2 clock reads (a stall check before every send after the
@@ -60,6 +60,7 @@
 
 #include "aslpd/cia402/can_bus.hpp"
 #include "aslpd/cia402/canopen.hpp"
+#include "aslpd/cia402/pdo_plan.hpp"
 #include "aslpd/hal/gravity_model.hpp"
 #include "aslpd/hal/hal.hpp"
 
@@ -91,6 +92,8 @@ enum class Error : std::uint16_t {
   kScaleMismatch = 209,      // 0x6076 / 0x608F / 0x6091 differ from the configuration (> 0.1 %)
   kRequiredObjectAbsent = 210,  // an object CST or the scale check cannot do without is absent
   kReadOnlyMismatch = 211,   // a read-only object does not hold the value we would have written
+  kPdoMappingFixed = 212,    // a fixed (read-only) PDO mapping lacks what the master needs
+  kVelocityUnit = 213,       // 0x60A9 holds a velocity unit the master cannot decode
   // 3xx run time
   kTpdoTimeout = 300,        // a drive's TPDO for this SYNC did not arrive in time
   kEmcy = 301,               // emergency message (code in the fault)
@@ -248,6 +251,11 @@ enum class NoteKind : std::uint8_t {
   kReadOnlyVerified = 1,  // write refused as read-only; read back: holds `drive_value`
   kMaxSpeedFromProfile = 2,  // 0x6080 absent: 0x607F (max profile velocity) = drive_value set
   kScaleFromDrive = 3,    // scale_from_drive: the drive's `drive_value` replaces `config_value`
+  // TPDO2 type 255 refused (0x06090030): synchronous type `drive_value` (1), `config_value`
+  // more bits per cycle on the bus (pdo_setup.cpp).
+  kStatuswordEverySync = 4,
+  kFixedMapping = 5,      // mapping `index` read-only: the drive's own, `drive_value` entries, followed
+  kVelocityUnitUnused = 6,  // 0x60A9 = `drive_value` undecodable; velocity_from_position: unused
 };
 struct Cia402Note {
   int drive = -1;
@@ -297,7 +305,10 @@ class Cia402Hal final : public hal::Hal {
   const Cia402Fault& fault() const { return fault_; }
   const Cia402Counters& counters() const { return counters_; }
   const DriveInfo& info(int drive) const { return info_[drive]; }
+  // configure(): from our layout; after activate(): from the drives' PDO plans.
   const BusLoad& bus_load() const { return load_; }
+  // Where drive d's objects sit in its PDOs (our layout until activate() read the drive's).
+  const PdoPlan& pdo_plan(int drive) const { return plan_[drive]; }
   bool safe_stopped() const { return safe_stopped_; }
   // The SYNC count at which the safe stop was sent (-1: none) and the tick of the fault.
   std::int64_t safe_stop_sync() const { return safe_stop_sync_; }
@@ -349,8 +360,17 @@ class Cia402Hal final : public hal::Hal {
   void add_note(int d, std::uint16_t index, std::uint8_t sub, NoteKind kind,
                 double drive_value = 0.0, double config_value = 0.0);
   Error refuse_absent(int d, std::uint16_t index, std::uint8_t sub);
-  Error configure_pdo(int d, std::uint16_t comm, std::uint16_t map, std::uint32_t cob_id,
-                      std::uint8_t type, const std::uint32_t* entries, int count);
+  // pdo_setup.cpp. One PDO in the CiA 301 order; a read-only mapping is read instead and
+  // becomes `out` (fixed); type_fallback: a type 255 refused with 0x06090030 becomes 1 (note).
+  Error setup_pdo(int d, std::uint16_t comm, std::uint16_t map, std::uint32_t cob_id,
+                  std::uint8_t type, const std::uint32_t* entries, int count, bool type_fallback,
+                  PdoLayout& out);
+  // RPDO1, TPDO1, TPDO2 set up, plan_[d] built from what the drive holds, the bus load
+  // re-checked with it (kConfigBusLoad naming d), or kPdoMappingFixed.
+  Error plan_pdos(int d);
+  // Tick path (dispatch): TPDO k of drive d by its plan. O(1) plus the decode.
+  void on_tpdo(int d, int k, const Frame& f);
+  void on_malformed(int d, const Frame& f);
   Error enable_drive(int d);
   Error set_brake(int d, bool applied, double wait_s);
   Error preload_torque(int d);
@@ -398,6 +418,7 @@ class Cia402Hal final : public hal::Hal {
 
   // Per drive
   Tpdo1 tpdo_[kMaxDrives]{};
+  PdoPlan plan_[kMaxDrives]{};          // ~130 bytes each
   std::int32_t prev_position_[kMaxDrives]{};
   bool have_prev_[kMaxDrives]{};
   double q_rad_[kMaxDrives]{};        // the converted sample of have_tick_
