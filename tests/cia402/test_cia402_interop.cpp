@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "aslpd/cia402/cia402_hal.hpp"
+#include "aslpd/cia402/pdo_plan.hpp"
 #include "rig.hpp"
 
 namespace aslpd::cia402 {
@@ -401,6 +402,215 @@ TEST(Cia402Interop, AbsentGearIsOneToOne) {
               "configuration, or scale_from_drive: true)");
     expect_nothing_at_an_unconfirmed_scale(r);
   }
+}
+
+// ---- PDO plan (pdo_plan.hpp): the layout the drive holds, followed by bit offset ----
+
+socketcan::Frame frame_of(std::uint32_t id, std::initializer_list<std::uint8_t> bytes) {
+  socketcan::Frame f{};
+  f.id = id;
+  f.len = static_cast<std::uint8_t>(bytes.size());
+  std::size_t i = 0;
+  for (const std::uint8_t b : bytes) f.data[i++] = b;
+  return f;
+}
+
+TEST(PdoPlan, OurOwnLayoutGivesTheBytesOfTheFixedEncoders) {
+  const PdoPlan p = default_plan(3, false);
+  const socketcan::Frame a = encode_rpdo(p, 0x000F, -1234);
+  const socketcan::Frame b = rpdo1(3, 0x000F, -1234);
+  ASSERT_EQ(a.id, b.id);
+  ASSERT_EQ(a.len, b.len);
+  for (int i = 0; i < 8; ++i) EXPECT_EQ(a.data[static_cast<std::size_t>(i)], b.data[static_cast<std::size_t>(i)]) << i;
+  const socketcan::Frame t = frame_of(0x183, {0x78, 0x56, 0x34, 0x12, 0xFE, 0xFF, 0xFF, 0xFF});
+  ASSERT_EQ(tpdo_of(p, t), 0);
+  TpdoValues v{};
+  ASSERT_EQ(decode_tpdo(p, 0, t, v), Parse::kOk);
+  Tpdo1 w{};
+  ASSERT_EQ(parse_tpdo1(t, 3, w), Parse::kOk);
+  EXPECT_EQ(v.position, w.position);
+  EXPECT_EQ(v.velocity, w.velocity);
+  EXPECT_TRUE(v.has_feedback && v.has_velocity && !v.has_statusword);
+  const socketcan::Frame sw = frame_of(0x283, {0x37, 0x12});
+  ASSERT_EQ(tpdo_of(p, sw), 1);
+  ASSERT_EQ(decode_tpdo(p, 1, sw, v), Parse::kOk);
+  EXPECT_TRUE(v.has_statusword);
+  EXPECT_EQ(v.statusword, 0x1237);
+  EXPECT_FALSE(p.statusword_every_sync);
+  // The bus load from default plans is configure()'s.
+  const PdoPlan plans[2] = {default_plan(1, true), default_plan(2, true)};
+  EXPECT_EQ(plan_bus_load(plans, 2, 1e-3, 1e6, 0.1).bits_per_cycle, bus_load(2, true, 1e-3, 1e6, 0.1).bits_per_cycle);
+  EXPECT_DOUBLE_EQ(plan_bus_load(plans, 2, 1e-3, 1e6, 0.1).load, bus_load(2, true, 1e-3, 1e6, 0.1).load);
+}
+
+// Another order, an extra entry and a COB-ID that is not the default (0x1A5 / 0x305 for
+// node 5): RPDO1 = torque, a dummy byte (0x0005, UNSIGNED8), controlword; TPDO1 = 0x6077
+// (16 bits, not ours: skipped), statusword, position (velocity not needed: derived from
+// position); TPDO2 empty. Then the fixed-mapping personality's TPDO1: velocity, position.
+TEST(PdoPlan, AnotherOrderAnExtraEntryAndAnotherCobIdAreFollowedByBitOffset) {
+  PdoPlan p{};
+  const std::uint32_t rpdo[] = {map_entry(0x6071, 0, 16), map_entry(0x0005, 0, 8), map_entry(0x6040, 0, 16)};
+  const std::uint32_t tpdo1[] = {map_entry(0x6077, 0, 16), map_entry(0x6041, 0, 16), map_entry(0x6064, 0, 32)};
+  ASSERT_TRUE(layout_from_entries(rpdo, 3, 0x305, 1, true, p.rpdo));
+  ASSERT_TRUE(layout_from_entries(tpdo1, 3, 0x1A5, 1, true, p.tpdo[0]));
+  ASSERT_TRUE(layout_from_entries(nullptr, 0, 0x285, 255, true, p.tpdo[1]));
+  EXPECT_EQ(plan_locate(p, true).problem, PlanProblem::kMissing);  // 0x606C needed, absent
+  const PlanCheck c = plan_locate(p, false);
+  ASSERT_EQ(c.problem, PlanProblem::kOk);
+  EXPECT_EQ(p.rpdo.bytes, 5);
+  EXPECT_EQ(p.controlword.bit, 24);
+  EXPECT_TRUE(p.statusword_every_sync);  // in TPDO1, synchronous
+  const socketcan::Frame r = encode_rpdo(p, 0x000F, -2);
+  EXPECT_EQ(r.id, 0x305u);
+  ASSERT_EQ(r.len, 5);
+  const std::uint8_t want[5] = {0xFE, 0xFF, 0x00, 0x0F, 0x00};
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(r.data[static_cast<std::size_t>(i)], want[i]) << i;
+  // 0x6077 = 0xAAAA skipped, statusword 0x0627, position -5.
+  const socketcan::Frame t = frame_of(0x1A5, {0xAA, 0xAA, 0x27, 0x06, 0xFB, 0xFF, 0xFF, 0xFF});
+  EXPECT_EQ(tpdo_of(p, frame_of(0x185, {0, 0, 0, 0, 0, 0, 0, 0})), -1);  // the default id is not it
+  ASSERT_EQ(tpdo_of(p, t), 0);
+  TpdoValues v{};
+  ASSERT_EQ(decode_tpdo(p, 0, t, v), Parse::kOk);
+  EXPECT_TRUE(v.has_feedback && v.has_statusword && !v.has_velocity);
+  EXPECT_EQ(v.position, -5);
+  EXPECT_EQ(v.statusword, 0x0627);
+  EXPECT_EQ(decode_tpdo(p, 0, frame_of(0x1A5, {0, 0, 0, 0, 0, 0}), v), Parse::kWrongLength);
+  // Velocity first, position second (the fixed-mapping personality's TPDO1).
+  const std::uint32_t vp[] = {map_entry(0x606C, 0, 32), map_entry(0x6064, 0, 32)};
+  const std::uint32_t sw[] = {map_entry(0x6041, 0, 16)};
+  ASSERT_TRUE(layout_from_entries(vp, 2, 0x185, 1, true, p.tpdo[0]));
+  ASSERT_TRUE(layout_from_entries(sw, 1, 0x285, 255, true, p.tpdo[1]));
+  ASSERT_EQ(plan_locate(p, true).problem, PlanProblem::kOk);
+  ASSERT_EQ(decode_tpdo(p, 0, frame_of(0x185, {0x07, 0, 0, 0, 0x09, 0, 0, 0}), v), Parse::kOk);
+  EXPECT_EQ(v.velocity, 7);
+  EXPECT_EQ(v.position, 9);
+}
+
+TEST(PdoPlan, AnRpdoObjectTheMasterDoesNotWriteOrAWrongSizeIsRefused) {
+  PdoPlan p = default_plan(1, false);
+  const std::uint32_t rpdo[] = {map_entry(0x6040, 0, 16), map_entry(0x6071, 0, 16), map_entry(0x60FE, 1, 32)};
+  ASSERT_TRUE(layout_from_entries(rpdo, 3, 0x201, 1, true, p.rpdo));
+  PlanCheck c = plan_locate(p, true);
+  EXPECT_EQ(c.problem, PlanProblem::kForeignRpdoEntry);  // digital outputs (the brake!) as 0
+  EXPECT_EQ(c.index, 0x60FE);
+  const std::uint32_t tpdo1[] = {map_entry(0x6064, 0, 16), map_entry(0x606C, 0, 32)};
+  p = default_plan(1, false);
+  ASSERT_TRUE(layout_from_entries(tpdo1, 2, 0x181, 1, true, p.tpdo[0]));
+  c = plan_locate(p, true);
+  EXPECT_EQ(c.problem, PlanProblem::kWrongSize);
+  EXPECT_EQ(c.index, 0x6064);
+  const std::uint32_t too_long[] = {map_entry(0x6064, 0, 32), map_entry(0x606C, 0, 32), map_entry(0x6041, 0, 16)};
+  EXPECT_FALSE(layout_from_entries(too_long, 3, 0x181, 1, true, p.tpdo[0]));
+}
+
+// Through the master: the fixed-mapping drive's layout is read and the RPDO follows it.
+TEST(Cia402Interop, FixedMappingIsReadAndFollowed) {
+  Rig r;
+  r.vcfg.drive[1].personality = sim::Personality::kFixedMapping;
+  r.rebuild();
+  Cia402Hal hal(*r.bus, r.cfg);
+  ASSERT_EQ(bring_up(hal), Code::kOk) << text(hal.fault());
+  const std::vector<std::string> n = notes(hal);
+  EXPECT_TRUE(has(n, "drive 2 (node 2): 0x1600 (RPDO1 mapping) is read-only: the drive's 2 entries are followed"));
+  EXPECT_TRUE(has(n, "drive 2 (node 2): 0x1A00 (TPDO1 mapping) is read-only: the drive's 2 entries are followed"));
+  EXPECT_EQ(hal.pdo_plan(1).target_torque.bit, 0);
+  EXPECT_EQ(hal.pdo_plan(1).controlword.bit, 16);
+  EXPECT_EQ(hal.pdo_plan(1).position.bit, 32);
+  EXPECT_EQ(hal.pdo_plan(0).position.bit, 0);
+  JointVector q0 = JointVector::Zero(2), qd0 = JointVector::Zero(2);
+  ASSERT_EQ(hal.prepare_iteration(q0, qd0), Code::kOk) << text(hal.fault());
+  hal::JointState s;
+  JointVector t(2);
+  t << 2.0, -2.0;  // 10 and -10 per mille
+  ASSERT_EQ(hal.read_state(0, s), Code::kOk) << text(hal.fault());
+  r.bus->log.clear();
+  ASSERT_EQ(hal.write_torque(0, t), Code::kOk) << text(hal.fault());
+  for (const auto& f : r.bus->log) {
+    if (f.id == 0x202) {  // torque first, then the controlword
+      EXPECT_EQ(f.data[0], 0xF6);
+      EXPECT_EQ(f.data[1], 0xFF);
+      EXPECT_EQ(f.data[2], 0x0F);
+    }
+  }
+  ASSERT_EQ(hal.read_state(1, s), Code::kOk) << text(hal.fault());
+  EXPECT_EQ(r.vd->counters().rpdo_length_errors, 0u);
+}
+
+TEST(Cia402Interop, EventDrivenStatuswordRefusedGoesEverySyncWithANote) {
+  Rig r;
+  r.vcfg.drive[0].personality = sim::Personality::kCyclicStatusOnly;
+  r.rebuild();
+  r.cfg.statusword_cyclic = false;
+  Cia402Hal hal(*r.bus, r.cfg);
+  ASSERT_EQ(bring_up(hal), Code::kOk) << text(hal.fault());
+  EXPECT_TRUE(has(notes(hal), "drive 1 (node 1): 0x1801:02 (TPDO2 transmission type) refuses 255, "
+                              "event-driven (0x06090030): the statusword goes every SYNC (type 1), "
+                              "+75 bits per cycle on the bus"))
+      << ::testing::PrintToString(notes(hal));
+  EXPECT_TRUE(hal.pdo_plan(0).statusword_every_sync);
+  EXPECT_FALSE(hal.pdo_plan(1).statusword_every_sync);
+  EXPECT_EQ(hal.bus_load().bits_per_cycle, 55 + 2 * (95 + 135) + 75);
+  JointVector q0 = JointVector::Zero(2), qd0 = JointVector::Zero(2);
+  ASSERT_EQ(hal.prepare_iteration(q0, qd0), Code::kOk) << text(hal.fault());
+  hal::JointState s;
+  const std::uint64_t before = hal.counters().statuswords_received;
+  for (Tick k = 0; k < 20; ++k) {
+    ASSERT_EQ(hal.read_state(k, s), Code::kOk) << text(hal.fault());
+    ASSERT_EQ(hal.write_torque(k, JointVector::Zero(2)), Code::kOk) << text(hal.fault());
+  }
+  EXPECT_GE(hal.counters().statuswords_received - before, 19u);  // drive 1's, every SYNC
+  // A statusword every SYNC still supervises: the drive faulting stops the run.
+  EXPECT_EQ(hal.request_safe_stop({}), Code::kOk) << text(hal.fault());
+}
+
+TEST(Cia402Interop, AVelocityUnitTheMasterCannotDecodeIsRefusedNamingTheCode) {
+  Rig r;
+  Loopback* bus = r.bus.get();
+  // Node 1 answers 0x60A9 = 0x00B34700 (0xB3: not a unit the master knows).
+  r.bus->drop_to_drives = [bus](const socketcan::Frame& f) {
+    if (f.id != 0x601 || f.len != 8 || sdo_index(f) != 0x60A9) return false;
+    bus->pending().push_back(frame_of(0x581, {0x43, 0xA9, 0x60, 0x00, 0x00, 0x47, 0xB3, 0x00}));
+    return true;
+  };
+  Cia402Hal hal(*r.bus, r.cfg);
+  EXPECT_EQ(bring_up(hal), Code::kHalDeviceFault);
+  EXPECT_EQ(hal.fault().error, Error::kVelocityUnit);
+  EXPECT_EQ(text(hal.fault()),
+            "drive 1 (node 1, joint 1): 0x60A9 (SI unit velocity) = 0x00B34700: a velocity unit "
+            "the master does not decode, so 0x606C cannot be scaled (velocity_from_position: "
+            "true derives it from position)");
+  expect_nothing_at_an_unconfirmed_scale(r);
+  // With velocity_from_position the unit does not matter: a note, and bring-up goes on.
+  Rig r2;
+  Loopback* bus2 = r2.bus.get();
+  r2.bus->drop_to_drives = [bus2](const socketcan::Frame& f) {
+    if (f.id != 0x601 || f.len != 8 || sdo_index(f) != 0x60A9) return false;
+    bus2->pending().push_back(frame_of(0x581, {0x43, 0xA9, 0x60, 0x00, 0x00, 0x47, 0xB3, 0x00}));
+    return true;
+  };
+  r2.cfg.drive[0].velocity_from_position = true;
+  Cia402Hal hal2(*r2.bus, r2.cfg);
+  ASSERT_EQ(bring_up(hal2), Code::kOk) << text(hal2.fault());
+  EXPECT_TRUE(has(notes(hal2), "drive 1 (node 1): 0x60A9 (SI unit velocity) = 0x00B34700 not decoded: "
+                               "unused, the velocity comes from position (velocity_from_position)"));
+}
+
+TEST(Cia402Interop, RpmVelocityUnitIsCheckedOrTakenFromTheDrive) {
+  EXPECT_DOUBLE_EQ(si_velocity_units_per_rev_s(0x00B44700u, 4096.0), 60.0);  // rpm
+  EXPECT_DOUBLE_EQ(si_velocity_units_per_rev_s(0x00B50300u, 4096.0), 4096.0);  // increments/s
+  EXPECT_DOUBLE_EQ(si_velocity_units_per_rev_s(0xFFB44700u, 4096.0), 600.0);  // 0.1 rpm
+  EXPECT_DOUBLE_EQ(si_velocity_units_per_rev_s(0x00B40300u, 4096.0), 1.0);  // rev/s
+  EXPECT_EQ(si_velocity_units_per_rev_s(0x00B44800u, 4096.0), 0.0);  // 0x48: hour, not decoded
+  Rig r;
+  r.vcfg.drive[0].personality = sim::Personality::kRpmVelocity;
+  r.rebuild();
+  r.cfg.drive[0].scale_from_drive = true;
+  Cia402Hal hal(*r.bus, r.cfg);
+  ASSERT_EQ(bring_up(hal), Code::kOk) << text(hal.fault());
+  EXPECT_TRUE(has(notes(hal), "drive 1 (node 1): scale from the drive: 0x60A9 60 velocity units per "
+                              "motor rev/s (configuration said 1048576)"))
+      << ::testing::PrintToString(notes(hal));
+  EXPECT_EQ(hal.config().drive[0].scale.velocity_units_per_rev_s, 60.0);
 }
 
 }  // namespace

@@ -255,8 +255,9 @@ INSTANTIATE_TEST_SUITE_P(
                       // two drives, above the example's max_load 0.6 (refused, test below),
                       // so this row allows 0.7.
                       Row{Personality::kCyclicStatusOnly, true, {}, 0.7},
-                      Row{Personality::kRpmVelocity, false, {"0x60A9", "0x00B44700", "drive 60 ",
-                                                              "configuration 1048576 "}}),
+                      Row{Personality::kRpmVelocity, false,
+                          {"0x60A9", "0x00B44700", "drive 60,", "configuration 1048576 ",
+                           "scale_from_drive: true)"}}),
     [](const ::testing::TestParamInfo<Row>& i) {
       std::string s = sim::to_string(i.param.personality);
       for (char& ch : s) ch = ch == '-' ? '_' : ch;

@@ -118,31 +118,15 @@ bool interpolation_period(std::uint32_t us, std::uint8_t& mantissa, std::int8_t&
   return true;
 }
 
-double si_velocity_units_per_rev_s(std::uint32_t code, double increments_per_rev) noexcept {
-  const auto prefix = static_cast<std::int8_t>((code >> 24) & 0xFFu);
-  const std::uint32_t unit = (code >> 16) & 0xFFu, time = (code >> 8) & 0xFFu;
-  if ((code & 0xFFu) != 0 || prefix < -9 || prefix > 9) return 0.0;
-  double rev_per_unit = 0.0;  // of the numerator unit
-  if (unit == 0xB4u) rev_per_unit = 1.0;
-  else if (unit == 0xB5u && increments_per_rev > 0.0) rev_per_unit = 1.0 / increments_per_rev;
-  double s_per_time = 0.0;
-  if (time == 0x03u) s_per_time = 1.0;
-  else if (time == 0x47u) s_per_time = 60.0;
-  if (rev_per_unit == 0.0 || s_per_time == 0.0) return 0.0;
-  // One 0x606C unit is 10^prefix * rev_per_unit revs per s_per_time seconds.
-  return s_per_time / (std::pow(10.0, prefix) * rev_per_unit);
-}
-
 void format_check_fault(const Cia402Fault& f, char* buf, std::size_t size) noexcept {
   const ObjectText t = object_text(f.index);
   switch (f.error) {
     case Error::kScaleMismatch:
       if (f.index == 0x60A9) {
         std::snprintf(buf, size,
-                      "0x60A9 %s 0x%08X: drive %.9g %s, configuration %.9g %s (differs by more "
-                      "than 0.1 %%; put the drive's value in velocity_units_per_rev_s, or "
-                      "scale_from_drive: true)",
-                      t.name, f.abort_code, f.value, scale_unit(f.index), f.limit, scale_unit(f.index));
+                      "0x60A9 %s 0x%08X: drive %.9g, configuration %.9g %s (differs by more "
+                      "than 0.1 %%; set velocity_units_per_rev_s, or scale_from_drive: true)",
+                      t.name, f.abort_code, f.value, f.limit, scale_unit(f.index));
       } else if (f.abort_code != 0) {
         std::snprintf(buf, size,
                       "0x%04X %s: drive has none (the CiA 402 default 1 applies), configuration "
@@ -181,9 +165,8 @@ void format_check_fault(const Cia402Fault& f, char* buf, std::size_t size) noexc
       break;
     case Error::kVelocityUnit:
       std::snprintf(buf, size,
-                    "0x60A9 (%s) = 0x%08X is a velocity unit the master cannot decode (it knows "
-                    "rev or increments per s or min, 10^-9..10^9): 0x606C cannot be scaled "
-                    "(velocity_from_position: true derives the velocity from position instead)",
+                    "0x60A9 (%s) = 0x%08X: a velocity unit the master does not decode, so 0x606C "
+                    "cannot be scaled (velocity_from_position: true derives it from position)",
                     t.name, f.abort_code);
       break;
     case Error::kPdoMappingFixed: {
@@ -242,6 +225,21 @@ void format_check_fault(const Cia402Fault& f, char* buf, std::size_t size) noexc
 }
 
 }  // namespace detail
+
+double si_velocity_units_per_rev_s(std::uint32_t code, double increments_per_rev) noexcept {
+  const auto prefix = static_cast<std::int8_t>((code >> 24) & 0xFFu);
+  const std::uint32_t unit = (code >> 16) & 0xFFu, time = (code >> 8) & 0xFFu;
+  if ((code & 0xFFu) != 0 || prefix < -9 || prefix > 9) return 0.0;
+  double rev_per_unit = 0.0;  // of the numerator unit
+  if (unit == 0xB4u) rev_per_unit = 1.0;
+  else if (unit == 0xB5u && increments_per_rev > 0.0) rev_per_unit = 1.0 / increments_per_rev;
+  double s_per_time = 0.0;
+  if (time == 0x03u) s_per_time = 1.0;
+  else if (time == 0x47u) s_per_time = 60.0;
+  if (rev_per_unit == 0.0 || s_per_time == 0.0) return 0.0;
+  // One 0x606C unit is 10^prefix * rev_per_unit revs per s_per_time seconds.
+  return s_per_time / (std::pow(10.0, prefix) * rev_per_unit);
+}
 
 const char* format_note(const Cia402Note& n, char* buf, std::size_t size) noexcept {
   if (size == 0) return buf;
@@ -458,7 +456,7 @@ Error Cia402Hal::check_scale(int d) {
   };
   int item_count = 3;
   if (vel_present) {
-    items[3].drive = detail::si_velocity_units_per_rev_s(vel_code, increments);
+    items[3].drive = si_velocity_units_per_rev_s(vel_code, increments);
     if (items[3].drive > 0.0) {
       item_count = 4;
     } else if (dc.velocity_from_position) {

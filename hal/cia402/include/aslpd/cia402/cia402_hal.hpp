@@ -143,6 +143,14 @@ struct JointScale {
   [[nodiscard]] double torque_lsb_Nm() const noexcept;
 };
 
+// 0x60A9 SI unit velocity (CiA 402 / DR 303-2 notation: byte 3 prefix, a power of ten as
+// INTEGER8; byte 2 unit, 0xB4 revolution, 0xB5 increments; byte 1 time, 0x03 second, 0x47
+// minute; byte 0 reserved, 0) as 0x606C units per motor rev/s; increments_per_rev is the
+// drive's 0x608F (for increment units). 0: a code the master does not decode (another unit,
+// time or prefix beyond 10^+-9): never guessed.
+[[nodiscard]] double si_velocity_units_per_rev_s(std::uint32_t code, double increments_per_rev) noexcept;
+// O(1), pure (drive_checks.cpp).
+
 struct DriveConfig {
   std::uint8_t node_id = 1;
   JointScale scale{};
