@@ -5,8 +5,8 @@
 // drove the arm at 1/20 of the command; 20x larger would be 20x the torque on a real arm).
 //
 //  - check_drive(d), run for every drive before any drive is configured: device type
-//    (0x1000), CST support (0x6502), the scale (0x6076, 0x608F:1/2, 0x6091:1/2) against the
-//    configuration within 0.1 % (or, scale_from_drive, taken from the drive and the limits
+//    (0x1000), CST support (0x6502), the scale (0x6076, 0x608F:1/2, 0x6091:1/2, and the
+//    velocity unit 0x60A9 where present) against the configuration within 0.1 % (or, scale_from_drive, taken from the drive and the limits
 //    derived from it recomputed), and which PDOs exist (sub 1 of 0x1400..0x1403 and
 //    0x1800..0x1803; RPDO1, TPDO1 and TPDO2 are required). So nothing carrying a torque
 //    (PDO mapping, 0x6072, the 0x6071 preload, an RPDO) is ever sent at an unconfirmed scale,
@@ -17,7 +17,7 @@
 //  - notes: numbers in a fixed array (drive, object, kind, values), each said once; the CLI
 //    formats them after bring-up with format_note().
 //
-// Costs: bring-up only. check_drive is 2 + 5 + 8 expedited SDO reads per drive (blocking,
+// Costs: bring-up only. check_drive is 2 + 6 + 8 expedited SDO reads per drive (blocking,
 // bounded by the drive's sdo_timeout_s and retries each); write_checked is one SDO write,
 // plus one read when the object is read-only. No heap, no exceptions, no locks; no text is
 // built here except by format_note / format_check_fault (snprintf, called by the CLI).

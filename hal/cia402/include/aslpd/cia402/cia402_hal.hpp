@@ -9,9 +9,12 @@
 //    other nodes may share the bus), wait for every boot-up (boot_timeout_s per drive), then
 //    every drive is checked before any is configured (drive_checks.cpp): device type, 0x6502
 //    (CST supported?), the scale 0x6076/0x608F/0x6091 against the configuration within 0.1 %
-//    (kScaleMismatch) or taken from the drive (scale_from_drive), which PDOs exist. Then per
+//    (kScaleMismatch) or taken from the drive (scale_from_drive), the velocity unit 0x60A9 where
+//    present (rpm etc. decoded and compared the same way), which PDOs exist. Then per
 //    drive over SDO (expedited, per-drive timeout and retries): PDO configuration in the order CiA 301 requires (invalidate COB-ID, sub0 = 0,
-//    entries, sub0 = count, validate), RPDO1 = controlword + target torque (sync, event
+//    entries, sub0 = count, validate; a read-only mapping is read back and followed through
+//    the drive's PdoPlan, pdo_setup.cpp; TPDO2 type 255 refused -> type 1, noted; the bus
+//    load re-checked from the plans), RPDO1 = controlword + target torque (sync, event
 //    timer = rpdo_timeout), TPDO1 = position + velocity actual (sync, type 1), TPDO2 =
 //    statusword (event-driven, type 255, by default: it changes rarely, and sending it every
 //    SYNC costs 75 bits per drive per cycle), unused PDOs that exist invalidated, 0x1006 /
