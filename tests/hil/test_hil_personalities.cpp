@@ -121,28 +121,46 @@ TEST_P(Completes, IterationsCsvEqualsTheRunOverStandardDrives) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Personalities, Completes,
-                         ::testing::Values("minimal-pdos", "ro-interpolation", "no-speed-limit"),
+                         ::testing::Values("minimal-pdos", "ro-interpolation", "no-speed-limit",
+                                           "fixed-mapping"),
                          [](const ::testing::TestParamInfo<const char*>& i) {
                            std::string s = i.param;
                            for (char& c : s) c = c == '-' ? '_' : c;
                            return s;
                          });
 
-TEST(Refuses, ScaleMismatchSendsNoTorqueAndNamesBothValues) {
+struct Refusal {
+  const char* personality;
+  const char* line;  // what the one line must say after "drive 1 (node 1, joint 1): "
+};
+
+class Refuses : public ::testing::TestWithParam<Refusal> {};
+
+TEST_P(Refuses, BeforeEnableWithNoTorqueOnTheBusNamingObjectAndValues) {
+  const Refusal& r = GetParam();
   std::vector<Monitor::Rec> recs;
-  const Outcome o = run_against("scale-mismatch", "scale-mismatch", &recs);
+  const Outcome o = run_against(r.personality, r.personality, &recs);
   EXPECT_EQ(o.code, 2) << o.err;  // the configuration does not fit the drive
-  EXPECT_NE(o.err.find("drive 1 (node 1"), std::string::npos) << o.err;
-  EXPECT_NE(o.err.find("0x6076 rated torque: drive 10000 mN m, configuration 200000 mN m"),
-            std::string::npos)
+  EXPECT_NE(o.err.find(std::string("drive 1 (node 1, joint 1): ") + r.line), std::string::npos)
       << o.err;
   EXPECT_GT(recs.size(), 10u);  // the bring-up's SDOs are on the bus: the monitor saw them
   EXPECT_EQ(torque_frames(recs), 0);
-  EXPECT_FALSE(fs::exists(scratch() / "scale-mismatch" / "iterations.csv") &&
-               fs::file_size(scratch() / "scale-mismatch" / "iterations.csv") > 40)
-      << "an iteration ran";
-  std::printf("scale-mismatch: exit %d: %s", o.code, o.err.c_str());
+  const fs::path csv = scratch() / r.personality / "iterations.csv";
+  EXPECT_FALSE(fs::exists(csv) && fs::file_size(csv) > 40) << "an iteration ran";
+  std::printf("%s: exit %d: %s", r.personality, o.code, o.err.c_str());
 }
+
+INSTANTIATE_TEST_SUITE_P(
+    Personalities, Refuses,
+    ::testing::Values(
+        Refusal{"scale-mismatch", "0x6076 rated torque: drive 10000 mN m, configuration 200000 mN m"},
+        Refusal{"fixed-mapping-short", "0x606C (velocity actual value) is in none of the drive's TPDOs"},
+        Refusal{"rpm-velocity", "0x60A9 SI unit velocity 0x00B44700: drive 60, configuration 1048576"}),
+    [](const ::testing::TestParamInfo<Refusal>& i) {
+      std::string s = i.param.personality;
+      for (char& c : s) c = c == '-' ? '_' : c;
+      return s;
+    });
 
 }  // namespace
 }  // namespace aslpd
