@@ -95,6 +95,12 @@ controller:
   kd0_Nm_s_per_rad: [20, 10] # Kd^0 = diag(20, 10)
   schedule:
     kind: paper              # beta(0) = 1, beta(j) = 2 j
+    # A real arm's beta is bounded (docs/robust-learning.md, "On hardware"): the loader
+    # refuses the paper's unbounded 2 j here. 16 = beta(8), the last iteration's, so the
+    # nine iterations are the paper's; the gain bound at 1 kHz with the drives' one tick of
+    # delay is about 14.6 at safety 0.5 (stability limit 29). Real drive: cap at the
+    # bound, or use controller.robust (gain_bound: cap) to cap there automatically.
+    cap: 16
   # Guards (abort through the safe stop, exit 3); the position bounds are the drives' too.
   # Iteration 0 (PD alone) lags by up to 1.6 rad and reaches q1 = -2.3 rad; later ones
   # stay within [-1.28, 1.0] x [-1.03, 1.0] rad. Real drive: your arm's travel.
@@ -112,6 +118,9 @@ task:
   pacing: paced
   run_up_s: 1.0              # from rest at (-1.275, 0.1) rad into the sinusoid
   run_out_s: 1.0             # from the sinusoid to rest at (-0.904, -0.905) rad
+  # The arm's gravity, required on a real arm: the preload before enable, the safe stop's
+  # holding torque and the return move all use it. Real drive: yours, or none (zero).
+  gravity_model: serial-arm-paper
   between_iterations:
     mode: return-move        # never `reset` on real drives (0x2F00 is the virtual drives')
     gravity_compensation: true     # T = G(q) + Kp (q_r - q) + Kd (q_r' - q')

@@ -4,6 +4,7 @@
 // case would pass for the wrong reason).
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -65,7 +66,8 @@ const char* const kCan[] = {
     "controller:",                                      // 11
     "  kp0_Nm_per_rad: [20, 10]",                       // 12
     "  kd0_Nm_s_per_rad: [20, 10]",                     // 13
-    "  schedule: { kind: paper }",                      // 14
+    // A real arm: beta capped (issue 14), here explicitly; no gravity model (line 21).
+    "  schedule: { kind: paper, cap: 16 }",             // 14
     "task:",                                            // 15
     "  reference: { kind: paper-serial }",              // 16
     "  rate_hz: 500",                                   // 17
@@ -74,6 +76,7 @@ const char* const kCan[] = {
     "  run_up_s: 1.0",  // 19
     "  between_iterations: { mode: return-move, gravity_compensation: false, "
     "max_torque_Nm: [100, 30] }",  // 20
+    "  gravity_model: none",       // 21
 };
 
 // Line 9 of kCan without its closing brace, to append drive keys to.
@@ -493,6 +496,31 @@ const std::vector<Case> kCases = {
      {{18, "  feedforward: true\n  robust:\n    q_filter: false\n    q_filter_order: 4"}},
      "controller.robust.q_filter_order",
      21},
+    // Issue 14 on a real arm (kCan): beta bounded, the gravity model named and fitting.
+    {"paper's unbounded schedule on a real arm, paper arm named",
+     true,
+     {{14, "  schedule: { kind: paper }"}, {21, "  gravity_model: serial-arm-paper"}},
+     "controller.schedule.cap",
+     14},
+    {"paper's unbounded schedule on a real arm, no gravity model",
+     true,
+     {{14, "  schedule: { kind: paper }"}},
+     "controller.schedule.cap",
+     14},
+    {"gravity model missing on a real arm", true, {{21, ""}}, "task.gravity_model", 15},
+    {"gravity model unknown", true, {{21, "  gravity_model: ur5"}}, "task.gravity_model", 21},
+    {"return move gravity compensation without a gravity model",
+     true,
+     {{20, "  between_iterations: { mode: return-move, max_torque_Nm: [100, 30] }"}},
+     "task.between_iterations.gravity_compensation",
+     20},
+    {"paper arm's gravity on the in-process five-bar",
+     false,
+     {{4, "  plant: fivebar"},
+      {24, "    kind: fivebar-abc"},
+      {26, "  iterations: 9\n  gravity_model: serial-arm-paper"}},
+     "task.gravity_model",
+     27},
     {"gain bound on drives (no nominal model)",
      true,
      {{14, "  schedule: { kind: paper }\n  robust: { q_filter: true }"}},
@@ -907,6 +935,77 @@ TEST(ConfigValues, ReturnMoveDefaultsAreThePaperArmsAndResetStaysTheSimulatorsDe
   ASSERT_TRUE(v.ok()) << dump(v);
   EXPECT_TRUE(v.config.backend.virtual_drives);
   EXPECT_EQ(v.config.task.between_iterations.mode, aslpd::config::BetweenIterations::kReset);
+}
+
+// Issue 14: on a real arm the paper's beta = 2 j is refused, naming where it crosses the bound
+// (500 Hz, one tick: stability limit 14.65, x 0.5 = 7.32; beta(4) = 8 is the first above it);
+// a cap or the robust bound lets it load, and virtual drives keep the paper's law.
+TEST(ConfigHardware, TheUnboundedScheduleIsRefusedWithTheCrossingIteration) {
+  const std::vector<Edit> paper_arm_unbounded = {{14, "  schedule: { kind: paper }"},
+                                                 {21, "  gravity_model: serial-arm-paper"}};
+  const LoadResult r = load(build(kCan, paper_arm_unbounded));
+  ASSERT_FALSE(r.ok());
+  std::string text;
+  for (const Diagnostic& d : r.diagnostics) {
+    if (d.key == "controller.schedule.cap") text = d.format();
+  }
+  EXPECT_NE(text.find("cfg.yaml:14:"), std::string::npos) << dump(r);
+  EXPECT_NE(text.find("at iteration 4 (beta(4) = 8)"), std::string::npos) << text;
+  EXPECT_NE(text.find("beta < 7.324"), std::string::npos) << text;
+  // Only that error: the rest of the file is a valid real arm.
+  EXPECT_EQ(r.diagnostics.size(), 1u) << dump(r);
+
+  // An explicit cap, or the robust variant's bound (the paper arm is named), loads.
+  EXPECT_TRUE(load(build(kCan, {{14, "  schedule: { kind: paper, cap: 7 }"},
+                                {21, "  gravity_model: serial-arm-paper"}}))
+                  .ok());
+  const LoadResult robust =
+      load(build(kCan, {{14, "  schedule: { kind: paper }\n  robust: { gain_bound: cap }"},
+                        {21, "  gravity_model: serial-arm-paper"}}));
+  EXPECT_TRUE(robust.ok()) << dump(robust);
+  // The same unbounded file against the virtual drives: the paper's law, unchanged.
+  std::vector<Edit> virtual_drives = paper_arm_unbounded;
+  virtual_drives.push_back({3, "  kind: cia402\n  virtual_drives: true"});
+  const LoadResult v = load(build(kCan, virtual_drives));
+  EXPECT_TRUE(v.ok()) << dump(v);
+  EXPECT_FALSE(std::isfinite(v.config.controller.schedule.cap));
+}
+
+TEST(ConfigHardware, TheGravityModelDefaultsToThePlantsAndMustFitTheJoints) {
+  using aslpd::config::GravityModelKind;
+  const LoadResult serial = load(build(kSerial, {}));
+  ASSERT_TRUE(serial.ok()) << dump(serial);
+  EXPECT_EQ(serial.config.task.gravity_model, GravityModelKind::kSerialArmPaper);
+  const LoadResult fivebar =
+      load(build(kSerial, {{4, "  plant: fivebar"}, {24, "    kind: fivebar-abc"}}));
+  ASSERT_TRUE(fivebar.ok()) << dump(fivebar);
+  EXPECT_EQ(fivebar.config.task.gravity_model, GravityModelKind::kNone);
+  // Virtual drives (the paper arm rendered): the paper arm's, as before issue 14.
+  const LoadResult v = load(build(kCan, {{3, "  kind: cia402\n  virtual_drives: true"},
+                                         {20, ""}, {21, ""}}));
+  ASSERT_TRUE(v.ok()) << dump(v);
+  EXPECT_EQ(v.config.task.gravity_model, GravityModelKind::kSerialArmPaper);
+  EXPECT_EQ(load(build(kCan, {})).config.task.gravity_model, GravityModelKind::kNone);
+  // A third drive: the paper arm's model has two joints.
+  const LoadResult three = load(build(
+      kCan, {{10,
+              "  - { name: j2, node_id: 2, encoder_counts_per_rev: 524288, gear_ratio: 100, "
+              "motor_rated_torque_Nm: 0.5, max_torque_Nm: 40 }\n"
+              "  - { name: j3, node_id: 3, encoder_counts_per_rev: 524288, gear_ratio: 100, "
+              "motor_rated_torque_Nm: 0.5, max_torque_Nm: 40 }"},
+             {12, "  kp0_Nm_per_rad: [20, 10, 10]"},
+             {13, "  kd0_Nm_s_per_rad: [20, 10, 10]"},
+             {16, "  reference: { kind: trajectory-file, file: none.csv }"},
+             {20, "  between_iterations: { mode: return-move, gravity_compensation: false, "
+                  "kp_Nm_per_rad: [1, 1, 1], kd_Nm_s_per_rad: [1, 1, 1], "
+                  "max_torque_Nm: [10, 10, 10] }"},
+             {21, "  gravity_model: serial-arm-paper"}}));
+  bool refused = false;
+  for (const Diagnostic& d : three.diagnostics) {
+    refused |= d.key == "task.gravity_model" &&
+               d.message.find("2-joint model, the file lists 3") != std::string::npos;
+  }
+  EXPECT_TRUE(refused) << dump(three);
 }
 
 TEST(ConfigValues, InfinityTurnsALimitOff) {

@@ -102,8 +102,9 @@ TEST(ExampleConfig, DrivesOnAMissingBusExit4) {
          "  - {node_id: 2, encoder_counts_per_rev: 4096, motor_rated_torque_Nm: 1, max_torque_Nm: "
          "50}\n"
          "controller: {kp0_Nm_per_rad: [20, 10], kd0_Nm_s_per_rad: [20, 10], schedule: {kind: "
-         "paper}}\n"
+         "paper, cap: 7}}\n"  // a real arm's beta is bounded (issue 14)
          "task: {reference: {kind: paper-serial}, rate_hz: 500, iterations: 2, run_up_s: 1,\n"
+         "  gravity_model: serial-arm-paper,\n"
          "  between_iterations: {mode: return-move, max_torque_Nm: [50, 50]}}\n";
   EXPECT_EQ(cli("validate " + (d / "drives.yaml").string(), d).code, 0);
   // can0 does not exist here (no CAN at all on the build host, vcan only in the VM).

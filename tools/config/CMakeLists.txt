@@ -11,7 +11,8 @@ add_library(aslpd_config STATIC
   src/trajectory.cpp
   src/config_hash.cpp)
 target_include_directories(aslpd_config PUBLIC include)
-target_link_libraries(aslpd_config PUBLIC aslpd_firmware PRIVATE yaml-cpp aslpd_warnings)
+# aslpd_sim: the paper arm's nominal inertia for the real-arm gain bound (config_check.cpp).
+target_link_libraries(aslpd_config PUBLIC aslpd_firmware PRIVATE aslpd_sim yaml-cpp aslpd_warnings)
 # yaml-cpp's headers are not warning-clean under our flags: include them as system headers.
 get_target_property(_yaml_inc yaml-cpp INTERFACE_INCLUDE_DIRECTORIES)
 if(_yaml_inc)

@@ -6,7 +6,10 @@
 #include <vector>
 
 #include "aslpd/config/config.hpp"
+#include "aslpd/gain_bound.hpp"
 #include "aslpd/reference.hpp"
+#include "aslpd/run_up_reference.hpp"
+#include "aslpd/sim/serial_arm.hpp"
 #include "config_internal.hpp"
 
 namespace aslpd::config {
@@ -24,6 +27,9 @@ const char* to_string(BackendKind k) {
 }
 const char* to_string(PlantModel m) {
   return m == PlantModel::kSerialArm ? "serial-arm" : "fivebar";
+}
+const char* to_string(GravityModelKind g) {
+  return g == GravityModelKind::kSerialArmPaper ? "serial-arm-paper" : "none";
 }
 const char* to_string(ReferenceKind k) {
   switch (k) {
@@ -140,6 +146,87 @@ void error(Context& ctx, const std::string& key, const std::string& msg) {
 
 }  // namespace
 
+namespace {
+
+// The paper arm's nominal inertia D(q) (sim/), for the gain bound at load time.
+class PaperArmInertia final : public InertiaModel {
+ public:
+  int joints() const override { return 2; }
+  void inertia(const JointVector& q_rad, JointMatrix& d_kgm2) const override {
+    d_kgm2 = model_.inertia(Eigen::Vector2d(q_rad(0), q_rad(1)));
+  }
+
+ private:
+  sim::SerialArmModel model_{};
+};
+
+// Issue 14: on a real arm beta is bounded, by the robust variant's gain bound or by an
+// explicit controller.schedule.cap. The paper's beta = 2j grows without limit while the
+// sampled loop's gain margin does not (firmware/gain_bound.hpp): refused here, naming the
+// iteration at which beta crosses the bound a robust section would apply (its default
+// safety factor, the drives' one tick of delay). Virtual backends keep the paper's law.
+void check_hardware_schedule(Context& ctx, const LoadResult& res) {
+  const Config& cfg = res.config;
+  const RobustConfig& rb = cfg.controller.robust;
+  if (!cfg.real_arm_backend()) return;
+  if (rb.enabled && rb.gain_bound != GainBoundMode::kOff) return;  // capped (or refused) at run
+  if (std::isfinite(cfg.controller.schedule.cap)) return;          // the explicit cap
+  const std::string key = "controller.schedule.cap";
+  const std::string fix =
+      "give controller.schedule.cap (at most the bound) or a controller.robust section "
+      "(gain_bound: cap or refuse)";
+  if (cfg.task.gravity_model != GravityModelKind::kSerialArmPaper || cfg.joint_count() != 2) {
+    error(ctx, key,
+          "on a real arm (cia402, virtual_drives false) beta must be bounded, and without a "
+          "nominal arm model (task.gravity_model: none) no gain bound can be computed: " +
+              fix);
+    return;
+  }
+  SinusoidReference sinusoid;
+  SampledReference sampled;
+  const Reference* ref = nullptr;
+  if (cfg.task.reference == ReferenceKind::kPaperSerial) {
+    SinusoidReference::make_paper_serial(sinusoid);
+    ref = &sinusoid;
+  } else if (cfg.task.reference == ReferenceKind::kTrajectoryFile && sampled.configure(res.trajectory)) {
+    ref = &sampled;
+  }
+  RunUpReference extended;
+  if (ref != nullptr && (cfg.task.run_up_s != 0.0 || cfg.task.run_out_s != 0.0)) {
+    ref = ok(extended.configure(*ref, cfg.task.run_up_s, cfg.task.run_out_s)) ? &extended : nullptr;
+  }
+  GainBoundConfig gb{};
+  gb.period_s = 1.0 / cfg.task.rate_hz;
+  gb.delay_ticks = kCia402DelayTicks;
+  gb.safety_factor = RobustConfig{}.bound_safety;
+  const ControllerConfig cc = to_controller_config(cfg);
+  const PaperArmInertia nominal;
+  GainBound bound{};
+  if (ref == nullptr || !ok(compute_gain_bound(gb, cc.kd0, *ref, nominal, bound))) {
+    error(ctx, key, "on a real arm (cia402, virtual_drives false) beta must be bounded: " + fix);
+    return;
+  }
+  GainSchedule law;
+  if (!ok(law.configure(cfg.controller.schedule))) return;  // reported above
+  // beta is non-decreasing: the first iteration past the bound, searched far beyond any run.
+  constexpr int kSearchIterations = 1'000'000;
+  for (int j = 0; j < kSearchIterations; ++j) {
+    if (law.beta(j) > bound.beta_max) {
+      char text[512];
+      std::snprintf(text, sizeof text,
+                    "on a real arm (cia402, virtual_drives false) the schedule is unbounded: it "
+                    "crosses the gain bound beta < %.4g (stability limit %.4g at %g Hz with %d "
+                    "tick of delay, x safety %g) at iteration %d (beta(%d) = %g); ",
+                    bound.beta_max, bound.beta_limit, cfg.task.rate_hz, kCia402DelayTicks,
+                    gb.safety_factor, j, j, law.beta(j));
+      error(ctx, key, text + fix);
+      return;
+    }
+  }
+}
+
+}  // namespace
+
 void check_config(Context& ctx, const std::vector<JointLimits>& limits, LoadResult& res) {
   Config& cfg = res.config;
   const int n = cfg.joint_count();
@@ -187,13 +274,43 @@ void check_config(Context& ctx, const std::vector<JointLimits>& limits, LoadResu
     error(ctx, "controller.robust.q_filter_cutoff_hz",
           "must be below half the tick rate (" + g(0.5 * cfg.task.rate_hz) + " Hz)");
   }
-  if (rb.enabled && rb.gain_bound != GainBoundMode::kOff &&
-      (cfg.backend.kind == BackendKind::kCia402 || cfg.backend.plant != PlantModel::kSerialArm)) {
+  // The arm's gravity model (issue 14): named on a real arm, else the plant's; the model's
+  // joints must be the file's. Resolved here so that every user (preload, safe stop, return
+  // move, the gain bound's nominal arm) reads one value.
+  const BackendConfig& be = cfg.backend;
+  TaskConfig& task = cfg.task;
+  const bool real_arm = cfg.real_arm_backend();
+  if (!task.gravity_model_given && real_arm) {
+    // Located at the task section: the key is missing.
+    error(ctx, "task.gravity_model",
+          "missing required key on a real arm (cia402, virtual_drives false): the holding "
+          "torque of the preload, the safe stop and the return move comes from it, and a wrong "
+          "model is a wrong torque; name it: serial-arm-paper (the paper's two-link arm) or none "
+          "(zero torque)");
+  } else if (!task.gravity_model_given) {
+    task.gravity_model = be.plant == PlantModel::kSerialArm ? GravityModelKind::kSerialArmPaper
+                                                          : GravityModelKind::kNone;
+  }
+  const bool paper_arm = task.gravity_model == GravityModelKind::kSerialArmPaper;
+  if (task.gravity_model_given && paper_arm && n != 2) {
+    error(ctx, "task.gravity_model",
+          "serial-arm-paper is a 2-joint model, the file lists " + std::to_string(n) + " joints");
+  } else if (task.gravity_model_given && paper_arm && be.kind != BackendKind::kCia402 &&
+             be.plant != PlantModel::kSerialArm) {
+    error(ctx, "task.gravity_model",
+          std::string("serial-arm-paper is not the ") + to_string(be.plant) + " plant's gravity");
+  }
+  // The nominal inertia of the gain bound is the paper arm's: the serial-arm plant, or drives
+  // whose arm the file says is the paper's (gravity_model: serial-arm-paper).
+  const bool nominal_known = be.kind == BackendKind::kCia402
+                                 ? paper_arm && n == 2
+                                 : be.plant == PlantModel::kSerialArm;
+  if (rb.enabled && rb.gain_bound != GainBoundMode::kOff && !nominal_known) {
     // Located at gain_bound, or at the section when the default (cap) applies.
     error(ctx, "controller.robust.gain_bound",
           "the gain bound needs the nominal inertia model, which this build has for the "
-          "serial-arm plant only (in-process, sim-can); set gain_bound: off and bound beta "
-          "with controller.schedule.cap");
+          "paper's serial arm only (plant serial-arm, or drives with task.gravity_model: "
+          "serial-arm-paper); set gain_bound: off and bound beta with controller.schedule.cap");
   }
 
   // Node ids: required on drives, unique wherever given.
@@ -255,11 +372,10 @@ void check_config(Context& ctx, const std::vector<JointLimits>& limits, LoadResu
         cfg.backend.plant != PlantModel::kSerialArm) {
       error(ctx, bi_mode, "in-process, return-move is for the serial-arm plant");
     }
-    if (bi.gravity_compensation && (n != 2 || cfg.backend.plant != PlantModel::kSerialArm)) {
+    if (bi.gravity_compensation && !paper_arm) {
       error(ctx, "task.between_iterations.gravity_compensation",
-            "the gravity model of this build is the paper's two-link serial arm (" +
-                std::to_string(n) +
-                " joints here): set gravity_compensation: false (the learned hold torque)");
+            "needs a gravity model, and task.gravity_model is none (zero everywhere): set "
+            "gravity_compensation: false (the learned hold torque) or name the arm's model");
     }
     const std::string bi_path = "task.between_iterations.";
     struct List {
@@ -340,6 +456,8 @@ void check_config(Context& ctx, const std::vector<JointLimits>& limits, LoadResu
     for (Diagnostic& d : tdiag) res.diagnostics.push_back(std::move(d));
     if (res.trajectory.rows() == 0) return;
   }
+
+  check_hardware_schedule(ctx, res);
 
   // Feedforward capacity: one bank holds tf * rate ticks.
   const double ticks = std::round(task_duration_s(res) * cfg.task.rate_hz);

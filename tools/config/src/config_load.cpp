@@ -357,9 +357,13 @@ void read_between_iterations(MapReader& parent, BetweenIterationsConfig& b) {
 void read_task(Context& ctx, const YAML::Node& node, const std::string& base_dir, TaskConfig& t) {
   MapReader m(ctx, node, "task",
               {"reference", "rate_hz", "iterations", "pacing", "run_up_s", "run_out_s",
-               "between_iterations"});
+               "between_iterations", "gravity_model"});
   if (!m.valid()) return;
   m.req_number("rate_hz", Range{1.0, 100000.0}, t.rate_hz);
+  t.gravity_model_given = m.has("gravity_model");
+  int gravity = 0;
+  if (m.opt_choice("gravity_model", {"serial-arm-paper", "none"}, gravity))
+    t.gravity_model = static_cast<GravityModelKind>(gravity);
   m.req_int("iterations", 1, 100000, t.iterations);
   int pacing = 0;
   if (m.opt_choice("pacing", {"free-running", "paced"}, pacing))

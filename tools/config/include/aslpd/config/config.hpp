@@ -34,10 +34,16 @@ enum class PdoLayout : std::uint8_t { kStatuswordCyclic, kStatuswordEvent };
 // A drive's reaction to a fault or a stop (never zero torque): quick stop (the drive
 // ramps down as 0x605A says) or disable voltage (its holding brake must hold the axis).
 enum class SafeStop : std::uint8_t { kQuickStop, kDisableVoltage };
+// The loop's model of the arm's gravity G(q) (issue 14): one model for the holding-torque
+// preload before enable, the safe stop's holding torque and the return move. serial-arm-paper:
+// the paper's two-link arm (Section 4.1, tools/aslpd/serial_arm_gravity.hpp); none: zero
+// everywhere. A wrong model is a wrong torque, so a real arm must name it.
+enum class GravityModelKind : std::uint8_t { kSerialArmPaper, kNone };
 
 const char* to_string(BackendKind k);
 const char* to_string(PlantModel m);
 const char* to_string(ReferenceKind k);
+const char* to_string(GravityModelKind g);
 
 struct BusConfig {
   std::string interface;  // e.g. "can0", "vcan0"
@@ -140,6 +146,12 @@ struct TaskConfig {
   double run_up_s = 0.0;
   double run_out_s = 0.0;
   BetweenIterationsConfig between_iterations{};
+  // task.gravity_model: the arm the task moves, for the preload, the safe stop and the return
+  // move. When not given (gravity_model_given false) the loader fills in the plant's
+  // (serial-arm: serial-arm-paper, fivebar: none), except on a real arm (cia402,
+  // virtual_drives false), where the key is required.
+  GravityModelKind gravity_model = GravityModelKind::kSerialArmPaper;
+  bool gravity_model_given = false;
 };
 
 // The robust variant of issue 6 (docs/robust-learning.md); `enabled` false is exactly the
@@ -186,6 +198,11 @@ struct Config {
   ProfileConfig profile{};
 
   int joint_count() const { return static_cast<int>(joints.size()); }
+  // Real drives moving a real arm (cia402 without backend.virtual_drives): where the
+  // hardware policies of issue 14 apply (bounded beta, a named gravity model).
+  bool real_arm_backend() const {
+    return backend.kind == BackendKind::kCia402 && !backend.virtual_drives;
+  }
 };
 
 struct LoadResult {
@@ -214,6 +231,10 @@ double task_duration_s(const LoadResult& res);
 
 // The controller configuration the file describes (gains, schedule, limits).
 ControllerConfig to_controller_config(const Config& cfg);
+
+// The actuation delay the loop sees on the cia402 backend, whole ticks: the synchronous
+// RPDO acts at the next SYNC (as tools/aslpd BackendHolder::delay_ticks() says).
+inline constexpr int kCia402DelayTicks = 1;
 
 // FNV-1a 64 hashes for the learned-profile header: of the reference the task
 // describes (kind, and the trajectory samples if any) and of the plant or
