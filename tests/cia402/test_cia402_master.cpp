@@ -10,6 +10,7 @@
 
 #include "aslpd/cia402/cia402_hal.hpp"
 #include "rig.hpp"
+#include "safety_policy.hpp"
 #include "serial_study.hpp"
 
 namespace aslpd::cia402 {
@@ -270,6 +271,10 @@ TEST(Cia402Master, DriveFaultMidRunStopsEveryDriveWithinTwoCyclesAndKeepsTheFeed
   EXPECT_EQ(r.vd->state(0), sim::DriveState::kFault);
   EXPECT_EQ(r.vd->state(1), sim::DriveState::kSwitchOnDisabled);  // quick stop, 0x605A = 2
   EXPECT_EQ(hal.safe_confirmed(), 2);
+  // What `aslpd run` reports from it (issue 14): each drive by its state after the stop.
+  const cli::safety::SafeStopOutcome outcome = cli::safety::safe_stop_outcome(hal);
+  EXPECT_EQ(cli::safety::describe(outcome), "safe stop confirmed by drive 1 (node 1), drive 2 (node 2)");
+  EXPECT_EQ(cli::safety::exit_code_after_stop(3, outcome), 3);
   // On the bus: EMCY of node 1, then node 2's quick stop (RPDO controlword 0x0002) before
   // the second SYNC after it.
   std::size_t emcy = 0, stop = 0;

@@ -31,9 +31,15 @@ target_link_libraries(test_config_backend PRIVATE aslpd_config aslpd_studies GTe
 target_compile_definitions(test_config_backend PRIVATE ASLPD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(test_config_backend PROPERTIES LABELS unit)
 
+# The hardware policies of `run` (issue 14): resume below the cap, the safe stop's result.
+add_executable(test_safety_policy test_safety_policy.cpp)
+target_link_libraries(test_safety_policy PRIVATE aslpd_studies GTest::gtest_main aslpd_warnings)
+gtest_discover_tests(test_safety_policy PROPERTIES LABELS unit)
+
 # GCC 12 false -Wrestrict inside std::string (PR 105651), as in tools/config.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
-  foreach(t ${config_unit_tests} test_example_config test_run_cli test_config_backend)
+  foreach(t ${config_unit_tests} test_example_config test_run_cli test_config_backend
+      test_safety_policy)
     target_compile_options(${t} PRIVATE -Wno-restrict)
   endforeach()
 endif()

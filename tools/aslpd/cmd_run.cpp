@@ -2,6 +2,7 @@
 // (in-process, the virtual plant over CAN, CiA 402 drives; built by BackendHolder as
 // `reproduce serial` builds them). Exit codes in docs/config.md: 0 ok, 1 I/O,
 // 2 config, 3 fault, 4 bus, drives or virtual plant not available,
+// 5 a safe stop on cia402 that not every drive confirmed (before 3 and 128 + n),
 // 128 + signal number after SIGINT/SIGTERM (iteration ended by the safe stop,
 // last complete profile saved).
 #include <CLI/CLI.hpp>
@@ -26,6 +27,7 @@
 #include "config_backend.hpp"
 #include "json_lines.hpp"
 #include "run_support.hpp"
+#include "safety_policy.hpp"
 #include "serial_arm_gravity.hpp"
 #include "serial_study.hpp"  // tools::SerialArmInertia, the nominal model of the gain bound
 #if __has_include("fivebar_study.hpp") && __has_include("aslpd/sim/fivebar_path.hpp")
@@ -209,16 +211,16 @@ int run_body(const Options& opt, JsonLines& json) {
                 opt.path + ": plant '" + config::to_string(c.backend.plant) + "' with reference '" +
                     config::to_string(c.task.reference) + "' is not available in this build");
   }
-  // On drives: the loop's model of the arm's gravity (the serial arm's nominal G(q) when
-  // the file says the drives move that arm, `backend.plant`, its default) for the
-  // holding-torque preload before enable and the safe stop's holding torque (issue 5).
-  // With a return move in-process the same model holds the plant where it starts (the
-  // drives' preload, rehearsed) and compensates the move, as in `reproduce serial`.
+  // On drives: the loop's model of the arm's gravity, the one task.gravity_model names
+  // (issue 14), for the holding-torque preload before enable and the safe stop's holding
+  // torque; none: no model, zero torque. With a return move in-process the same model holds
+  // the plant where it starts (the drives' preload, rehearsed) and compensates the move, as
+  // in `reproduce serial`. One pointer for all three, so they cannot disagree.
   tools::SerialArmGravity serial_gravity;
   tools::BackendSpec spec = backend_spec(c);
   const bool return_move = spec.real_arm;
   if ((c.backend.kind == config::BackendKind::kCia402 || return_move) &&
-      c.backend.plant == config::PlantModel::kSerialArm) {
+      c.task.gravity_model == config::GravityModelKind::kSerialArmPaper) {
     spec.gravity = &serial_gravity;
   }
   tools::BackendHolder backend;
@@ -273,6 +275,14 @@ int run_body(const Options& opt, JsonLines& json) {
     }
     if (loaded.kind == profile::LoadOutcome::Kind::kLoaded)
       first = static_cast<int>(loaded.header.iteration) + 1;
+  }
+  // A real arm resumes learning only below the cap (issue 14); virtual backends keep the
+  // paper's law, saturating at the cap as before.
+  if (c.real_arm_backend() && first > 0) {
+    if (const std::string why = safety::resume_refusal(c.controller.schedule, cc.schedule.cap, first);
+        !why.empty()) {
+      return fail(json, 2, c.profile.path + ": " + why);
+    }
   }
   bool capped = false;
   if (rb.enabled && rb.gain_bound != config::GainBoundMode::kOff) {
@@ -472,6 +482,20 @@ int run_body(const Options& opt, JsonLines& json) {
     }
   }
   const double total_s = 1e-9 * static_cast<double>(clock.now_ns() - run_t0);
+  // The safe stop's result, read before deactivate() moves the drives on: which drives
+  // confirmed their safe state; one that did not may leave the arm unheld (exit 5).
+  std::string stop_text;
+  if (cia402::Cia402Hal* cia = backend.cia402_hal(); cia != nullptr && cia->safe_stopped()) {
+    const safety::SafeStopOutcome stop = safety::safe_stop_outcome(*cia);
+    stop_text = safety::describe(stop);
+    std::fprintf(stderr, "aslpd: %s\n", stop_text.c_str());
+    const int code = safety::exit_code_after_stop(rc, stop);
+    if (code != rc) {
+      json.clear_cause();  // the unconfirmed stop is the cause that matters now
+      json.cause(stop_text);
+      rc = code;
+    }
+  }
   if (!ok(hal.deactivate()) && c.backend.kind == config::BackendKind::kCia402) {
     std::fprintf(stderr, "aslpd: warning: orderly shutdown of the drives not confirmed\n");
   }
@@ -504,6 +528,7 @@ int run_body(const Options& opt, JsonLines& json) {
     }
   }
   if (!quiet) print_summary(reports, total_s, c);
+  if (!quiet && !stop_text.empty()) std::printf("%s\n", stop_text.c_str());
   if (!write_iterations_csv(out_dir / "iterations.csv", reports) || !trace.write(out_dir)) {
     const int code = fail(json, 1, "writing results into " + out_dir.string() + " failed");
     return rc == 0 ? code : rc;
@@ -537,7 +562,8 @@ void register_run(CLI::App& app, Action& action) {
       "  aslpd run examples/paper-serial.yaml --json | jq -c 'select(.type == \"iteration\")'\n"
       "Ctrl-C ends the iteration through the backend's safe stop (hold for a simulated plant,\n"
       "quick stop on drives), saves the last complete profile and exits with 128 + the signal\n"
-      "number (130 for SIGINT, 143 for SIGTERM).");
+      "number (130 for SIGINT, 143 for SIGTERM). On cia402 the summary says which drives\n"
+      "confirmed the safe stop; one that did not gives exit 5.");
   cmd->callback([&action, opt] { action = [opt] { return run_config(*opt); }; });
 }
 

@@ -101,6 +101,8 @@ class JsonLines {
         return "fault";
       case 4:
         return "bus-unavailable";
+      case 5:
+        return "safe-stop-unconfirmed";
       default:
         return exit_code > 128 ? "signal" : "error";
     }
