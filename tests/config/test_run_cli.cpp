@@ -245,4 +245,24 @@ TEST(RunRealArm, AMoveThatCannotSettleFaultsWithExit3) {
       << lines[0].at("cause").str;
 }
 
+// task.gravity_model (issue 14): the model named is the one the run uses. Naming the
+// default changes no number; `none` with the return move's gravity compensation is a
+// configuration error (zero everywhere cannot compensate anything), not a silent zero.
+TEST(RunRealArm, TheGravityModelIsTheOneTheFileNames) {
+  const fs::path d = scratch();
+  const char* task = "  iterations: 2\n  run_up_s: 1\n  between_iterations:\n    mode: return-move\n";
+  std::ofstream(d / "default.yaml") << real_arm(task);
+  std::ofstream(d / "named.yaml")
+      << real_arm((std::string(task) + "  gravity_model: serial-arm-paper\n").c_str());
+  ASSERT_EQ(cli("run " + (d / "default.yaml").string() + " --out " + (d / "a").string(), d).code, 0);
+  ASSERT_EQ(cli("run " + (d / "named.yaml").string() + " --out " + (d / "b").string(), d).code, 0);
+  EXPECT_EQ(slurp((d / "a" / "iterations.csv").string()),
+            slurp((d / "b" / "iterations.csv").string()));
+  std::ofstream(d / "none.yaml") << real_arm((std::string(task) + "  gravity_model: none\n").c_str());
+  const Result r = cli("run " + (d / "none.yaml").string() + " --out " + (d / "c").string(), d);
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("task.between_iterations.gravity_compensation"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(d / "c" / "iterations.csv"));
+}
+
 }  // namespace

@@ -217,11 +217,13 @@ int run_body(const Options& opt, JsonLines& json) {
   // the plant where it starts (the drives' preload, rehearsed) and compensates the move, as
   // in `reproduce serial`. One pointer for all three, so they cannot disagree.
   tools::SerialArmGravity serial_gravity;
+  tools::ZeroGravity zero_gravity(c.joint_count());
   tools::BackendSpec spec = backend_spec(c);
   const bool return_move = spec.real_arm;
-  if ((c.backend.kind == config::BackendKind::kCia402 || return_move) &&
-      c.task.gravity_model == config::GravityModelKind::kSerialArmPaper) {
-    spec.gravity = &serial_gravity;
+  if (c.backend.kind == config::BackendKind::kCia402 || return_move) {
+    spec.gravity = c.task.gravity_model == config::GravityModelKind::kSerialArmPaper
+                       ? static_cast<const hal::GravityModel*>(&serial_gravity)
+                       : &zero_gravity;
   }
   tools::BackendHolder backend;
   if (const std::string err = backend.open(spec, plant.get()); !err.empty()) {

@@ -23,4 +23,19 @@ class SerialArmGravity final : public hal::GravityModel {
   sim::SerialArmModel model_;
 };
 
+// task.gravity_model: none (issue 14): an arm without gravity load, zero holding torque for
+// every joint. A model rather than no model, so that "none" is zero everywhere: without one
+// the CiA 402 safe stop repeats the last command instead (docs/cia402.md, safe stop).
+class ZeroGravity final : public hal::GravityModel {
+ public:
+  explicit ZeroGravity(int joints) : joints_(joints) {}
+  int joints() const override { return joints_; }
+  void holding_torque(const JointVector&, JointVector& torque_Nm) const override {
+    torque_Nm.setZero(joints_);
+  }
+
+ private:
+  int joints_;
+};
+
 }  // namespace aslpd::tools
