@@ -413,6 +413,7 @@ int run_body(const Options& opt, JsonLines& json) {
   std::vector<IterationReport> reports;
   reports.reserve(static_cast<std::size_t>(c.task.iterations));
   int rc = 0;
+  std::string end_cause;  // what ended the run early (fault or signal), for exit 5's cause
   const std::int64_t run_t0 = clock.now_ns();
   for (int j = first; j < first + c.task.iterations; ++j) {
     trace.begin(j);
@@ -457,6 +458,7 @@ int run_body(const Options& opt, JsonLines& json) {
       }
       std::fprintf(stderr, "aslpd: %s\n", text);
       json.cause(text);
+      end_cause = text;
       break;
     }
     reports.push_back(r);
@@ -493,8 +495,8 @@ int run_body(const Options& opt, JsonLines& json) {
     std::fprintf(stderr, "aslpd: %s\n", stop_text.c_str());
     const int code = safety::exit_code_after_stop(rc, stop);
     if (code != rc) {
-      json.clear_cause();  // the unconfirmed stop is the cause that matters now
-      json.cause(stop_text);
+      json.clear_cause();  // the unconfirmed stop first: it is what the operator must check
+      json.cause(stop_text + (end_cause.empty() ? "" : " (after: " + end_cause + ")"));
       rc = code;
     }
   }

@@ -63,6 +63,10 @@ int validate(const std::string& path, bool quiet) {
                                                         ? "virtual drives (0x2F00)"
                                                         : "simulated plant");
     }
+    // The holding torque of preload, safe stop and return move (task.gravity_model).
+    std::printf("  gravity    %s\n", config::to_string(c.task.gravity_model));
+    if (std::isfinite(c.controller.schedule.cap))
+      std::printf("  beta cap   %g (controller.schedule.cap)\n", c.controller.schedule.cap);
     if (brakes > 0)
       std::printf("  brakes     %d drive(s) under the master's control (0x60FE)\n", brakes);
   }
