@@ -19,7 +19,7 @@ if(TARGET aslpd_fivebar)
 endif()
 
 # Rooms of later work (configuration, learned profiles, ...) register here.
-foreach(room config profile canlog)
+foreach(room eds config profile canlog)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${room}/CMakeLists.txt AND NOT room IN_LIST ASLPD_SKIP_ROOMS)
     add_subdirectory(${room})
   endif()

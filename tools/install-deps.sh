@@ -3,7 +3,7 @@
 # Idempotent: packages already present are left alone. Needs root (or sudo).
 set -euo pipefail
 pkgs=(build-essential cmake g++ libeigen3-dev libgtest-dev googletest libgmock-dev
-      libbenchmark-dev libcli11-dev libyaml-cpp-dev gnuplot-nox rt-tests clang-14 libclang-rt-14-dev
+      libbenchmark-dev libcli11-dev libyaml-cpp-dev libinih-dev gnuplot-nox rt-tests clang-14 libclang-rt-14-dev
       can-utils)
 # can-utils: candump records the CiA 402 HIL test's bus artefact (docs/decode.md); the VM
 # deps below name it too, for cangen in the flood tests.
