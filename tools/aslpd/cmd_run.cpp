@@ -129,7 +129,7 @@ int run_body(const Options& opt, JsonLines& json) {
   const config::LoadResult res = config::load_config(opt.path);
   int errors = 0;
   for (const config::Diagnostic& d : res.diagnostics) {
-    std::fprintf(stderr, "%s\n", d.format().c_str());
+    std::fprintf(stderr, "%s\n", d.format_cli().c_str());
     if (!d.warning && errors++ == 0) json.cause(d.format());
   }
   if (res.io_error) return 1;

@@ -17,7 +17,7 @@ int validate(const std::string& path, bool quiet) {
   const config::LoadResult res = config::load_config(path);
   int errors = 0;
   for (const config::Diagnostic& d : res.diagnostics) {
-    std::fprintf(stderr, "%s\n", d.format().c_str());
+    std::fprintf(stderr, "%s\n", d.format_cli().c_str());
     errors += d.warning ? 0 : 1;
   }
   if (res.io_error) return 1;

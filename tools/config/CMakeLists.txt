@@ -9,9 +9,10 @@ add_library(aslpd_config STATIC
   src/config_load.cpp
   src/config_check.cpp
   src/trajectory.cpp
-  src/config_hash.cpp)
+  src/config_hash.cpp
+  src/config_eds.cpp)
 target_include_directories(aslpd_config PUBLIC include)
-target_link_libraries(aslpd_config PUBLIC aslpd_firmware PRIVATE yaml-cpp aslpd_warnings)
+target_link_libraries(aslpd_config PUBLIC aslpd_firmware PRIVATE yaml-cpp aslpd_eds aslpd_warnings)
 # yaml-cpp's headers are not warning-clean under our flags: include them as system headers.
 get_target_property(_yaml_inc yaml-cpp INTERFACE_INCLUDE_DIRECTORIES)
 if(_yaml_inc)

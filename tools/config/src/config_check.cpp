@@ -374,6 +374,7 @@ void check_config(Context& ctx, const std::vector<JointLimits>& limits, LoadResu
     error(ctx, "profile.ramp_in_s",
           "must not exceed the task duration (" + g(task_duration_s(res)) + " s)");
   }
+  if (cia) check_eds(ctx, cfg);
 }
 
 }  // namespace detail

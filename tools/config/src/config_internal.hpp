@@ -14,4 +14,8 @@ namespace aslpd::config::detail {
 // are controller.limits as read (empty when not given).
 void check_config(Context& ctx, const std::vector<JointLimits>& limits, LoadResult& res);
 
+// cia402: each joint's `eds` file read and the joint checked against it (config_eds.cpp);
+// problems located at joints[i].eds.
+void check_eds(Context& ctx, const Config& cfg);
+
 }  // namespace aslpd::config::detail

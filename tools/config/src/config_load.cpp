@@ -134,7 +134,7 @@ void read_brake(MapReader& parent, JointConfig& j) {
 }
 
 void read_joint(Context& ctx, const YAML::Node& node, const std::string& path, BackendKind kind,
-                JointConfig& j) {
+                const std::string& base_dir, JointConfig& j) {
   MapReader m(ctx, node, path,
               {"name",
                "node_id",
@@ -156,7 +156,8 @@ void read_joint(Context& ctx, const YAML::Node& node, const std::string& path, B
                "safe_stop",
                "quick_stop_option",
                "abort_connection_option",
-               "brake"});
+               "brake",
+               "eds"});
   if (!m.valid()) return;
   m.opt_string("name", j.name);
   m.opt_int("node_id", 1, 127, j.node_id);
@@ -180,7 +181,7 @@ void read_joint(Context& ctx, const YAML::Node& node, const std::string& path, B
       {"velocity_units_per_rev_s", "velocity_from_position", "scale_from_drive",
        "max_velocity_rad_s", "sdo_timeout_s",
        "sdo_retries", "boot_timeout_s", "heartbeat_timeout_s", "state_timeout_s", "safe_stop",
-       "quick_stop_option", "abort_connection_option", "brake"},
+       "quick_stop_option", "abort_connection_option", "brake", "eds"},
       "applies to the cia402 backend only (a drive setting)");
   // 0x606C units per motor rev/s: increments/s = encoder_counts_per_rev, rpm = 60, 0.1 rpm = 600.
   m.opt_int("velocity_units_per_rev_s", std::int64_t{1}, std::int64_t{1} << 40,
@@ -210,6 +211,13 @@ void read_joint(Context& ctx, const YAML::Node& node, const std::string& path, B
               "goes silent; expected 1 (fault), 2 (disable voltage) or 3 (quick stop)");
   }
   if (m.has("brake")) read_brake(m, j);
+  // The drive's EDS, relative to this file's directory (as task.reference.file); read and
+  // checked with the cross-field rules.
+  std::string eds;
+  if (m.opt_string("eds", eds)) {
+    const std::filesystem::path p(eds);
+    j.eds_path = p.is_absolute() ? eds : (std::filesystem::path(base_dir) / p).lexically_normal().string();
+  }
 }
 
 void read_limits(Context& ctx, const YAML::Node& node, const std::string& path, JointLimits& l) {
@@ -471,7 +479,7 @@ LoadResult load_config_text(const std::string& text, const std::string& name,
         for (std::size_t i = 0; i < joints.size(); ++i) {
           const std::string p = "joints[" + std::to_string(i) + "]";
           ctx.note(p, joints[i].Mark());
-          read_joint(ctx, joints[i], p, cfg.backend.kind, cfg.joints[i]);
+          read_joint(ctx, joints[i], p, cfg.backend.kind, base_dir, cfg.joints[i]);
         }
       }
     }

@@ -18,6 +18,19 @@ std::string Diagnostic::format() const {
   return s + message;
 }
 
+std::string Diagnostic::format_cli() const {
+  if (!warning) return format();
+  std::string s = "aslpd: warning: " + file;
+  if (line > 0) {
+    char buf[48];
+    std::snprintf(buf, sizeof buf, ":%d:%d", line, column);
+    s += buf;
+  }
+  s += ": ";
+  if (!key.empty()) s += key + ": ";
+  return s + message;
+}
+
 namespace detail {
 
 namespace {
@@ -79,6 +92,11 @@ void Context::error_at(int line, int column, const std::string& key, const std::
 
 void Context::warning(const YAML::Mark& at, const std::string& key, const std::string& message) {
   out_.push_back(Diagnostic{file_, at.line + 1, at.column + 1, key, message, true});
+}
+
+void Context::warning_at(int line, int column, const std::string& key,
+                         const std::string& message) {
+  out_.push_back(Diagnostic{file_, line, column, key, message, true});
 }
 
 void Context::note(const std::string& key, const YAML::Mark& at) {

@@ -36,6 +36,7 @@ class Context {
   void error(const YAML::Mark& at, const std::string& key, const std::string& message);
   void error_at(int line, int column, const std::string& key, const std::string& message);
   void warning(const YAML::Mark& at, const std::string& key, const std::string& message);
+  void warning_at(int line, int column, const std::string& key, const std::string& message);
   const std::string& file() const { return file_; }
   // Where each key path was read (1-based line, column), for cross-field checks
   // that run after the tree is gone. locate() falls back to the nearest parent.

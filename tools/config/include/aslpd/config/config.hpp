@@ -101,6 +101,9 @@ struct JointConfig {
   bool brake_control = false;
   double brake_release_s = 0.05;  // mechanical release time, waited after enable
   double brake_apply_s = 0.05;    // engage time, waited before the power stage goes off
+  // The drive's EDS (CiA 306), resolved against the configuration file's directory; empty:
+  // none. Validation only: the configuration is checked against it (config_eds.cpp).
+  std::string eds_path;
 };
 
 // Between iterations (assumption A2): the simulated plant's reset to the task's start, or

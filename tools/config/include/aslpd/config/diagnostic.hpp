@@ -15,6 +15,9 @@ struct Diagnostic {
   bool warning = false;
   // "file:line:column: error: key: message"
   std::string format() const;
+  // As the CLI prints it: format() for an error; "aslpd: warning: file:line:column: key:
+  // message" for a warning (a run goes ahead, the line says which program is warning).
+  std::string format_cli() const;
 };
 
 }  // namespace aslpd::config
