@@ -37,3 +37,14 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_L
     target_compile_options(${t} PRIVATE -Wno-restrict)
   endforeach()
 endif()
+
+# The configuration against each joint's EDS (joints[i].eds), in memory and through the CLI.
+add_executable(test_config_eds test_config_eds.cpp)
+target_link_libraries(test_config_eds PRIVATE aslpd_config GTest::gtest_main aslpd_warnings)
+target_compile_definitions(test_config_eds PRIVATE ASLPD_CLI="$<TARGET_FILE:aslpd>"
+  ASLPD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(test_config_eds aslpd)
+gtest_discover_tests(test_config_eds PROPERTIES LABELS unit)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(test_config_eds PRIVATE -Wno-restrict)
+endif()
