@@ -214,7 +214,7 @@ void read_joint(Context& ctx, const YAML::Node& node, const std::string& path, B
   // The drive's EDS, relative to this file's directory (as task.reference.file); read and
   // checked with the cross-field rules.
   std::string eds;
-  if (m.opt_string("eds", eds)) {
+  if (m.has("eds") && m.opt_string("eds", eds)) {
     const std::filesystem::path p(eds);
     j.eds_path = p.is_absolute() ? eds : (std::filesystem::path(base_dir) / p).lexically_normal().string();
   }

@@ -10,6 +10,7 @@
 #include <charconv>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <utility>
@@ -302,8 +303,10 @@ ParseResult parse_text(const std::string& text, const std::string& name, int nod
 }
 
 ParseResult parse_file(const std::string& path, int node_id) {
+  std::error_code ec;
   std::ifstream in(path, std::ios::binary);
-  if (!in) {
+  // A directory opens as a stream on Linux (and reads as nothing): refused as well.
+  if (!in || !std::filesystem::is_regular_file(path, ec)) {
     ParseResult r;
     r.eds.file = path;
     r.error = path + ": cannot open the file";
