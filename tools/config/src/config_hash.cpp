@@ -70,6 +70,8 @@ std::uint64_t calibration_hash(const Config& cfg) {
     // With scale_from_drive the drive's scale rules, whatever the file says: another
     // calibration (hashed only when set: existing profiles keep their hash).
     if (cfg.backend.kind == BackendKind::kCia402 && j.scale_from_drive) h.i64(0x5CA1E);
+    // joints[i].eds is not hashed: it only validates the configuration (the scales above are
+    // what the drive is driven with), and a moved or renamed EDS is the same calibration.
   }
   return h.value();
 }
