@@ -98,15 +98,17 @@ TEST(ConfigEds, ScaleFromDriveSkipsTheScaleComparisons) {
 TEST(ConfigEds, FixedMappingShortNamesTheVelocityMapping) {
   const LoadResult r = load_personality("fixed-mapping-short");
   ASSERT_FALSE(r.ok());
-  EXPECT_EQ(count(r, false, "[606C] (line 1041): PDOMapping 0, AccessType ro: 0x606C cannot be "
-                            "mapped into a TPDO"),
+  EXPECT_EQ(count(r, false,
+                  "[606C] (line 1041): PDOMapping 0, AccessType ro: 0x606C cannot be "
+                  "mapped into a TPDO"),
             2)
       << dump(r);
   EXPECT_EQ(count(r, false, "the fixed TPDO mappings (0x1A00, 0x1A01) carry no 0x606C"), 2)
       << dump(r);
   EXPECT_EQ(count(r, true, "fixed PDO mapping: the master reads and follows it"), 6) << dump(r);
   // Velocity from positions: 0x606C is not needed, the mapping suffices.
-  const LoadResult v = load_personality("fixed-mapping-short", "    velocity_from_position: true\n");
+  const LoadResult v =
+      load_personality("fixed-mapping-short", "    velocity_from_position: true\n");
   EXPECT_TRUE(v.ok()) << dump(v);
 }
 
@@ -161,20 +163,30 @@ TEST(ConfigEds, MalformedEdsRefusedWithItsLine) {
 
 TEST(ConfigEds, EncoderAndGearAgainstTheEds) {
   std::string s = slurp(kSource + "/sim/virtual_drives/eds/standard.eds");
-  const std::string enc = "ParameterName=Encoder increments\nDataType=0x0007\nAccessType=ro\nDefaultValue=1048576";
-  const std::string gear = "ParameterName=Motor revolutions\nDataType=0x0007\nAccessType=ro\nDefaultValue=1\n"
-                           "PDOMapping=0\n\n[6091sub2]";
+  const std::string enc =
+      "ParameterName=Encoder increments\nDataType=0x0007\nAccessType=ro\nDefaultValue=1048576";
+  const std::string gear =
+      "ParameterName=Motor revolutions\nDataType=0x0007\nAccessType=ro\nDefaultValue=1\n"
+      "PDOMapping=0\n\n[6091sub2]";
   ASSERT_NE(s.find(enc), std::string::npos);
-  s.replace(s.find(enc), enc.size(), "ParameterName=Encoder increments\nDataType=0x0007\nAccessType=ro\nDefaultValue=4096");
+  s.replace(s.find(enc), enc.size(),
+            "ParameterName=Encoder increments\nDataType=0x0007\nAccessType=ro\nDefaultValue=4096");
   ASSERT_NE(s.find(gear), std::string::npos);
-  s.replace(s.find(gear), gear.size(), "ParameterName=Motor revolutions\nDataType=0x0007\nAccessType=ro\nDefaultValue=3\n"
-                                       "PDOMapping=0\n\n[6091sub2]");
+  s.replace(s.find(gear), gear.size(),
+            "ParameterName=Motor revolutions\nDataType=0x0007\nAccessType=ro\nDefaultValue=3\n"
+            "PDOMapping=0\n\n[6091sub2]");
   const LoadResult r = load_snippet(s);
   ASSERT_FALSE(r.ok());
-  EXPECT_EQ(count(r, false, "DefaultValue 4096 increments per 1 motor revolution(s) (0x608F:2), "
-                            "but encoder_counts_per_rev is 1048576"), 2) << dump(r);
-  EXPECT_EQ(count(r, false, "DefaultValue 3 motor revolutions per 1 shaft revolution(s) "
-                            "(0x6091:2), but gear_ratio is 1"), 2) << dump(r);
+  EXPECT_EQ(count(r, false,
+                  "DefaultValue 4096 increments per 1 motor revolution(s) (0x608F:2), "
+                  "but encoder_counts_per_rev is 1048576"),
+            2)
+      << dump(r);
+  EXPECT_EQ(count(r, false,
+                  "DefaultValue 3 motor revolutions per 1 shaft revolution(s) "
+                  "(0x6091:2), but gear_ratio is 1"),
+            2)
+      << dump(r);
 }
 
 // Through the CLI: the configuration next to its EDS (relative path), exit codes and lines.
@@ -216,9 +228,8 @@ TEST(ConfigEdsCli, ValidatePassesNoSpeedLimitWithAWarning) {
   const fs::path d = arm_with("no-speed-limit", "nsl");
   const Cli v = aslpd("validate -q " + (d / "arm.yaml").string(), d);
   EXPECT_EQ(v.code, 0) << v.err;
-  EXPECT_NE(v.err.find("aslpd: warning: " + (d / "arm.yaml").string() +
-                       ":73:5: joints[0].eds: " + (d / "drive.eds").string() +
-                       ": no 0x6080 (max motor speed)"),
+  EXPECT_NE(v.err.find("aslpd: warning: " + (d / "arm.yaml").string() + ":73:5: joints[0].eds: " +
+                       (d / "drive.eds").string() + ": no 0x6080 (max motor speed)"),
             std::string::npos)
       << v.err;
 }

@@ -29,8 +29,13 @@ CanFrame sdo_request(int cmd, int index, int sub, std::uint32_t v = 0) {
   CanFrame f{};
   f.id = 0x600u + kNode;
   f.len = 8;
-  const int bytes[8] = {cmd, index & 0xFF, (index >> 8) & 0xFF, sub, static_cast<int>(v & 0xFF),
-                        static_cast<int>((v >> 8) & 0xFF), static_cast<int>((v >> 16) & 0xFF),
+  const int bytes[8] = {cmd,
+                        index & 0xFF,
+                        (index >> 8) & 0xFF,
+                        sub,
+                        static_cast<int>(v & 0xFF),
+                        static_cast<int>((v >> 8) & 0xFF),
+                        static_cast<int>((v >> 16) & 0xFF),
                         static_cast<int>((v >> 24) & 0xFF)};
   for (std::size_t i = 0; i < 8; ++i) f.data[i] = static_cast<std::uint8_t>(bytes[i]);
   return f;
@@ -38,7 +43,8 @@ CanFrame sdo_request(int cmd, int index, int sub, std::uint32_t v = 0) {
 
 std::uint32_t le32(const CanFrame& f) {
   return static_cast<std::uint32_t>(f.data[4]) | (static_cast<std::uint32_t>(f.data[5]) << 8) |
-         (static_cast<std::uint32_t>(f.data[6]) << 16) | (static_cast<std::uint32_t>(f.data[7]) << 24);
+         (static_cast<std::uint32_t>(f.data[6]) << 16) |
+         (static_cast<std::uint32_t>(f.data[7]) << 24);
 }
 
 // One drive of personality p on node 1, booted, answering SDOs (slow ones waited for).
@@ -91,11 +97,10 @@ const std::set<std::uint16_t> kLive = {0x1001, 0x603F, 0x6041, 0x6061, 0x6064, 0
 // The CiA 301 / 402 objects the master reads or writes (and a few it never uses), each
 // required to be absent from the drive when its EDS does not list it.
 const std::uint16_t kProbedAbsent[] = {
-    0x1006, 0x1016, 0x1017, 0x1400, 0x1401, 0x1402, 0x1403, 0x1600, 0x1601, 0x1602, 0x1603,
-    0x1800, 0x1801, 0x1802, 0x1803, 0x1A00, 0x1A01, 0x1A02, 0x1A03, 0x6007, 0x603F, 0x6040,
-    0x6041, 0x605A, 0x6060, 0x6061, 0x6064, 0x606C, 0x6071, 0x6072, 0x6073, 0x6075, 0x6076,
-    0x6077, 0x607F, 0x6080, 0x6081, 0x6083, 0x608F, 0x6091, 0x60A9, 0x60C2, 0x60F4, 0x60FE,
-    0x60FF, 0x6502};
+    0x1006, 0x1016, 0x1017, 0x1400, 0x1401, 0x1402, 0x1403, 0x1600, 0x1601, 0x1602, 0x1603, 0x1800,
+    0x1801, 0x1802, 0x1803, 0x1A00, 0x1A01, 0x1A02, 0x1A03, 0x6007, 0x603F, 0x6040, 0x6041, 0x605A,
+    0x6060, 0x6061, 0x6064, 0x606C, 0x6071, 0x6072, 0x6073, 0x6075, 0x6076, 0x6077, 0x607F, 0x6080,
+    0x6081, 0x6083, 0x608F, 0x6091, 0x60A9, 0x60C2, 0x60F4, 0x60FE, 0x60FF, 0x6502};
 
 class EdsPersonality : public ::testing::TestWithParam<Personality> {};
 
@@ -110,7 +115,8 @@ TEST_P(EdsPersonality, EdsAndVirtualDriveAgree) {
   Probe drive(p);
   int probed = 0;
   for (const auto& [index, entry] : e.objects) {
-    EXPECT_TRUE(e.listed.count(index)) << path << ": [" << entry.main.section << "] in no object list";
+    EXPECT_TRUE(e.listed.count(index))
+        << path << ": [" << entry.main.section << "] in no object list";
     std::vector<const eds::Object*> records;
     if (entry.subs.empty()) records.push_back(&entry.main);
     for (const auto& [sub, o] : entry.subs) records.push_back(&o);

@@ -29,23 +29,32 @@ std::string g(double v) {
 }
 
 // Relative difference beyond the master's own bring-up tolerance (0.1 %).
-bool differs(double drive, double cfg) { return std::fabs(drive - cfg) > 1e-3 * std::fabs(cfg); }
+bool differs(double drive, double cfg) {
+  return std::fabs(drive - cfg) > 1e-3 * std::fabs(cfg);
+}
 
 struct Needed {
   std::uint16_t index;
   const char* name;
 };
 // What CST over PDOs reads or writes (hal/cia402 bring-up and the cyclic PDOs).
-constexpr Needed kNeeded[] = {
-    {0x1000, "device type"},          {0x6040, "controlword"},
-    {0x6041, "statusword"},           {0x6060, "modes of operation"},
-    {0x6061, "modes of operation display"}, {0x6064, "position actual value"},
-    {0x606C, "velocity actual value"}, {0x6071, "target torque"},
-    {0x6072, "max torque"},           {0x6076, "motor rated torque"},
-    {0x6502, "supported drive modes"}, {0x1400, "RPDO1 communication parameter"},
-    {0x1600, "RPDO1 mapping"},        {0x1800, "TPDO1 communication parameter"},
-    {0x1A00, "TPDO1 mapping"},        {0x1801, "TPDO2 communication parameter"},
-    {0x1A01, "TPDO2 mapping"}};
+constexpr Needed kNeeded[] = {{0x1000, "device type"},
+                              {0x6040, "controlword"},
+                              {0x6041, "statusword"},
+                              {0x6060, "modes of operation"},
+                              {0x6061, "modes of operation display"},
+                              {0x6064, "position actual value"},
+                              {0x606C, "velocity actual value"},
+                              {0x6071, "target torque"},
+                              {0x6072, "max torque"},
+                              {0x6076, "motor rated torque"},
+                              {0x6502, "supported drive modes"},
+                              {0x1400, "RPDO1 communication parameter"},
+                              {0x1600, "RPDO1 mapping"},
+                              {0x1800, "TPDO1 communication parameter"},
+                              {0x1A00, "TPDO1 mapping"},
+                              {0x1801, "TPDO2 communication parameter"},
+                              {0x1A01, "TPDO2 mapping"}};
 
 // CiA 306: rww is mappable into RPDOs only, rwr into TPDOs only.
 bool rpdo_mappable(const eds::Object& o) {
@@ -67,7 +76,8 @@ class JointEds {
     fixed_mappings();
     if (!j_.scale_from_drive) scales();
     if (j_.brake_control && !e_.has(0x60FE)) {
-      error(e_.file + ": no object 0x60FE (digital outputs), which brake.control: true needs "
+      error(e_.file +
+            ": no object 0x60FE (digital outputs), which brake.control: true needs "
             "(bit 0 of 0x60FE:1 releases the brake)");
     }
     unhonoured();
@@ -134,7 +144,8 @@ class JointEds {
   void fixed_mappings() {
     std::vector<std::uint16_t> rpdo, tpdo;
     bool rpdo_fixed = false, tpdo_fixed = false;
-    for (std::uint16_t map : {std::uint16_t{0x1600}, std::uint16_t{0x1A00}, std::uint16_t{0x1A01}}) {
+    for (std::uint16_t map :
+         {std::uint16_t{0x1600}, std::uint16_t{0x1A00}, std::uint16_t{0x1A01}}) {
       const eds::Object* s0 = e_.find(map, 0);
       if (s0 == nullptr || eds::writable(s0->access)) continue;
       warning(e_.where(*s0) + ": AccessType " + eds::to_string(s0->access) +
@@ -192,8 +203,8 @@ class JointEds {
     const eds::Object* i2 = e_.find(0x608F, 2);
     if (i1 != nullptr && i2 != nullptr && i1->has_default && i2->has_default &&
         i2->default_value > 0 && j_.encoder_counts_per_rev > 0) {
-      const double counts = static_cast<double>(i1->default_value) /
-                            static_cast<double>(i2->default_value);
+      const double counts =
+          static_cast<double>(i1->default_value) / static_cast<double>(i2->default_value);
       if (differs(counts, static_cast<double>(j_.encoder_counts_per_rev))) {
         error(e_.where(*i1) + ": DefaultValue " + std::to_string(i1->default_value) +
               " increments per " + std::to_string(i2->default_value) +
@@ -205,8 +216,8 @@ class JointEds {
     const eds::Object* g2 = e_.find(0x6091, 2);
     if (g1 != nullptr && g2 != nullptr && g1->has_default && g2->has_default &&
         g2->default_value > 0) {
-      const double gear = static_cast<double>(g1->default_value) /
-                          static_cast<double>(g2->default_value);
+      const double gear =
+          static_cast<double>(g1->default_value) / static_cast<double>(g2->default_value);
       if (differs(gear, j_.gear_ratio)) {
         error(e_.where(*g1) + ": DefaultValue " + std::to_string(g1->default_value) +
               " motor revolutions per " + std::to_string(g2->default_value) +
@@ -220,16 +231,19 @@ class JointEds {
   void unhonoured() {
     if (!e_.has(0x6080)) {
       if (!e_.has(0x607F)) {
-        warning(e_.file + ": neither 0x6080 (max motor speed) nor 0x607F (max profile "
+        warning(e_.file +
+                ": neither 0x6080 (max motor speed) nor 0x607F (max profile "
                 "velocity): max speed cannot be set in the drive (max_velocity_rad_s is not "
                 "sent)");
       } else {
-        warning(e_.file + ": no 0x6080 (max motor speed): max_velocity_rad_s is set as 0x607F "
+        warning(e_.file +
+                ": no 0x6080 (max motor speed): max_velocity_rad_s is set as 0x607F "
                 "(max profile velocity, in 0x606C units)");
       }
     }
     if (!e_.has(0x6007)) {
-      warning(e_.file + ": no 0x6007 (abort connection option code): abort_connection_option "
+      warning(e_.file +
+              ": no 0x6007 (abort connection option code): abort_connection_option "
               "cannot be set; the drive's own reaction to a lost master applies");
     }
   }

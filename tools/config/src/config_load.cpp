@@ -216,7 +216,8 @@ void read_joint(Context& ctx, const YAML::Node& node, const std::string& path, B
   std::string eds;
   if (m.has("eds") && m.opt_string("eds", eds)) {
     const std::filesystem::path p(eds);
-    j.eds_path = p.is_absolute() ? eds : (std::filesystem::path(base_dir) / p).lexically_normal().string();
+    j.eds_path =
+        p.is_absolute() ? eds : (std::filesystem::path(base_dir) / p).lexically_normal().string();
   }
 }
 

@@ -19,17 +19,25 @@ namespace aslpd::eds {
 
 const char* to_string(Access a) {
   switch (a) {
-    case Access::kRo: return "ro";
-    case Access::kWo: return "wo";
-    case Access::kRw: return "rw";
-    case Access::kRww: return "rww";
-    case Access::kRwr: return "rwr";
-    case Access::kConst: return "const";
+    case Access::kRo:
+      return "ro";
+    case Access::kWo:
+      return "wo";
+    case Access::kRw:
+      return "rw";
+    case Access::kRww:
+      return "rww";
+    case Access::kRwr:
+      return "rwr";
+    case Access::kConst:
+      return "const";
   }
   return "?";
 }
 
-bool writable(Access a) { return a != Access::kRo && a != Access::kConst; }
+bool writable(Access a) {
+  return a != Access::kRo && a != Access::kConst;
+}
 
 const Object* Eds::find(std::uint16_t index, std::uint8_t sub) const {
   const auto it = objects.find(index);
@@ -219,9 +227,9 @@ struct Parser {
     if (p->pos >= p->size) return nullptr;
     const char* begin = p->text + p->pos;
     const void* nl = std::memchr(begin, '\n', p->size - p->pos);
-    const std::size_t len =
-        nl != nullptr ? static_cast<std::size_t>(static_cast<const char*>(nl) - begin) + 1
-                      : p->size - p->pos;
+    const std::size_t len = nl != nullptr
+                                ? static_cast<std::size_t>(static_cast<const char*>(nl) - begin) + 1
+                                : p->size - p->pos;
     p->pos += len;
     ++p->line;
     // A line longer than inih's buffer is cut (EDS lines are short; the rest is not parsed).
@@ -259,9 +267,12 @@ bool parse_value(const std::string& text, int node_id, std::int64_t& out) {
   if (const std::size_t at = l.find("$nodeid"); at != std::string::npos) {
     // "$NODEID+0x180" or "0x180+$NODEID": remove the token and its '+'.
     std::string rest = t.substr(0, at) + t.substr(at + 7);
-    if (!rest.empty() && rest.front() == '+') rest.erase(0, 1);
-    else if (!rest.empty() && rest.back() == '+') rest.pop_back();
-    else if (!rest.empty()) return false;
+    if (!rest.empty() && rest.front() == '+')
+      rest.erase(0, 1);
+    else if (!rest.empty() && rest.back() == '+')
+      rest.pop_back();
+    else if (!rest.empty())
+      return false;
     add = node_id;
     if (rest.empty()) {
       out = add;

@@ -6,9 +6,9 @@
 
 #include <cstdint>
 #include <map>
-#include <vector>
 #include <set>
 #include <string>
+#include <vector>
 
 namespace aslpd::eds {
 
@@ -28,7 +28,7 @@ struct Object {
   std::uint16_t data_type = 0;
   Access access = Access::kRo;
   bool pdo_mapping = false;
-  bool has_default = false;  // DefaultValue given and not empty
+  bool has_default = false;        // DefaultValue given and not empty
   std::int64_t default_value = 0;  // evaluated, $NODEID replaced by the node id given
   int sub_number = 0;              // SubNumber of an ARRAY / RECORD
 };
