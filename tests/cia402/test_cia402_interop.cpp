@@ -30,8 +30,8 @@ bool is_download(const socketcan::Frame& f) {
   return f.len == 8 && (f.data[0] == 0x23 || f.data[0] == 0x27 || f.data[0] == 0x2B || f.data[0] == 0x2F);
 }
 std::uint32_t sdo_value(const socketcan::Frame& f) {
-  return static_cast<std::uint32_t>(f.data[4] | (f.data[5] << 8) | (f.data[6] << 16) |
-                                    (static_cast<std::uint32_t>(f.data[7]) << 24));
+  return static_cast<std::uint32_t>(f.data[4]) | (static_cast<std::uint32_t>(f.data[5]) << 8) |
+         (static_cast<std::uint32_t>(f.data[6]) << 16) | (static_cast<std::uint32_t>(f.data[7]) << 24);
 }
 
 // Makes `indices` absent on `node`: every SDO request to them is answered 0x06020000.
