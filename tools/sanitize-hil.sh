@@ -33,10 +33,12 @@ rc=0
 : >"$ctlog"
 tools/hil.sh "$p" "${exclude[@]}" --output-on-failure --output-log "$ctlog" >"$log" 2>&1 || rc=$?
 [ -s "$ctlog" ] || rc=1
-reports=$(grep -cE 'ERROR: (AddressSanitizer|LeakSanitizer)|WARNING: ThreadSanitizer|runtime error:|SUMMARY: (Address|Undefined|Thread|Leak)Sanitizer' \
-  "$ctlog" "$log" | awk -F: '{ s += $NF } END { print s + 0 }')
-ran=$(grep -oE '[0-9]+ tests failed out of [0-9]+|100% tests passed, 0 tests failed out of [0-9]+' "$log" |
-  grep -oE '[0-9]+$' | awk '{ s += $1 } END { print s + 0 }')
+# grep exits 1 when it finds nothing: `|| true`, or pipefail + set -e would end the script
+# here, silently, with exit 1 (seen: a clean suite reported as a failure).
+reports=$({ grep -cE 'ERROR: (AddressSanitizer|LeakSanitizer)|WARNING: ThreadSanitizer|runtime error:|SUMMARY: (Address|Undefined|Thread|Leak)Sanitizer' \
+  "$ctlog" "$log" || true; } | awk -F: '{ s += $NF } END { print s + 0 }')
+ran=$({ grep -oE '[0-9]+ tests failed out of [0-9]+|100% tests passed, 0 tests failed out of [0-9]+' "$log" || true; } |
+  { grep -oE '[0-9]+$' || true; } | awk '{ s += $1 } END { print s + 0 }')
 result=ok
 if ((rc != 0 || reports != 0)); then
   result=FAIL
