@@ -1,5 +1,5 @@
 # Virtual CiA 402 drives (the `aslpd plant --protocol cia402` engine). Uses only the
-# plain-data CAN frame type of hal/socketcan (no socket code), and sim/ physics.
+# plain-data CAN frame type of the HAL interface (no socket code), and sim/ physics.
 add_library(aslpd_virtual_drives STATIC src/virtual_drives.cpp)
 target_include_directories(aslpd_virtual_drives PUBLIC include)
-target_link_libraries(aslpd_virtual_drives PUBLIC aslpd_sim aslpd_socketcan PRIVATE aslpd_warnings)
+target_link_libraries(aslpd_virtual_drives PUBLIC aslpd_sim aslpd_hal_iface PRIVATE aslpd_warnings)

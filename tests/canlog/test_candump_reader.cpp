@@ -11,7 +11,7 @@
 namespace aslpd::canlog {
 namespace {
 
-namespace flag = socketcan::flag;
+namespace flag = hal::can_flag;
 
 Record parse_ok(const std::string& line) {
   Record r;
@@ -171,7 +171,7 @@ TEST(CandumpReader, ReaderReportsAndSkipsBadLinesAndCountsEverything) {
 }
 
 TEST(CandumpReader, FormatFrameWritesCandumpSyntax) {
-  socketcan::Frame f{};
+  hal::CanFrame f{};
   f.id = 0x701;
   f.len = 1;
   EXPECT_EQ(format_frame(f), "701#00");

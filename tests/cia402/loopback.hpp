@@ -7,39 +7,39 @@
 #include <functional>
 #include <vector>
 
-#include "aslpd/cia402/can_bus.hpp"
+#include "aslpd/hal/can_bus.hpp"
 #include "aslpd/sim/virtual_drives.hpp"
 
 namespace aslpd::testing {
 
-class Loopback final : public cia402::CanBus {
+class Loopback final : public hal::CanBus {
  public:
   explicit Loopback(sim::VirtualDrives& drives) : drives_(drives) {
     sim::CanFrame out[sim::VirtualDrives::kMaxOut];
     const int n = drives_.boot(now_, out);
     for (int i = 0; i < n; ++i) deliver(out[i]);
   }
-  cia402::BusResult send(const socketcan::Frame& f, std::int64_t) override {
+  hal::BusResult send(const hal::CanFrame& f, std::int64_t) override {
     log.push_back(f);
-    if (drop_to_drives && drop_to_drives(f)) return cia402::BusResult::kOk;
+    if (drop_to_drives && drop_to_drives(f)) return hal::BusResult::kOk;
     sim::CanFrame out[sim::VirtualDrives::kMaxOut];
     const int n = drives_.handle(f, now_, out);
     for (int i = 0; i < n; ++i) deliver(out[i]);
     run_watchdogs();
-    return cia402::BusResult::kOk;
+    return hal::BusResult::kOk;
   }
-  cia402::BusResult receive(socketcan::Frame& f, std::int64_t deadline_ns) override {
+  hal::BusResult receive(hal::CanFrame& f, std::int64_t deadline_ns) override {
     if (rx_.empty()) {
       run_watchdogs();
       if (rx_.empty() && deadline_ns > now_) {
         now_ = deadline_ns;
         run_watchdogs();
       }
-      if (rx_.empty()) return cia402::BusResult::kTimeout;
+      if (rx_.empty()) return hal::BusResult::kTimeout;
     }
     f = rx_.front();
     rx_.pop_front();
-    return cia402::BusResult::kOk;
+    return hal::BusResult::kOk;
   }
   std::int64_t now_ns() override { return now_ += 1000; }  // 1 us per look at the clock
   void advance(std::int64_t ns) {
@@ -47,10 +47,10 @@ class Loopback final : public cia402::CanBus {
     run_watchdogs();
   }
   // Frames of the drives the master has not read yet, and all frames sent by both sides.
-  std::deque<socketcan::Frame>& pending() { return rx_; }
-  std::vector<socketcan::Frame> log;
-  std::function<bool(const socketcan::Frame&)> drop_to_drives;    // true: the drives never see it
-  std::function<bool(const socketcan::Frame&)> drop_from_drives;  // true: the master never sees it
+  std::deque<hal::CanFrame>& pending() { return rx_; }
+  std::vector<hal::CanFrame> log;
+  std::function<bool(const hal::CanFrame&)> drop_to_drives;    // true: the drives never see it
+  std::function<bool(const hal::CanFrame&)> drop_from_drives;  // true: the master never sees it
 
  private:
   void deliver(const sim::CanFrame& f) {
@@ -64,7 +64,7 @@ class Loopback final : public cia402::CanBus {
     for (int i = 0; i < n; ++i) deliver(out[i]);
   }
   sim::VirtualDrives& drives_;
-  std::deque<socketcan::Frame> rx_;
+  std::deque<hal::CanFrame> rx_;
   std::int64_t now_ = 1'000'000'000;
 };
 

@@ -25,7 +25,7 @@ struct Rig : testing::Cia402Rig {
 };
 
 // Position in the bus log of the first SDO download to node of index with value, from `from`.
-std::size_t find_write(const std::vector<socketcan::Frame>& log, std::uint32_t node, int index,
+std::size_t find_write(const std::vector<hal::CanFrame>& log, std::uint32_t node, int index,
                        std::uint32_t value, std::size_t from = 0) {
   for (std::size_t i = from; i < log.size(); ++i) {
     const auto& f = log[i];

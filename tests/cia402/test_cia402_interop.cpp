@@ -23,13 +23,13 @@ using Rig = testing::Cia402Rig;
 using testing::Loopback;
 using testing::text;
 
-std::uint16_t sdo_index(const socketcan::Frame& f) {
+std::uint16_t sdo_index(const hal::CanFrame& f) {
   return static_cast<std::uint16_t>(f.data[1] | (f.data[2] << 8));
 }
-bool is_download(const socketcan::Frame& f) {
+bool is_download(const hal::CanFrame& f) {
   return f.len == 8 && (f.data[0] == 0x23 || f.data[0] == 0x27 || f.data[0] == 0x2B || f.data[0] == 0x2F);
 }
-std::uint32_t sdo_value(const socketcan::Frame& f) {
+std::uint32_t sdo_value(const hal::CanFrame& f) {
   return static_cast<std::uint32_t>(f.data[4]) | (static_cast<std::uint32_t>(f.data[5]) << 8) |
          (static_cast<std::uint32_t>(f.data[6]) << 16) | (static_cast<std::uint32_t>(f.data[7]) << 24);
 }
@@ -37,9 +37,9 @@ std::uint32_t sdo_value(const socketcan::Frame& f) {
 // Makes `indices` absent on `node`: every SDO request to them is answered 0x06020000.
 void make_absent(Rig& r, std::uint8_t node, std::set<std::uint16_t> indices) {
   Loopback* bus = r.bus.get();
-  r.bus->drop_to_drives = [bus, node, indices](const socketcan::Frame& f) {
+  r.bus->drop_to_drives = [bus, node, indices](const hal::CanFrame& f) {
     if (f.id != 0x600u + node || f.len != 8 || indices.count(sdo_index(f)) == 0) return false;
-    socketcan::Frame a{};
+    hal::CanFrame a{};
     a.id = 0x580u + node;
     a.len = 8;
     const std::uint8_t bytes[8] = {0x80, f.data[1], f.data[2], f.data[3], 0x00, 0x00, 0x02, 0x06};
@@ -325,10 +325,10 @@ TEST(Cia402Interop, MaxSpeedFallsBackToTheMaxProfileVelocity) {
   Loopback* bus = r.bus.get();
   auto absent = r.bus->drop_to_drives;
   std::uint32_t written = 0;
-  r.bus->drop_to_drives = [bus, absent, &written](const socketcan::Frame& fr) {
+  r.bus->drop_to_drives = [bus, absent, &written](const hal::CanFrame& fr) {
     if (fr.id == 0x601 && is_download(fr) && sdo_index(fr) == 0x607F) {
       written = sdo_value(fr);
-      socketcan::Frame ok{};
+      hal::CanFrame ok{};
       ok.id = 0x581;
       ok.len = 8;
       ok.data[0] = 0x60;
@@ -406,8 +406,8 @@ TEST(Cia402Interop, AbsentGearIsOneToOne) {
 
 // ---- PDO plan (pdo_plan.hpp): the layout the drive holds, followed by bit offset ----
 
-socketcan::Frame frame_of(std::uint32_t id, std::initializer_list<std::uint8_t> bytes) {
-  socketcan::Frame f{};
+hal::CanFrame frame_of(std::uint32_t id, std::initializer_list<std::uint8_t> bytes) {
+  hal::CanFrame f{};
   f.id = id;
   f.len = static_cast<std::uint8_t>(bytes.size());
   std::size_t i = 0;
@@ -417,12 +417,12 @@ socketcan::Frame frame_of(std::uint32_t id, std::initializer_list<std::uint8_t> 
 
 TEST(PdoPlan, OurOwnLayoutGivesTheBytesOfTheFixedEncoders) {
   const PdoPlan p = default_plan(3, false);
-  const socketcan::Frame a = encode_rpdo(p, 0x000F, -1234);
-  const socketcan::Frame b = rpdo1(3, 0x000F, -1234);
+  const hal::CanFrame a = encode_rpdo(p, 0x000F, -1234);
+  const hal::CanFrame b = rpdo1(3, 0x000F, -1234);
   ASSERT_EQ(a.id, b.id);
   ASSERT_EQ(a.len, b.len);
   for (int i = 0; i < 8; ++i) EXPECT_EQ(a.data[static_cast<std::size_t>(i)], b.data[static_cast<std::size_t>(i)]) << i;
-  const socketcan::Frame t = frame_of(0x183, {0x78, 0x56, 0x34, 0x12, 0xFE, 0xFF, 0xFF, 0xFF});
+  const hal::CanFrame t = frame_of(0x183, {0x78, 0x56, 0x34, 0x12, 0xFE, 0xFF, 0xFF, 0xFF});
   ASSERT_EQ(tpdo_of(p, t), 0);
   TpdoValues v{};
   ASSERT_EQ(decode_tpdo(p, 0, t, v), Parse::kOk);
@@ -431,7 +431,7 @@ TEST(PdoPlan, OurOwnLayoutGivesTheBytesOfTheFixedEncoders) {
   EXPECT_EQ(v.position, w.position);
   EXPECT_EQ(v.velocity, w.velocity);
   EXPECT_TRUE(v.has_feedback && v.has_velocity && !v.has_statusword);
-  const socketcan::Frame sw = frame_of(0x283, {0x37, 0x12});
+  const hal::CanFrame sw = frame_of(0x283, {0x37, 0x12});
   ASSERT_EQ(tpdo_of(p, sw), 1);
   ASSERT_EQ(decode_tpdo(p, 1, sw, v), Parse::kOk);
   EXPECT_TRUE(v.has_statusword);
@@ -460,13 +460,13 @@ TEST(PdoPlan, AnotherOrderAnExtraEntryAndAnotherCobIdAreFollowedByBitOffset) {
   EXPECT_EQ(p.rpdo.bytes, 5);
   EXPECT_EQ(p.controlword.bit, 24);
   EXPECT_TRUE(p.statusword_every_sync);  // in TPDO1, synchronous
-  const socketcan::Frame r = encode_rpdo(p, 0x000F, -2);
+  const hal::CanFrame r = encode_rpdo(p, 0x000F, -2);
   EXPECT_EQ(r.id, 0x305u);
   ASSERT_EQ(r.len, 5);
   const std::uint8_t want[5] = {0xFE, 0xFF, 0x00, 0x0F, 0x00};
   for (int i = 0; i < 5; ++i) EXPECT_EQ(r.data[static_cast<std::size_t>(i)], want[i]) << i;
   // 0x6077 = 0xAAAA skipped, statusword 0x0627, position -5.
-  const socketcan::Frame t = frame_of(0x1A5, {0xAA, 0xAA, 0x27, 0x06, 0xFB, 0xFF, 0xFF, 0xFF});
+  const hal::CanFrame t = frame_of(0x1A5, {0xAA, 0xAA, 0x27, 0x06, 0xFB, 0xFF, 0xFF, 0xFF});
   EXPECT_EQ(tpdo_of(p, frame_of(0x185, {0, 0, 0, 0, 0, 0, 0, 0})), -1);  // the default id is not it
   ASSERT_EQ(tpdo_of(p, t), 0);
   TpdoValues v{};
@@ -567,7 +567,7 @@ TEST(Cia402Interop, AVelocityUnitTheMasterCannotDecodeIsRefusedNamingTheCode) {
   Rig r;
   Loopback* bus = r.bus.get();
   // Node 1 answers 0x60A9 = 0x00B34700 (0xB3: not a unit the master knows).
-  r.bus->drop_to_drives = [bus](const socketcan::Frame& f) {
+  r.bus->drop_to_drives = [bus](const hal::CanFrame& f) {
     if (f.id != 0x601 || f.len != 8 || sdo_index(f) != 0x60A9) return false;
     bus->pending().push_back(frame_of(0x581, {0x43, 0xA9, 0x60, 0x00, 0x00, 0x47, 0xB3, 0x00}));
     return true;
@@ -583,7 +583,7 @@ TEST(Cia402Interop, AVelocityUnitTheMasterCannotDecodeIsRefusedNamingTheCode) {
   // With velocity_from_position the unit does not matter: a note, and bring-up goes on.
   Rig r2;
   Loopback* bus2 = r2.bus.get();
-  r2.bus->drop_to_drives = [bus2](const socketcan::Frame& f) {
+  r2.bus->drop_to_drives = [bus2](const hal::CanFrame& f) {
     if (f.id != 0x601 || f.len != 8 || sdo_index(f) != 0x60A9) return false;
     bus2->pending().push_back(frame_of(0x581, {0x43, 0xA9, 0x60, 0x00, 0x00, 0x47, 0xB3, 0x00}));
     return true;

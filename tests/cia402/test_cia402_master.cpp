@@ -42,7 +42,7 @@ TEST(Cia402Master, BringUpToOperationEnabledInCstAndOrderlyShutdown) {
   }
   // The RPDO1 configuration of node 1, byte for byte and in the CiA 301 order (the writes:
   // the probe that reads 0x1400:01 first is not part of it).
-  std::vector<socketcan::Frame> pdo;
+  std::vector<hal::CanFrame> pdo;
   for (const auto& f : r.bus->log) {
     if (f.id == 0x601 && (f.data[2] == 0x14 || f.data[2] == 0x16) && f.data[1] == 0x00 &&
         f.data[0] != 0x40) {
@@ -88,7 +88,7 @@ TEST(Cia402Master, SdoTimeoutIsRetriedThenReportedAndAborted) {
   Rig r;
   r.cfg.drive[1].sdo_timeout_s = 0.25;
   r.cfg.drive[1].sdo_retries = 2;
-  r.bus->drop_to_drives = [](const socketcan::Frame& fr) {
+  r.bus->drop_to_drives = [](const hal::CanFrame& fr) {
     return fr.id == 0x602 && fr.data[0] == 0x40 && fr.data[1] == 0x00 && fr.data[2] == 0x10;
   };
   Cia402Hal hal(*r.bus, r.cfg);
@@ -112,7 +112,7 @@ TEST(Cia402Master, SdoTimeoutIsRetriedThenReportedAndAborted) {
 
 TEST(Cia402Master, MissingBootUpNamesTheDrive) {
   Rig r;
-  r.bus->drop_from_drives = [](const socketcan::Frame& fr) { return fr.id == 0x702; };
+  r.bus->drop_from_drives = [](const hal::CanFrame& fr) { return fr.id == 0x702; };
   r.cfg.drive[1].boot_timeout_s = 0.5;
   Cia402Hal hal(*r.bus, r.cfg);
   ASSERT_EQ(hal.configure(1e-3), Code::kOk);
@@ -360,7 +360,7 @@ TEST(Cia402Master, BootUpBetweenIterationsRefusesTheNextIteration) {
   t << 0.0, 0.0;
   run_ten_cycles(hal, t);
   // Iteration over; node 2 (or a second node 2) sends its boot-up before the next one.
-  socketcan::Frame boot{};
+  hal::CanFrame boot{};
   boot.id = 0x702;
   boot.len = 1;
   boot.data[0] = 0x00;
@@ -412,7 +412,7 @@ TEST(Cia402Master, StopInsideOneSendLetsNoFurtherCommandOut) {
   hal::JointState s{};
   ASSERT_EQ(hal.read_state(10, s), Code::kOk);
   bool stopped = false;
-  r.bus->drop_to_drives = [&](const socketcan::Frame& f) {
+  r.bus->drop_to_drives = [&](const hal::CanFrame& f) {
     if (!stopped && f.id == 0x201) {
       stopped = true;
       r.bus->advance(600'000'000);  // 0.6 s stopped, RPDO deadline 0.5 s
@@ -424,7 +424,7 @@ TEST(Cia402Master, StopInsideOneSendLetsNoFurtherCommandOut) {
   ASSERT_TRUE(stopped);
   EXPECT_EQ(hal.fault().error, Error::kLoopStalled);
   for (std::size_t i = before; i < r.bus->log.size(); ++i) {
-    const socketcan::Frame& f = r.bus->log[i];
+    const hal::CanFrame& f = r.bus->log[i];
     EXPECT_NE(f.id, 0x202u) << "a torque command to node 2 after the stop (frame " << i << ")";
     EXPECT_NE(f.id, 0x080u) << "a SYNC after the stop (frame " << i << ")";
   }

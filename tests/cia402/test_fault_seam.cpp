@@ -23,9 +23,10 @@
 #include <string>
 #include <vector>
 
-#include "aslpd/cia402/can_bus.hpp"
 #include "aslpd/cia402/cia402_hal.hpp"
+#include "aslpd/cia402/socket_options.hpp"
 #include "aslpd/sim/virtual_drives.hpp"
+#include "aslpd/socketcan/socket_can_bus.hpp"
 #include "serial_study.hpp"
 
 namespace aslpd {
@@ -36,7 +37,7 @@ enum class Inject { kTxQueueFull, kErrorPassive, kBusOff };
 // One frame as it crossed the seam: who sent it, whether it reached the bus, the SYNC
 // index of iteration 3 it followed (-1: before iteration 3), and the simulated time.
 struct Logged {
-  socketcan::Frame f;
+  hal::CanFrame f;
   bool from_master;
   bool on_bus;
   std::int64_t sync;
@@ -95,7 +96,7 @@ class BridgeOps final : public socketcan::SocketOps {
   ssize_t send(int, const void* buf, std::size_t len, int) noexcept override {
     can_frame k{};
     std::memcpy(&k, buf, sizeof k < len ? sizeof k : len);
-    socketcan::Frame f{};
+    hal::CanFrame f{};
     f.id = k.can_id & CAN_SFF_MASK;
     f.len = k.len;
     std::memcpy(f.data.data(), k.data, 8);
@@ -222,9 +223,9 @@ TEST_P(FaultSeam, DetectsCommandsTheSafeStateAndKeepsTheProfile) {
   vc.drive[1].node_id = 2;
   sim::VirtualDrives drives(vc);
   BridgeOps ops(drives, row.inject, row.at_sync);
-  cia402::SocketCanBus bus(ops);
+  socketcan::SocketCanBus bus(ops);
   socketcan::OpenText text{};
-  ASSERT_EQ(bus.open("vcan0", cia402::SocketCanBus::Side::kMaster, &text), socketcan::Status::kOk)
+  ASSERT_EQ(bus.open("vcan0", cia402::socket_options(cia402::SocketSide::kMaster), &text), socketcan::Status::kOk)
       << text.c_str();
 
   tools::SerialStudyConfig cfg{};

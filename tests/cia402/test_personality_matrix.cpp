@@ -65,7 +65,7 @@ double cell(const IterationReport& r, int i) {
 
 // Frames the master sent that carry a torque: any RPDO1 (0x200 + node) and any SDO download
 // to 0x6071 (target torque: the preload).
-int torque_frames(const std::vector<socketcan::Frame>& log) {
+int torque_frames(const std::vector<hal::CanFrame>& log) {
   int n = 0;
   for (const auto& f : log) {
     if (f.id >= 0x201 && f.id <= 0x27F) ++n;

@@ -12,7 +12,7 @@
 #include "fuzz_common.hpp"
 
 namespace cl = aslpd::canlog;
-namespace flag = aslpd::socketcan::flag;
+namespace flag = aslpd::hal::can_flag;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   std::istringstream in(std::string(reinterpret_cast<const char*>(data), size));
@@ -27,8 +27,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       ASLPD_FUZZ_CHECK(err.message.rfind("fuzz.log:", 0) == 0);
       continue;
     }
-    const aslpd::socketcan::Frame& f = r.frame;
-    ASLPD_FUZZ_CHECK(aslpd::socketcan::valid_length(f.len, f.is_fd()));
+    const aslpd::hal::CanFrame& f = r.frame;
+    ASLPD_FUZZ_CHECK(aslpd::hal::valid_can_length(f.len, f.is_fd()));
     ASLPD_FUZZ_CHECK(f.id <= (f.is_extended() || f.is_error() ? 0x1FFFFFFFu : 0x7FFu));
     ASLPD_FUZZ_CHECK(!(f.is_fd() && ((f.flags & flag::kRemote) != 0 || f.is_error())));
     ASLPD_FUZZ_CHECK(r.iface.size() >= 1 && r.iface.size() <= cl::kMaxIfaceChars);

@@ -10,15 +10,15 @@
 
 #include <vector>
 
-#include "aslpd/socketcan/frame.hpp"
+#include "aslpd/hal/can_frame.hpp"
 #include "fuzz_common.hpp"
 
 namespace aslpd::fuzz {
 
-inline socketcan::Frame read_can_frame(Bytes& in) {
+inline hal::CanFrame read_can_frame(Bytes& in) {
   static constexpr std::uint32_t kBase[8] = {0x000, 0x080, 0x180, 0x200,
                                              0x280, 0x580, 0x600, 0x700};
-  socketcan::Frame f{};
+  hal::CanFrame f{};
   const std::uint8_t service = in.u8();
   const std::uint8_t node = in.u8() & 0x7Fu;
   if ((service & 0x80u) != 0) {
@@ -32,7 +32,7 @@ inline socketcan::Frame read_can_frame(Bytes& in) {
 }
 
 // The inverse, for seeds: always the raw-id form, so any classic frame round-trips.
-inline void write_can_frame(const socketcan::Frame& f, std::vector<std::uint8_t>& out) {
+inline void write_can_frame(const hal::CanFrame& f, std::vector<std::uint8_t>& out) {
   out.push_back(static_cast<std::uint8_t>(0x80u | ((f.id >> 7) & 0x0Fu)));
   out.push_back(static_cast<std::uint8_t>(f.id & 0x7Fu));
   out.push_back(f.len);
@@ -40,7 +40,7 @@ inline void write_can_frame(const socketcan::Frame& f, std::vector<std::uint8_t>
 }
 
 // A frame the master or a drive may put on the bus: classic, 11-bit, at most 8 bytes.
-inline bool plausible_classic(const socketcan::Frame& f) {
+inline bool plausible_classic(const hal::CanFrame& f) {
   return !f.is_fd() && !f.is_extended() && !f.is_error() && f.len <= 8 && f.id <= 0x7FFu;
 }
 

@@ -1,5 +1,5 @@
 // Fuzz target: the CiA 402 master (hal/cia402, Cia402Hal) fed SEQUENCES of frames through
-// its bus seam (cia402::CanBus, as tests/cia402/loopback.hpp), with real virtual drives
+// its bus seam (hal::CanBus, as tests/cia402/loopback.hpp), with real virtual drives
 // (sim/virtual_drives) behind the bus so runs get through bring-up into the lockstep loop.
 // The input is two streams: [u8 op count][ops...] drives the HAL (configure, activate,
 // prepare, read, write, safe stop, service, deactivate); the rest answers every receive
@@ -20,22 +20,22 @@ namespace {
 namespace cia = aslpd::cia402;
 using aslpd::fuzz::Bytes;
 
-class FuzzBus final : public cia::CanBus {
+class FuzzBus final : public aslpd::hal::CanBus {
  public:
   FuzzBus(Bytes& in, aslpd::sim::VirtualDrives& drives) : in_(in), drives_(drives) {
     aslpd::sim::CanFrame out[aslpd::sim::VirtualDrives::kMaxOut];
     const int n = drives_.boot(now_, out);
     for (int i = 0; i < n; ++i) queue(out[i]);
   }
-  cia::BusResult send(const aslpd::socketcan::Frame& f, std::int64_t) override {
+  aslpd::hal::BusResult send(const aslpd::hal::CanFrame& f, std::int64_t) override {
     ASLPD_FUZZ_CHECK(aslpd::fuzz::plausible_classic(f));
     aslpd::sim::CanFrame out[aslpd::sim::VirtualDrives::kMaxOut];
     const int n = drives_.handle(f, now_, out);
     ASLPD_FUZZ_CHECK(n >= 0 && n <= aslpd::sim::VirtualDrives::kMaxOut);
     for (int i = 0; i < n; ++i) queue(out[i]);
-    return cia::BusResult::kOk;
+    return aslpd::hal::BusResult::kOk;
   }
-  cia::BusResult receive(aslpd::socketcan::Frame& f, std::int64_t deadline_ns) override {
+  aslpd::hal::BusResult receive(aslpd::hal::CanFrame& f, std::int64_t deadline_ns) override {
     now_ += 1000;
     poll();
     if (in_.done()) return timeout(deadline_ns);
@@ -44,24 +44,24 @@ class FuzzBus final : public cia::CanBus {
       if (rx_.empty()) return timeout(deadline_ns);
       f = rx_.front();
       rx_.pop_front();
-      return cia::BusResult::kOk;
+      return aslpd::hal::BusResult::kOk;
     }
     switch (sel) {
       case 0xFF:
-        return cia::BusResult::kError;
+        return aslpd::hal::BusResult::kError;
       case 0xFE:
         return timeout(deadline_ns);
       case 0xFD:
-        return cia::BusResult::kBusOff;
+        return aslpd::hal::BusResult::kBusOff;
       case 0xFC:
         if (!rx_.empty()) {  // a replay of the newest frame
           f = rx_.back();
-          return cia::BusResult::kOk;
+          return aslpd::hal::BusResult::kOk;
         }
         return timeout(deadline_ns);
       default:
         f = aslpd::fuzz::read_can_frame(in_);
-        return cia::BusResult::kOk;
+        return aslpd::hal::BusResult::kOk;
     }
   }
   std::int64_t now_ns() override { return now_ += 1000; }
@@ -76,14 +76,14 @@ class FuzzBus final : public cia::CanBus {
     const int n = drives_.poll(now_, out);
     for (int i = 0; i < n; ++i) queue(out[i]);
   }
-  cia::BusResult timeout(std::int64_t deadline_ns) {
+  aslpd::hal::BusResult timeout(std::int64_t deadline_ns) {
     if (deadline_ns > now_) now_ = deadline_ns;
     poll();
-    return cia::BusResult::kTimeout;
+    return aslpd::hal::BusResult::kTimeout;
   }
   Bytes& in_;
   aslpd::sim::VirtualDrives& drives_;
-  std::deque<aslpd::socketcan::Frame> rx_;
+  std::deque<aslpd::hal::CanFrame> rx_;
   std::int64_t now_ = 1'000'000'000;
 };
 

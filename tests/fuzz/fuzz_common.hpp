@@ -47,8 +47,8 @@ class Bytes {
 // One sim-protocol frame from the input: [u8 id offset][u8 len][min(len, 64) bytes].
 // The id is kIdFirst + (b & 0x0F), or a foreign id when bit 7 is set; the length is
 // taken as is (lengths above 64 are legal input: the decoders must refuse them).
-inline simproto::Frame read_frame(Bytes& in) {
-  simproto::Frame f{};
+inline hal::CanFrame read_frame(Bytes& in) {
+  hal::CanFrame f{};
   const std::uint8_t id = in.u8();
   f.id = (id & 0x80u) != 0 ? 0x200u + (id & 0x7Fu) : simproto::kIdFirst + (id & 0x0Fu);
   f.len = in.u8();
@@ -59,7 +59,7 @@ inline simproto::Frame read_frame(Bytes& in) {
 
 // The inverse of read_frame, for the seed generator.
 template <class Out>
-void write_frame(const simproto::Frame& f, Out& out) {
+void write_frame(const hal::CanFrame& f, Out& out) {
   const std::uint32_t off = f.id - simproto::kIdFirst;
   out.push_back(static_cast<std::uint8_t>(f.id >= simproto::kIdFirst && f.id <= simproto::kIdLast
                                               ? off

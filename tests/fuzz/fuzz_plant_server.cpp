@@ -18,9 +18,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if ((pins & 2u) != 0) server.pin_disturbance(1.0);
   int frames = 0;
   while (!in.done() && frames++ < 512) {
-    const sp::Frame f = aslpd::fuzz::read_frame(in);
+    const aslpd::hal::CanFrame f = aslpd::fuzz::read_frame(in);
     const std::uint32_t stepped_before = server.counters().ticks_stepped;
-    sp::Frame out[aslpd::sim::PlantServer::kMaxReplies];
+    aslpd::hal::CanFrame out[aslpd::sim::PlantServer::kMaxReplies];
     const int n = server.handle(f, out);
     ASLPD_FUZZ_CHECK(n >= 0 && n <= aslpd::sim::PlantServer::kMaxReplies);
     ASLPD_FUZZ_CHECK(server.counters().ticks_stepped - stepped_before <= 1u);

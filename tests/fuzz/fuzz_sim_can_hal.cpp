@@ -1,5 +1,5 @@
 // Fuzz target: the controller side of the sim protocol, SimCanHal (hal/sim),
-// through an in-memory FrameIo. The input is one stream read in the order the
+// through an in-memory hal::CanBus. The input is one stream read in the order the
 // HAL consumes it: an operation byte (configure, activate, prepare, read,
 // write, safe stop, query, deactivate) and, whenever the HAL receives, a
 // selector byte: deliver the real reply of a PlantServer behind the bus (so
@@ -16,42 +16,42 @@
 namespace {
 
 namespace sp = aslpd::simproto;
-using aslpd::hal::IoResult;
+using aslpd::hal::BusResult;
 
-class FuzzIo final : public aslpd::hal::FrameIo {
+class FuzzIo final : public aslpd::hal::CanBus {
  public:
   explicit FuzzIo(aslpd::fuzz::Bytes& in) : in_(in) {}
-  IoResult send(const sp::Frame& f, std::int64_t) override {
+  BusResult send(const aslpd::hal::CanFrame& f, std::int64_t) override {
     ASLPD_FUZZ_CHECK(f.len <= sp::kMaxLen && sp::fd_length(f.len) == f.len);
-    sp::Frame out[aslpd::sim::PlantServer::kMaxReplies];
+    aslpd::hal::CanFrame out[aslpd::sim::PlantServer::kMaxReplies];
     const int n = plant_.handle(f, out);
     for (int i = 0; i < n; ++i) replies_.push_back(out[i]);
-    return IoResult::kOk;
+    return BusResult::kOk;
   }
-  IoResult receive(sp::Frame& f, std::int64_t deadline_ns) override {
+  BusResult receive(aslpd::hal::CanFrame& f, std::int64_t deadline_ns) override {
     now_ += 1000;
-    if (in_.done() || now_ >= deadline_ns) return IoResult::kTimeout;
+    if (in_.done() || now_ >= deadline_ns) return BusResult::kTimeout;
     const std::uint8_t sel = in_.u8();
     if (sel < 0xA0u && !replies_.empty()) {
       f = replies_.front();
       replies_.pop_front();
-      return IoResult::kOk;
+      return BusResult::kOk;
     }
-    if (sel == 0xFEu) return IoResult::kTimeout;
-    if (sel == 0xFFu) return IoResult::kError;
+    if (sel == 0xFEu) return BusResult::kTimeout;
+    if (sel == 0xFFu) return BusResult::kError;
     if (sel == 0xFDu && !replies_.empty()) {  // a replay of the last reply
       f = replies_.back();
-      return IoResult::kOk;
+      return BusResult::kOk;
     }
     f = aslpd::fuzz::read_frame(in_);
-    return IoResult::kOk;
+    return BusResult::kOk;
   }
   std::int64_t now_ns() override { return now_; }
 
  private:
   aslpd::fuzz::Bytes& in_;
   aslpd::sim::PlantServer plant_;
-  std::deque<sp::Frame> replies_;
+  std::deque<aslpd::hal::CanFrame> replies_;
   std::int64_t now_ = 0;
 };
 

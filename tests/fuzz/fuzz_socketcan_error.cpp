@@ -5,19 +5,19 @@
 // taken when their class bit is set.
 #include <cstring>
 
-#include "aslpd/socketcan/frame.hpp"
+#include "aslpd/socketcan/error_frame.hpp"
 #include "fuzz_common.hpp"
 
 namespace cs = aslpd::socketcan;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   aslpd::fuzz::Bytes in(data, size);
-  cs::Frame f{};
+  aslpd::hal::CanFrame f{};
   f.id = in.u32();
   f.len = in.u8();
   f.flags = in.u8();
-  for (std::size_t i = 0; i < cs::kMaxPayload && !in.done(); ++i) f.data[i] = in.u8();
-  (void)cs::valid_length(f.len, f.is_fd());
+  for (std::size_t i = 0; i < aslpd::hal::kCanMaxPayload && !in.done(); ++i) f.data[i] = in.u8();
+  (void)aslpd::hal::valid_can_length(f.len, f.is_fd());
   const cs::ErrorInfo e = cs::decode_error(f);
   ASLPD_FUZZ_CHECK(cs::to_string(e.state) != nullptr);
   if (!f.is_error()) {

@@ -23,7 +23,7 @@ bool restricted_can_id(std::uint32_t id) {
 void check_out(const aslpd::sim::CanFrame* out, int n, int nodes) {
   ASLPD_FUZZ_CHECK(n >= 0 && n <= aslpd::sim::VirtualDrives::kMaxOut);
   for (int i = 0; i < n; ++i) {
-    const aslpd::socketcan::Frame& f = out[i];
+    const aslpd::hal::CanFrame& f = out[i];
     ASLPD_FUZZ_CHECK(aslpd::fuzz::plausible_classic(f));
     // EMCY, SDO reply and heartbeat at a configured node's own ids; anything else is a TPDO,
     // whose COB-ID the master may move, but never onto a restricted id.
@@ -62,7 +62,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   int records = 0;
   while (!in.done() && records++ < 2048) {
     const std::uint8_t op = in.u8();
-    aslpd::socketcan::Frame f{};
+    aslpd::hal::CanFrame f{};
     switch (op % 4u) {
       case 0:
         f = aslpd::fuzz::read_can_frame(in);

@@ -16,7 +16,7 @@
 #include "aslpd/canlog/candump_reader.hpp"
 #include "aslpd/profile/profile.hpp"
 #include "aslpd/sim/plant_server.hpp"
-#include "aslpd/socketcan/frame.hpp"
+#include "aslpd/hal/can_frame.hpp"
 #include "fuzz_canopen.hpp"
 #include "fuzz_common.hpp"
 
@@ -45,8 +45,8 @@ sp::Select select_for(sp::Robot r) {
 }
 
 // select, reset (all parts), `ticks` torque frames, hold, query: what a run sends.
-std::vector<sp::Frame> controller_frames(sp::Robot robot, int joints, int ticks) {
-  std::vector<sp::Frame> fs_;
+std::vector<hal::CanFrame> controller_frames(sp::Robot robot, int joints, int ticks) {
+  std::vector<hal::CanFrame> fs_;
   fs_.push_back(sp::encode_select(select_for(robot)));
   double q[sp::kMaxJoints] = {0.0, 1.0, 0.2, 0.3, 0.4};
   double v[sp::kMaxJoints] = {3.0, 0.0};
@@ -57,10 +57,10 @@ std::vector<sp::Frame> controller_frames(sp::Robot robot, int joints, int ticks)
     double tau[sp::kMaxJoints] = {20.0 * std::sin(0.01 * k), -5.0, 1.0};
     fs_.push_back(sp::encode_torque(static_cast<std::uint32_t>(k), tau, joints));
   }
-  sp::Frame hold{};
+  hal::CanFrame hold{};
   hold.id = sp::kIdHold;
   fs_.push_back(hold);
-  sp::Frame query{};
+  hal::CanFrame query{};
   query.id = sp::kIdQuery;
   fs_.push_back(query);
   return fs_;
@@ -70,16 +70,16 @@ void plant_server_seeds(const fs::path& dir) {
   for (const auto& [name, robot, joints] : {std::tuple{"serial_run", sp::Robot::kSerialArm, 2},
                                             std::tuple{"fivebar_run", sp::Robot::kFiveBar, 2}}) {
     Buf b{0x00};  // no pins
-    for (const sp::Frame& f : controller_frames(robot, joints, 12)) aslpd::fuzz::write_frame(f, b);
+    for (const hal::CanFrame& f : controller_frames(robot, joints, 12)) aslpd::fuzz::write_frame(f, b);
     save(dir, name, b);
   }
   // Stale, duplicate and wrong-length frames after a good start; a pinned process.
   Buf b{0x03};
   auto run = controller_frames(sp::Robot::kSerialArm, 2, 3);
-  for (const sp::Frame& f : run) aslpd::fuzz::write_frame(f, b);
+  for (const hal::CanFrame& f : run) aslpd::fuzz::write_frame(f, b);
   double tau[2] = {1.0, 2.0};
   aslpd::fuzz::write_frame(sp::encode_torque(1, tau, 2), b);  // duplicate
-  sp::Frame bad = sp::encode_torque(3, tau, 2);
+  hal::CanFrame bad = sp::encode_torque(3, tau, 2);
   bad.len = 12;
   aslpd::fuzz::write_frame(bad, b);
   save(dir, "stale_and_malformed", b);
@@ -149,7 +149,7 @@ void socketcan_seeds(const fs::path& dir) {
     Buf b;
     for (int i = 0; i < 4; ++i) b.push_back(static_cast<std::uint8_t>(s.id >> (8 * i)));
     b.push_back(8);
-    b.push_back(aslpd::socketcan::flag::kError);
+    b.push_back(aslpd::hal::can_flag::kError);
     b.insert(b.end(), s.d, s.d + 8);
     save(dir, s.name, b);
   }
@@ -242,7 +242,7 @@ std::vector<LogLine> read_log(const fs::path& path) {
   return out;
 }
 
-bool from_master(const aslpd::socketcan::Frame& f) {
+bool from_master(const aslpd::hal::CanFrame& f) {
   const std::uint32_t fc = f.id & 0x780u;
   return f.id == 0x000 || f.id == 0x080 || fc == 0x200 || fc == 0x600 || f.id == 0x77F;
 }
@@ -286,7 +286,7 @@ void virtual_drives_seeds(const fs::path& dir, const std::vector<LogLine>& log) 
                                     std::pair{"hil_master_frames_fault", std::uint8_t{0x04}}}) {
     Buf b{setup};
     for (const LogLine& l : log) {
-      const aslpd::socketcan::Frame& f = l.rec.frame;
+      const aslpd::hal::CanFrame& f = l.rec.frame;
       if (!from_master(f)) continue;
       if (f.id == 0x080 && f.len == 0) {
         b.push_back(1);
@@ -325,7 +325,7 @@ void cia402_master_seeds(const fs::path& dir, const std::vector<LogLine>& log) {
   Buf replay{0xFE};
   bool after_reset = false;
   for (const LogLine& l : log) {
-    const aslpd::socketcan::Frame& f = l.rec.frame;
+    const aslpd::hal::CanFrame& f = l.rec.frame;
     after_reset = after_reset || (f.id == 0x000 && f.len == 2 && f.data[0] == 0x82);
     if (!after_reset || from_master(f)) continue;
     replay.push_back(0xA0);

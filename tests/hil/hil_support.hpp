@@ -137,14 +137,14 @@ class Monitor {
  public:
   struct Rec {
     double t_s;
-    socketcan::Frame f;
+    hal::CanFrame f;
   };
   Monitor() {
     socketcan::Options o{};
     o.receive_buffer_bytes = 4 << 20;
     ok_ = sock_.open(iface(), o) == socketcan::Status::kOk;
     th_ = std::thread([this] {
-      socketcan::Frame f{};
+      hal::CanFrame f{};
       while (!stop_) {
         const socketcan::Status st = sock_.receive(f, sock_.ops().monotonic_ns() + 20'000'000);
         if (st == socketcan::Status::kTimeout) idle_.fetch_add(1);

@@ -71,23 +71,23 @@ bool set_link(bool up) {
 // Any SDO download to the virtual plant's reset object 0x2F00 (sub 1/2: initial state as
 // REAL32, 0x23; sub 3 = 1: reset, 0x2F): the first one after a SYNC starts an iteration.
 // (Several frames per reset, so one frame lost by the monitor does not lose an iteration.)
-bool is_reset(const socketcan::Frame& f) {
+bool is_reset(const hal::CanFrame& f) {
   return (f.id == 0x601 || f.id == 0x602) && f.len == 8 &&
          (f.data[0] == 0x2F || f.data[0] == 0x23) && f.data[1] == 0x00 && f.data[2] == 0x2F;
 }
-bool is_sync(const socketcan::Frame& f) {
+bool is_sync(const hal::CanFrame& f) {
   return f.id == 0x080 && f.len == 0;
 }
-bool is_rpdo(const socketcan::Frame& f, std::uint32_t node, std::uint16_t cw) {
+bool is_rpdo(const hal::CanFrame& f, std::uint32_t node, std::uint16_t cw) {
   return f.id == 0x200 + node && f.len == 4 && (f.data[0] | (f.data[1] << 8)) == cw;
 }
-bool is_emcy(const socketcan::Frame& f, std::uint32_t node, std::uint16_t code) {
+bool is_emcy(const hal::CanFrame& f, std::uint32_t node, std::uint16_t code) {
   return f.id == 0x080 + node && f.len == 8 && (f.data[0] | (f.data[1] << 8)) == code;
 }
-bool is_statusword(const socketcan::Frame& f, std::uint32_t node, std::uint16_t sw) {
+bool is_statusword(const hal::CanFrame& f, std::uint32_t node, std::uint16_t sw) {
   return f.id == 0x280 + node && f.len == 2 && (f.data[0] | (f.data[1] << 8)) == sw;
 }
-std::int32_t tpdo_position(const socketcan::Frame& f) {
+std::int32_t tpdo_position(const hal::CanFrame& f) {
   return static_cast<std::int32_t>(static_cast<std::uint32_t>(f.data[0]) |
                                    (static_cast<std::uint32_t>(f.data[1]) << 8) |
                                    (static_cast<std::uint32_t>(f.data[2]) << 16) |
@@ -100,7 +100,7 @@ class Monitor {
  public:
   struct Rec {
     double t_s;
-    socketcan::Frame f;
+    hal::CanFrame f;
     int iteration;  // resets seen before this frame, minus one (-1: bring-up)
     int cycle;      // SYNCs of this iteration up to and including this frame, minus one
   };
@@ -116,7 +116,7 @@ class Monitor {
     o.receive_buffer_bytes = 4 << 20;
     ok_ = sock_.open(iface(), o) == socketcan::Status::kOk;
     th_ = std::thread([this] {
-      socketcan::Frame f{};
+      hal::CanFrame f{};
       while (!stop_) {
         const socketcan::Status s = sock_.receive(f, sock_.ops().monotonic_ns() + 20'000'000);
         if (s == socketcan::Status::kTimeout) {
@@ -389,7 +389,7 @@ TEST_P(FaultMatrix, Row) {
         const std::uint32_t ids[] = {0x181, 0x182, 0x281, 0x081, 0x701};
         const std::uint8_t lens[] = {3, 3, 1, 4, 0};
         for (int k = 0; k < 200; ++k) {
-          socketcan::Frame f{};
+          hal::CanFrame f{};
           f.id = ids[k % 5];
           f.len = lens[k % 5];
           (void)tx.send(f, tx.ops().monotonic_ns() + 10'000'000);

@@ -13,7 +13,9 @@
 #include <vector>
 
 #include "aslpd/cia402/cia402_hal.hpp"
+#include "aslpd/cia402/socket_options.hpp"
 #include "aslpd/socketcan/socket.hpp"
+#include "aslpd/socketcan/socket_can_bus.hpp"
 #include "hil_support.hpp"
 #include "paper_values.hpp"
 #include "serial_study.hpp"
@@ -28,7 +30,7 @@ using hil::slurp;
 using hil::spawn;
 using hil::wait_exit;
 
-bool is(const socketcan::Frame& f, std::uint32_t id, std::initializer_list<int> bytes) {
+bool is(const hal::CanFrame& f, std::uint32_t id, std::initializer_list<int> bytes) {
   if (f.id != id || f.len != bytes.size()) return false;
   std::size_t i = 0;
   for (int b : bytes) {
@@ -43,9 +45,9 @@ TEST(HilCia402, BringUpOfTwoDrivesToOperationEnabledAndOrderlyShutdown) {
   Plant plant;
   ASSERT_GT(plant.pid(), 0);
   ASSERT_TRUE(plant.ready()) << slurp(plant.log());
-  cia402::SocketCanBus bus;
+  socketcan::SocketCanBus bus;
   socketcan::OpenText text{};
-  ASSERT_EQ(bus.open(iface(), cia402::SocketCanBus::Side::kMaster, &text), socketcan::Status::kOk) << text.c_str();
+  ASSERT_EQ(bus.open(iface(), cia402::socket_options(cia402::SocketSide::kMaster), &text), socketcan::Status::kOk) << text.c_str();
   cia402::Cia402Hal hal(bus, tools::paper_cia402_config());
   ASSERT_EQ(hal.configure(1e-3), Code::kOk);
   const auto t0 = std::chrono::steady_clock::now();
@@ -60,15 +62,15 @@ TEST(HilCia402, BringUpOfTwoDrivesToOperationEnabledAndOrderlyShutdown) {
   // On the wire, decoded by hand: boot-ups after our reset communication, NMT start, the
   // statusword events 0x1237 (operation enabled, remote, follows command).
   for (std::uint32_t n : {1u, 2u}) {
-    EXPECT_TRUE(mon.wait_for([&](const socketcan::Frame& f) { return is(f, 0x700 + n, {0x00}); }, 1.0)) << n;
-    EXPECT_TRUE(mon.wait_for([&](const socketcan::Frame& f) { return is(f, 0x000, {0x01, static_cast<int>(n)}); }, 1.0));
-    EXPECT_TRUE(mon.wait_for([&](const socketcan::Frame& f) { return is(f, 0x280 + n, {0x37, 0x12}); }, 1.0)) << n;
+    EXPECT_TRUE(mon.wait_for([&](const hal::CanFrame& f) { return is(f, 0x700 + n, {0x00}); }, 1.0)) << n;
+    EXPECT_TRUE(mon.wait_for([&](const hal::CanFrame& f) { return is(f, 0x000, {0x01, static_cast<int>(n)}); }, 1.0));
+    EXPECT_TRUE(mon.wait_for([&](const hal::CanFrame& f) { return is(f, 0x280 + n, {0x37, 0x12}); }, 1.0)) << n;
   }
   ASSERT_EQ(hal.deactivate(), Code::kOk);
   for (std::uint32_t n : {1u, 2u}) {
     // Switch on disabled (0x0240) by event, then heartbeats saying "stopped" (0x04).
-    EXPECT_TRUE(mon.wait_for([&](const socketcan::Frame& f) { return is(f, 0x280 + n, {0x40, 0x02}); }, 1.0)) << n;
-    EXPECT_TRUE(mon.wait_for([&](const socketcan::Frame& f) { return is(f, 0x700 + n, {0x04}); }, 1.0)) << n;
+    EXPECT_TRUE(mon.wait_for([&](const hal::CanFrame& f) { return is(f, 0x280 + n, {0x40, 0x02}); }, 1.0)) << n;
+    EXPECT_TRUE(mon.wait_for([&](const hal::CanFrame& f) { return is(f, 0x700 + n, {0x04}); }, 1.0)) << n;
   }
   std::printf("bring-up of 2 drives over %s: %.3f s, %llu SDO transfers\n", iface(), bring_up_s,
               static_cast<unsigned long long>(hal.counters().sdo_requests));
@@ -215,16 +217,16 @@ TEST(HilCia402, KillingTheMasterMakesTheDrivesStopByThemselves) {
   ASSERT_GT(cli, 0);
   // Running: wait for a few hundred TPDO1s, then SIGKILL (no clean-up code runs).
   int seen = 0;
-  ASSERT_TRUE(mon.wait_for([&](const socketcan::Frame& f) { seen += f.id == 0x181; return seen > 300; }, 30.0));
+  ASSERT_TRUE(mon.wait_for([&](const hal::CanFrame& f) { seen += f.id == 0x181; return seen > 300; }, 30.0));
   kill(cli, SIGKILL);
   const double t_kill = hil::now_s();
   wait_exit(cli);
   // Each drive: EMCY (0x8250 RPDO timeout or 0x8130 heartbeat) and statusword fault.
   for (std::uint32_t n : {1u, 2u}) {
-    EXPECT_TRUE(mon.wait_for([&](const socketcan::Frame& f) {
+    EXPECT_TRUE(mon.wait_for([&](const hal::CanFrame& f) {
       return f.id == 0x080 + n && f.len == 8 && ((f.data[0] == 0x50 && f.data[1] == 0x82) || (f.data[0] == 0x30 && f.data[1] == 0x81));
     }, 10.0)) << "node " << n;
-    EXPECT_TRUE(mon.wait_for([&](const socketcan::Frame& f) { return is(f, 0x280 + n, {0x08, 0x02}); }, 10.0)) << n;
+    EXPECT_TRUE(mon.wait_for([&](const hal::CanFrame& f) { return is(f, 0x280 + n, {0x08, 0x02}); }, 10.0)) << n;
   }
   const auto recs = mon.snapshot();
   double t_emcy = 0.0, t_last_sync = 0.0;
@@ -276,9 +278,9 @@ TEST(HilCia402, CandumpArtefactOfABringUpDecodesAsCanopen) {
     // unfiltered raw socket joins rcvlist_all), or the bring-up's first frames are not in the log.
     ASSERT_TRUE(hil::poll_until([&] { return receivers_on(iface()) > receivers_before; }, 60.0))
         << "candump never opened its socket on " << iface();
-    cia402::SocketCanBus bus;
+    socketcan::SocketCanBus bus;
     socketcan::OpenText text{};
-    ASSERT_EQ(bus.open(iface(), cia402::SocketCanBus::Side::kMaster, &text), socketcan::Status::kOk)
+    ASSERT_EQ(bus.open(iface(), cia402::socket_options(cia402::SocketSide::kMaster), &text), socketcan::Status::kOk)
         << text.c_str();
     cia402::Cia402Hal hal(bus, tools::paper_cia402_config());
     ASSERT_EQ(hal.configure(1e-3), Code::kOk);

@@ -23,11 +23,11 @@ using hil::spawn;
 using hil::wait_exit;
 
 // An expedited SDO download (client -> server, 0x600 + node) of index:sub, decoded by hand.
-bool sdo_write_of(const socketcan::Frame& f, std::uint32_t node, int index, int sub) {
+bool sdo_write_of(const hal::CanFrame& f, std::uint32_t node, int index, int sub) {
   return f.id == 0x600 + node && f.len == 8 && (f.data[0] & 0xE3) == 0x23 &&
          (f.data[1] | (f.data[2] << 8)) == index && f.data[3] == sub;
 }
-int sdo_value16(const socketcan::Frame& f) {
+int sdo_value16(const hal::CanFrame& f) {
   return static_cast<std::int16_t>(f.data[4] | (f.data[5] << 8));
 }
 
@@ -70,7 +70,7 @@ TEST(HilCia402RealArm, PreloadAtEnableAndEveryIterationStartsSettledWithoutARese
   // No simulation reset on the wire (object 0x2F00): the arm was brought back, not reset.
   int resets = 0;
   for (const auto& r : recs) {
-    const socketcan::Frame& f = r.f;
+    const hal::CanFrame& f = r.f;
     resets +=
         (f.id == 0x601 || f.id == 0x602) && f.len == 8 && f.data[1] == 0x00 && f.data[2] == 0x2F;
   }

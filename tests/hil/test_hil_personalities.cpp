@@ -76,7 +76,7 @@ fs::path scratch() {
 int torque_frames(const std::vector<Monitor::Rec>& recs) {
   int n = 0;
   for (const auto& r : recs) {
-    const socketcan::Frame& f = r.f;
+    const hal::CanFrame& f = r.f;
     if (f.id >= 0x201 && f.id <= 0x27F) ++n;
     if (f.id >= 0x601 && f.id <= 0x67F && f.len == 8 && (f.data[0] & 0xE0) == 0x20 &&
         f.data[1] == 0x71 && f.data[2] == 0x60) {

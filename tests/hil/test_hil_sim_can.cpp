@@ -13,7 +13,8 @@
 #include <thread>
 #include <vector>
 
-#include "aslpd/hal/socket_frame_io.hpp"
+#include "aslpd/hal/sim_socket.hpp"
+#include "aslpd/socketcan/socket_can_bus.hpp"
 #include "hil_support.hpp"
 #include "serial_study.hpp"
 
@@ -118,19 +119,23 @@ TEST(HilSimCan, FloodOfMalformedAndForeignFramesChangesNothing) {
   std::atomic<bool> done{false};
   std::atomic<long> own_sent{0};
   std::thread own([&] {
-    hal::SocketFrameIo io;
+    socketcan::SocketCanBus io;
     socketcan::OpenText text{};
-    if (io.open(iface(), hal::SocketFrameIo::Side::kPlant, &text) != socketcan::Status::kOk) return;
+    if (io.open(iface(), hal::sim_socket_options(hal::SimSide::kPlant), &text) !=
+        socketcan::Status::kOk) {
+      return;
+    }
     const double tau[2] = {500.0, 500.0};
     const double one[1] = {500.0};
     for (std::uint32_t i = 0; i < 2000 && !done; ++i) {
       // Ticks far from any this run reaches: a "future" tick the plant might
       // reach while the flood lasts would be a valid command, not a malformed one.
-      simproto::Frame f = (i % 4 == 0)   ? simproto::encode_torque(0x80000000u + i, tau, 2)  // stale tick
-                          : (i % 4 == 1) ? simproto::encode_torque(i, one, 1)      // joint missing
-                          : (i % 4 == 2) ? simproto::Frame{0x10B, 5, {}}           // unknown command
-                                         : simproto::Frame{simproto::kIdTorque, 3, {}};  // short
-      if (io.send(f, io.now_ns() + 10'000'000) == hal::IoResult::kOk) ++own_sent;
+      constexpr std::uint8_t kFd = hal::can_flag::kFd;
+      hal::CanFrame f = (i % 4 == 0)   ? simproto::encode_torque(0x80000000u + i, tau, 2)  // stale tick
+                        : (i % 4 == 1) ? simproto::encode_torque(i, one, 1)  // joint missing
+                        : (i % 4 == 2) ? hal::CanFrame{0x10B, 5, kFd, {}}    // unknown command
+                                       : hal::CanFrame{simproto::kIdTorque, 3, kFd, {}};  // short
+      if (io.send(f, io.now_ns() + 10'000'000) == hal::BusResult::kOk) ++own_sent;
       std::this_thread::sleep_for(std::chrono::microseconds(500));
     }
   });
@@ -178,16 +183,17 @@ TEST(HilSimCan, PlantThatStopsAnsweringIsDetectedAndStopped) {
   // The plant hangs mid-run: frozen once the controller's torque command of tick 1000 is on
   // the bus (seen by a socket of the test's own), not after a time that a fast host (native
   // vcan: the whole iteration in ~0.1 s) or a slow one could put outside the run.
-  hal::SocketFrameIo watch;
+  socketcan::SocketCanBus watch;
   socketcan::OpenText text{};
-  ASSERT_EQ(watch.open(iface(), hal::SocketFrameIo::Side::kPlant, &text), socketcan::Status::kOk)
+  ASSERT_EQ(watch.open(iface(), hal::sim_socket_options(hal::SimSide::kPlant), &text),
+            socketcan::Status::kOk)
       << text.c_str();
   std::atomic<bool> frozen{false};
   std::thread freezer([&] {
     const std::int64_t until = watch.now_ns() + 120'000'000'000;  // a loaded VM: 2 min at most
-    simproto::Frame f{};
+    hal::CanFrame f{};
     while (watch.now_ns() < until) {
-      if (watch.receive(f, watch.now_ns() + 20'000'000) != hal::IoResult::kOk) continue;
+      if (watch.receive(f, watch.now_ns() + 20'000'000) != hal::BusResult::kOk) continue;
       std::uint32_t tick = 0;
       double tau[2] = {};
       if (simproto::decode_torque(f, 2, tick, tau) == simproto::Reject::kNone && tick >= 1000) {

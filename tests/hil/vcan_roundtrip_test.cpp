@@ -43,8 +43,8 @@ std::int64_t realtime_ns() {
                                   "(tools/vm/install-vm-deps.sh)."; \
   } while (0)
 
-Frame classic(std::uint32_t id, std::uint8_t len, std::uint8_t seed) {
-  Frame f;
+hal::CanFrame classic(std::uint32_t id, std::uint8_t len, std::uint8_t seed) {
+  hal::CanFrame f;
   f.id = id;
   f.len = len;
   for (std::uint8_t i = 0; i < len; ++i) f.data[i] = static_cast<std::uint8_t>(seed + i);
@@ -68,7 +68,7 @@ TEST(VcanHil, ClassicAndFdFramesFiltersAndTimestamps) {
   ASSERT_EQ(tx.send(classic(0x123 | 0, 8, 10), now_ns() + 100 * kMs), Status::kOk);
 
   const std::int64_t before = realtime_ns();
-  Frame f;
+  hal::CanFrame f;
   ASSERT_EQ(rx.receive(f, now_ns() + 1000 * kMs), Status::kOk);
   EXPECT_EQ(f.id, 0x123u);
   EXPECT_EQ(f.len, 8);
@@ -79,16 +79,16 @@ TEST(VcanHil, ClassicAndFdFramesFiltersAndTimestamps) {
   EXPECT_LE(f.rx_time_ns, realtime_ns());
   EXPECT_GT(f.rx_time_ns, before - 1000 * kMs);
 
-  Frame big;
+  hal::CanFrame big;
   big.id = 0x1ABCDEF;
-  big.flags = flag::kFd | flag::kExtended | flag::kBrs;
+  big.flags = hal::can_flag::kFd | hal::can_flag::kExtended | hal::can_flag::kBrs;
   big.len = 64;
   for (std::size_t i = 0; i < 64; ++i) big.data[i] = static_cast<std::uint8_t>(i * 3);
   ASSERT_EQ(tx.send(big, now_ns() + 100 * kMs), Status::kOk);
   ASSERT_EQ(rx.receive(f, now_ns() + 1000 * kMs), Status::kOk);
   EXPECT_TRUE(f.is_fd());
   EXPECT_TRUE(f.is_extended());
-  EXPECT_NE(f.flags & flag::kBrs, 0);
+  EXPECT_NE(f.flags & hal::can_flag::kBrs, 0);
   EXPECT_EQ(f.id, 0x1ABCDEFu);
   ASSERT_EQ(f.len, 64);
   EXPECT_EQ(f.data[63], static_cast<std::uint8_t>(63 * 3));
@@ -105,7 +105,7 @@ TEST(VcanHil, ReceiveDeadlineOnARealSocket) {
   Socket s;
   OPEN_OR_FAIL(s, Options{});
   const std::int64_t t0 = now_ns();
-  Frame f;
+  hal::CanFrame f;
   EXPECT_EQ(s.receive(f, t0 + 30 * kMs), Status::kTimeout);
   const std::int64_t waited = now_ns() - t0;
   EXPECT_GE(waited, 30 * kMs);
@@ -124,7 +124,7 @@ TEST(VcanHil, KernelDropCounterShowsAFullReceiveBuffer) {
     if (tx.send(classic(0x321, 8, static_cast<std::uint8_t>(i)), now_ns() + 100 * kMs) == Status::kOk) ++sent;
   }
   ASSERT_EQ(sent, 5000);
-  Frame f;
+  hal::CanFrame f;
   std::uint64_t got = 0;
   while (rx.receive(f, now_ns() + 20 * kMs) == Status::kOk) ++got;
   // The kernel reports its drop count (SO_RXQ_OVFL) with the next frame queued *after*
@@ -162,7 +162,7 @@ TEST(VcanHil, RoundTripSingleThread) {
   constexpr int kN = 2000;
   std::vector<std::int64_t> rtt;
   rtt.reserve(kN);
-  Frame f;
+  hal::CanFrame f;
   for (int i = 0; i < kN; ++i) {
     const std::int64_t t0 = now_ns();
     ASSERT_EQ(sa.send(classic(0x100, 8, static_cast<std::uint8_t>(i)), t0 + 100 * kMs), Status::kOk);
@@ -194,7 +194,7 @@ TEST(VcanHil, RoundTripTwoThreads) {
   std::atomic<bool> stop{false};
   std::atomic<int> echoed{0};
   std::thread echo([&] {
-    Frame f;
+    hal::CanFrame f;
     while (!stop.load()) {
       if (sb.receive(f, now_ns() + 50 * kMs) == Status::kOk) {
         f.id = 0x201;
@@ -204,7 +204,7 @@ TEST(VcanHil, RoundTripTwoThreads) {
   });
   std::vector<std::int64_t> rtt;
   rtt.reserve(kN);
-  Frame f;
+  hal::CanFrame f;
   int failures = 0;
   for (int i = 0; i < kN && failures == 0; ++i) {
     const std::int64_t t0 = now_ns();

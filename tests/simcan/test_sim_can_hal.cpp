@@ -20,33 +20,33 @@ namespace sp = simproto;
 // Frames sent by the backend go to the server; its replies queue up for
 // receive(). `inject` puts arbitrary frames in front of the backend, like
 // other nodes on the bus; `mute_after` makes the plant go silent.
-class LoopbackIo final : public hal::FrameIo {
+class LoopbackIo final : public hal::CanBus {
  public:
-  hal::IoResult send(const sp::Frame& f, std::int64_t) override {
+  hal::BusResult send(const hal::CanFrame& f, std::int64_t) override {
     ++sent;
     if (mute_after >= 0 && server.counters().ticks_stepped >= static_cast<std::uint32_t>(mute_after)) {
-      return hal::IoResult::kOk;  // on the bus, but nobody answers
+      return hal::BusResult::kOk;  // on the bus, but nobody answers
     }
-    sp::Frame out[sim::PlantServer::kMaxReplies];
+    hal::CanFrame out[sim::PlantServer::kMaxReplies];
     const int n = server.handle(f, out);
     for (int i = 0; i < n; ++i) rx.push_back(out[i]);
     // Garbage from elsewhere arrives before the real reply, every tick.
-    for (const sp::Frame& g : flood) rx.push_front(g);
-    for (const sp::Frame& g : flood_to_plant) {
-      sp::Frame ignored[sim::PlantServer::kMaxReplies];
+    for (const hal::CanFrame& g : flood) rx.push_front(g);
+    for (const hal::CanFrame& g : flood_to_plant) {
+      hal::CanFrame ignored[sim::PlantServer::kMaxReplies];
       server.handle(g, ignored);
     }
-    return hal::IoResult::kOk;
+    return hal::BusResult::kOk;
   }
-  hal::IoResult receive(sp::Frame& f, std::int64_t deadline_ns) override {
+  hal::BusResult receive(hal::CanFrame& f, std::int64_t deadline_ns) override {
     if (rx.empty()) {
       while (now_ns() < deadline_ns) {
       }
-      return hal::IoResult::kTimeout;
+      return hal::BusResult::kTimeout;
     }
     f = rx.front();
     rx.pop_front();
-    return hal::IoResult::kOk;
+    return hal::BusResult::kOk;
   }
   std::int64_t now_ns() override {
     return std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -54,9 +54,9 @@ class LoopbackIo final : public hal::FrameIo {
         .count();
   }
   sim::PlantServer server;
-  std::deque<sp::Frame> rx;
-  std::vector<sp::Frame> flood;
-  std::vector<sp::Frame> flood_to_plant;
+  std::deque<hal::CanFrame> rx;
+  std::vector<hal::CanFrame> flood;
+  std::vector<hal::CanFrame> flood_to_plant;
   long mute_after = -1;
   long sent = 0;
 };
@@ -129,15 +129,15 @@ TEST(SimCanHal, FloodOfMalformedFramesChangesNothingAndIsCounted) {
   const double tau2[2] = {1000.0, 1000.0};
   const double q[2] = {9, 9}, v[2] = {9, 9};
   // Towards the controller: states of the wrong tick, wrong length, wrong joint count.
-  sp::Frame stale = sp::encode_state(sp::kIdState, 123456, q, v, 2, 0, 0);
-  sp::Frame truncated = sp::encode_state(sp::kIdState, 0, q, v, 2, 0, 0);
+  hal::CanFrame stale = sp::encode_state(sp::kIdState, 123456, q, v, 2, 0, 0);
+  hal::CanFrame truncated = sp::encode_state(sp::kIdState, 0, q, v, 2, 0, 0);
   truncated.len = 12;
   r.io.flood = {stale, truncated, sp::encode_ack(sp::Ack{})};
   // Towards the plant: a partial torque set, a stale tick, unknown command, short frame.
-  sp::Frame unknown{};
+  hal::CanFrame unknown{};
   unknown.id = 0x10C;
   unknown.len = 3;
-  sp::Frame short_torque = sp::encode_torque(0, tau2, 2);
+  hal::CanFrame short_torque = sp::encode_torque(0, tau2, 2);
   short_torque.len = 5;
   r.io.flood_to_plant = {sp::encode_torque(1, tau1, 1), sp::encode_torque(999999, tau2, 2), unknown,
                          short_torque};

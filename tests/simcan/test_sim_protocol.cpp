@@ -21,8 +21,8 @@ constexpr std::uint8_t kMinus2p5[4] = {0x00, 0x00, 0x20, 0xC0};
 constexpr std::uint8_t kHalf[4] = {0x00, 0x00, 0x00, 0x3F};
 constexpr std::uint8_t kThree[4] = {0x00, 0x00, 0x40, 0x40};
 
-sp::Frame bytes(std::uint32_t id, std::initializer_list<std::uint8_t> b) {
-  sp::Frame f{};
+hal::CanFrame bytes(std::uint32_t id, std::initializer_list<std::uint8_t> b) {
+  hal::CanFrame f{};
   f.id = id;
   f.len = static_cast<std::uint8_t>(b.size());
   std::size_t i = 0;
@@ -32,7 +32,7 @@ sp::Frame bytes(std::uint32_t id, std::initializer_list<std::uint8_t> b) {
 
 TEST(SimProtocol, TorqueFrameLayout) {
   // tick 0x01020304, 2 joints, torques 1.0 and -2.5: 8 + 8 = 16 bytes (an FD length).
-  const sp::Frame hand =
+  const hal::CanFrame hand =
       bytes(sp::kIdTorque, {0x04, 0x03, 0x02, 0x01, 2, 0, 0, 0, kOne[0], kOne[1], kOne[2], kOne[3],
                             kMinus2p5[0], kMinus2p5[1], kMinus2p5[2], kMinus2p5[3]});
   std::uint32_t tick = 0;
@@ -42,14 +42,14 @@ TEST(SimProtocol, TorqueFrameLayout) {
   EXPECT_EQ(tau[0], 1.0);
   EXPECT_EQ(tau[1], -2.5);
   const double t[2] = {1.0, -2.5};
-  const sp::Frame enc = sp::encode_torque(0x01020304u, t, 2);
+  const hal::CanFrame enc = sp::encode_torque(0x01020304u, t, 2);
   ASSERT_EQ(enc.len, hand.len);
   EXPECT_EQ(std::memcmp(enc.data.data(), hand.data.data(), hand.len), 0);
 }
 
 TEST(SimProtocol, StateFrameLayoutAndParts) {
   // tick 7, 2 joints, part 0, flags 0: q = (0.5, 1.0), qdot = (3.0, -2.5); 8 + 16 = 24 bytes.
-  const sp::Frame hand = bytes(
+  const hal::CanFrame hand = bytes(
       sp::kIdState, {7, 0, 0, 0, 2, 0, 0, 0, kHalf[0], kHalf[1], kHalf[2], kHalf[3], kOne[0],
                      kOne[1], kOne[2], kOne[3], kThree[0], kThree[1], kThree[2], kThree[3],
                      kMinus2p5[0], kMinus2p5[1], kMinus2p5[2], kMinus2p5[3]});
@@ -89,11 +89,32 @@ TEST(SimProtocol, DecodersRefuseWhatDoesNotFit) {
             sp::Reject::kUnknown);  // robot 9
 }
 
+// The protocol is CAN FD (docs/sim-protocol.md): every encoder marks its frame so, since
+// the bus (socketcan::SocketCanBus) sends what the frame says.
+TEST(SimProtocol, EveryEncoderMakesAnFdFrame) {
+  const double two[2] = {1.0, -1.0};
+  sp::Select sel{};
+  sel.period_s = 1e-3;
+  const hal::CanFrame frames[] = {sp::encode_torque(1, two, 2),
+                                  sp::encode_state(sp::kIdState, 1, two, two, 2, 0, 0),
+                                  sp::encode_select(sel), sp::encode_ack(sp::Ack{}),
+                                  sp::encode_hold(), sp::encode_query()};
+  for (const hal::CanFrame& f : frames) {
+    EXPECT_TRUE(f.is_fd()) << std::hex << f.id;
+    EXPECT_FALSE(f.is_extended() || f.is_error()) << std::hex << f.id;
+    EXPECT_TRUE(hal::valid_can_length(f.len, true)) << std::hex << f.id;
+  }
+  EXPECT_EQ(sp::encode_hold().id, sp::kIdHold);
+  EXPECT_EQ(sp::encode_hold().len, 0);
+  EXPECT_EQ(sp::encode_query().id, sp::kIdQuery);
+  EXPECT_EQ(sp::encode_query().len, 0);
+}
+
 // The server, driven frame by frame.
 struct Server {
   sim::PlantServer s;
-  sp::Frame out[sim::PlantServer::kMaxReplies];
-  int send(const sp::Frame& f) { return s.handle(f, out); }
+  hal::CanFrame out[sim::PlantServer::kMaxReplies];
+  int send(const hal::CanFrame& f) { return s.handle(f, out); }
   void select_and_reset() {
     sp::Select sel{};
     sel.period_s = 1e-3;
@@ -138,7 +159,7 @@ TEST(PlantServer, CountsAndNeverActsOnUnexpectedFrames) {
   const double one[1] = {1.0};
   EXPECT_EQ(sv.send(sp::encode_torque(1, one, 1)), 0);  // a joint missing
   EXPECT_EQ(sv.s.counters().rejected_joints, 1u);
-  sp::Frame bad = sp::encode_torque(1, tau, 2);
+  hal::CanFrame bad = sp::encode_torque(1, tau, 2);
   bad.len = 12;  // truncated
   EXPECT_EQ(sv.send(bad), 0);
   EXPECT_EQ(sv.s.counters().rejected_length, 1u);
@@ -155,9 +176,7 @@ TEST(PlantServer, HoldBrakesAndRefusesTorqueUntilReset) {
   sv.select_and_reset();
   const double tau[2] = {1.0, 1.0};
   ASSERT_EQ(sv.send(sp::encode_torque(0, tau, 2)), 1);
-  sp::Frame hold{};
-  hold.id = sp::kIdHold;
-  ASSERT_EQ(sv.send(hold), 1);
+  ASSERT_EQ(sv.send(sp::encode_hold()), 1);
   EXPECT_TRUE(sv.s.held());
   EXPECT_EQ(sv.send(sp::encode_torque(1, tau, 2)), 0);
   EXPECT_EQ(sv.s.counters().ticks_stepped, 1u);

@@ -39,7 +39,7 @@ struct Opened {
 TEST(ErrorFrames, BusOffIsDecodedAndSetsState) {
   Opened o;
   o.ops.rx.push_back(FakeSocketOps::error(CAN_ERR_BUSOFF, {}));
-  Frame f;
+  hal::CanFrame f;
   ASSERT_EQ(o.sock.try_receive(f), Status::kOk);
   EXPECT_TRUE(f.is_error());
   EXPECT_EQ(f.id, CAN_ERR_BUSOFF);
@@ -61,7 +61,7 @@ TEST(ErrorFrames, ErrorPassiveWithCounters) {
   d[6] = 131;  // tx error counter
   d[7] = 4;    // rx error counter
   o.ops.rx.push_back(FakeSocketOps::error(CAN_ERR_CRTL | CAN_ERR_CNT, d));
-  Frame f;
+  hal::CanFrame f;
   ASSERT_EQ(o.sock.try_receive(f), Status::kOk);
   const ErrorInfo e = decode_error(f);
   EXPECT_TRUE(e.controller);
@@ -83,7 +83,7 @@ TEST(ErrorFrames, RxWarningThenRecoveredToActive) {
   active[1] = CAN_ERR_CRTL_ACTIVE;
   o.ops.rx.push_back(FakeSocketOps::error(CAN_ERR_CRTL, warn));
   o.ops.rx.push_back(FakeSocketOps::error(CAN_ERR_CRTL, active));
-  Frame f;
+  hal::CanFrame f;
   ASSERT_EQ(o.sock.try_receive(f), Status::kOk);
   EXPECT_EQ(o.sock.bus_state(), BusState::kErrorWarning);
   EXPECT_EQ(o.sock.counters().error_warning, 1u);
@@ -97,7 +97,7 @@ TEST(ErrorFrames, NoAckWithProtocolLocation) {
   d[2] = CAN_ERR_PROT_TX;
   d[3] = CAN_ERR_PROT_LOC_ACK;
   o.ops.rx.push_back(FakeSocketOps::error(CAN_ERR_ACK | CAN_ERR_PROT, d));
-  Frame f;
+  hal::CanFrame f;
   ASSERT_EQ(o.sock.try_receive(f), Status::kOk);
   const ErrorInfo e = decode_error(f);
   EXPECT_TRUE(e.no_ack);
@@ -114,7 +114,7 @@ TEST(ErrorFrames, BusOffThenRestarted) {
   Opened o;
   o.ops.rx.push_back(FakeSocketOps::error(CAN_ERR_BUSOFF, {}));
   o.ops.rx.push_back(FakeSocketOps::error(CAN_ERR_RESTARTED, {}));
-  Frame f;
+  hal::CanFrame f;
   ASSERT_EQ(o.sock.try_receive(f), Status::kOk);
   EXPECT_EQ(o.sock.bus_state(), BusState::kBusOff);
   ASSERT_EQ(o.sock.try_receive(f), Status::kOk);
@@ -130,7 +130,7 @@ TEST(ErrorFrames, ControllerOverflowLostArbitrationTransceiver) {
   d[1] = CAN_ERR_CRTL_RX_OVERFLOW;
   d[4] = CAN_ERR_TRX_CANH_SHORT_TO_GND;
   o.ops.rx.push_back(FakeSocketOps::error(CAN_ERR_LOSTARB | CAN_ERR_CRTL | CAN_ERR_TRX | CAN_ERR_BUSERROR, d));
-  Frame f;
+  hal::CanFrame f;
   ASSERT_EQ(o.sock.try_receive(f), Status::kOk);
   const ErrorInfo e = decode_error(f);
   EXPECT_TRUE(e.lost_arbitration);
@@ -147,14 +147,14 @@ TEST(ErrorFrames, ControllerOverflowLostArbitrationTransceiver) {
 TEST(ErrorFrames, TxTimeoutClass) {
   Opened o;
   o.ops.rx.push_back(FakeSocketOps::error(CAN_ERR_TX_TIMEOUT, {}));
-  Frame f;
+  hal::CanFrame f;
   ASSERT_EQ(o.sock.try_receive(f), Status::kOk);
   EXPECT_TRUE(decode_error(f).tx_timeout);
   EXPECT_EQ(o.sock.counters().tx_timeout_errors, 1u);
 }
 
 TEST(ErrorFrames, DataFrameIsNotAnError) {
-  Frame f;
+  hal::CanFrame f;
   f.id = CAN_ERR_BUSOFF;  // an ordinary frame whose id happens to equal a class bit
   const ErrorInfo e = decode_error(f);
   EXPECT_FALSE(e.bus_off);
@@ -303,16 +303,16 @@ TEST(Send, ClassicAndFdEncoding) {
     x.fd = true;
     return x;
   }());
-  Frame c;
+  hal::CanFrame c;
   c.id = 0x7FF;
   c.len = 3;
   c.data[0] = 1;
   c.data[1] = 2;
   c.data[2] = 3;
   ASSERT_EQ(o.sock.try_send(c), Status::kOk);
-  Frame f;
+  hal::CanFrame f;
   f.id = 0x1234567;
-  f.flags = flag::kFd | flag::kExtended | flag::kBrs;
+  f.flags = hal::can_flag::kFd | hal::can_flag::kExtended | hal::can_flag::kBrs;
   f.len = 64;
   f.data.fill(0xA5);
   ASSERT_EQ(o.sock.try_send(f), Status::kOk);
@@ -335,14 +335,14 @@ TEST(Send, ClassicAndFdEncoding) {
 
 TEST(Send, InvalidFramesNeverReachTheKernel) {
   Opened o;  // classic only
-  Frame fd;
-  fd.flags = flag::kFd;
+  hal::CanFrame fd;
+  fd.flags = hal::can_flag::kFd;
   fd.len = 12;
   EXPECT_EQ(o.sock.try_send(fd), Status::kInvalidFrame);
-  Frame big;
+  hal::CanFrame big;
   big.len = 9;
   EXPECT_EQ(o.sock.try_send(big), Status::kInvalidFrame);
-  Frame id;
+  hal::CanFrame id;
   id.id = 0x800;  // 12 bits, not extended
   EXPECT_EQ(o.sock.try_send(id), Status::kInvalidFrame);
   EXPECT_EQ(o.ops.sent.size(), 0u);
@@ -352,7 +352,7 @@ TEST(Send, InvalidFramesNeverReachTheKernel) {
 TEST(Send, EnobufsIsCountedAndReturnsAtOnce) {
   Opened o;
   o.ops.send_script = {-ENOBUFS, -ENOBUFS};
-  Frame f;
+  hal::CanFrame f;
   f.len = 8;
   const std::int64_t t0 = o.ops.now;
   EXPECT_EQ(o.sock.send(f, o.ops.now + 50 * kMs), Status::kTxQueueFull);
@@ -369,7 +369,7 @@ TEST(Send, EnobufsIsCountedAndReturnsAtOnce) {
 TEST(Send, EagainWaitsForPolloutThenSends) {
   Opened o;
   o.ops.send_script = {-EAGAIN};
-  Frame f;
+  hal::CanFrame f;
   f.len = 1;
   EXPECT_EQ(o.sock.send(f, o.ops.now + 10 * kMs), Status::kOk);
   ASSERT_EQ(o.ops.polls.size(), 1u);
@@ -382,7 +382,7 @@ TEST(Send, EagainWaitsForPolloutThenSends) {
 TEST(Send, EagainUntilDeadlineTimesOut) {
   Opened o;
   for (int i = 0; i < 1000; ++i) o.ops.send_script.push_back(-EAGAIN);
-  Frame f;
+  hal::CanFrame f;
   const std::int64_t deadline = o.ops.now + 1 * kMs;
   EXPECT_EQ(o.sock.send(f, deadline), Status::kTimeout);
   EXPECT_GE(o.ops.now, deadline);
@@ -393,7 +393,7 @@ TEST(Send, EagainUntilDeadlineTimesOut) {
 TEST(Send, ShortWriteAndNetworkDown) {
   Opened o;
   o.ops.send_script = {8, -ENETDOWN, -EIO};
-  Frame f;
+  hal::CanFrame f;
   EXPECT_EQ(o.sock.try_send(f), Status::kShortWrite);
   EXPECT_EQ(o.sock.try_send(f), Status::kNetworkDown);
   EXPECT_EQ(o.sock.try_send(f), Status::kIoError);
@@ -403,7 +403,7 @@ TEST(Send, ShortWriteAndNetworkDown) {
 TEST(Send, NotOpen) {
   FakeSocketOps ops;
   Socket s(ops);
-  Frame f;
+  hal::CanFrame f;
   EXPECT_EQ(s.try_send(f), Status::kNotOpen);
   EXPECT_EQ(s.receive(f, 0), Status::kNotOpen);
 }
@@ -412,7 +412,7 @@ TEST(Send, NotOpen) {
 
 TEST(Receive, DeadlineRespectedWhenNothingArrives) {
   Opened o;
-  Frame f;
+  hal::CanFrame f;
   const std::int64_t deadline = o.ops.now + 5 * kMs;
   EXPECT_EQ(o.sock.receive(f, deadline), Status::kTimeout);
   ASSERT_EQ(o.ops.polls.size(), 1u);
@@ -430,7 +430,7 @@ TEST(Receive, FrameArrivingBeforeDeadlineIsDelivered) {
   RxItem it = FakeSocketOps::classic(0x181, {1, 2, 3, 4});
   it.ready_at_ns = o.ops.now + 2 * kMs;
   o.ops.rx.push_back(it);
-  Frame f;
+  hal::CanFrame f;
   EXPECT_EQ(o.sock.receive(f, o.ops.now + 5 * kMs), Status::kOk);
   EXPECT_EQ(f.id, 0x181u);
   EXPECT_EQ(f.len, 4);
@@ -447,7 +447,7 @@ TEST(Receive, TimestampAndKernelDropCount) {
   it.has_drops = true;
   it.drops = 7;
   o.ops.rx.push_back(it);
-  Frame f;
+  hal::CanFrame f;
   ASSERT_EQ(o.sock.try_receive(f), Status::kOk);
   EXPECT_EQ(f.rx_time_ns, 1700000000LL * 1'000'000'000 + 123456789);
   EXPECT_EQ(o.sock.counters().rx_dropped, 7u);
@@ -460,12 +460,12 @@ TEST(Receive, FdAndExtendedFlags) {
     return x;
   }());
   o.ops.rx.push_back(FakeSocketOps::fd(0x1FFFFFFF | CAN_EFF_FLAG, 48, 0x3C, CANFD_BRS | CANFD_ESI));
-  Frame f;
+  hal::CanFrame f;
   ASSERT_EQ(o.sock.try_receive(f), Status::kOk);
   EXPECT_TRUE(f.is_fd());
   EXPECT_TRUE(f.is_extended());
-  EXPECT_EQ(f.flags & flag::kBrs, flag::kBrs);
-  EXPECT_EQ(f.flags & flag::kEsi, flag::kEsi);
+  EXPECT_EQ(f.flags & hal::can_flag::kBrs, hal::can_flag::kBrs);
+  EXPECT_EQ(f.flags & hal::can_flag::kEsi, hal::can_flag::kEsi);
   EXPECT_EQ(f.id, 0x1FFFFFFFu);
   EXPECT_EQ(f.len, 48);
   EXPECT_EQ(f.data[47], 0x3C);
@@ -476,7 +476,7 @@ TEST(Receive, ShortReadIsCountedAndReported) {
   RxItem it;
   it.bytes.assign(10, 0);
   o.ops.rx.push_back(it);
-  Frame f;
+  hal::CanFrame f;
   EXPECT_EQ(o.sock.try_receive(f), Status::kShortRead);
   EXPECT_EQ(o.sock.counters().rx_short, 1u);
   EXPECT_EQ(o.sock.counters().rx_frames, 0u);
@@ -484,7 +484,7 @@ TEST(Receive, ShortReadIsCountedAndReported) {
 
 TEST(Receive, EagainIsNothingQueuedAndErrnoIsReported) {
   Opened o;
-  Frame f;
+  hal::CanFrame f;
   EXPECT_EQ(o.sock.try_receive(f), Status::kTimeout);
   RxItem down;
   down.error = -ENETDOWN;
@@ -500,7 +500,7 @@ TEST(Receive, FramesQueuedBeforeAFilterChangeAreFilteredOut) {
   o.ops.rx.push_back(FakeSocketOps::classic(0x300, {3}));
   const Filter only[] = {Filter::exact(0x300)};
   ASSERT_EQ(o.sock.set_filters(only), Status::kOk);
-  Frame f;
+  hal::CanFrame f;
   ASSERT_EQ(o.sock.try_receive(f), Status::kOk);
   EXPECT_EQ(f.id, 0x300u);
   EXPECT_FALSE(f.is_extended());
@@ -518,7 +518,7 @@ TEST(Receive, InvertedAndMaskedFilters) {
   o.ops.rx.push_back(FakeSocketOps::classic(0x100, {}));  // rejected by both
   o.ops.rx.push_back(FakeSocketOps::classic(0x5A1, {}));  // passes both
   o.ops.rx.push_back(FakeSocketOps::classic(0x101, {}));  // passes the inverted one
-  Frame f;
+  hal::CanFrame f;
   ASSERT_EQ(o.sock.try_receive(f), Status::kOk);
   EXPECT_EQ(f.id, 0x5A1u);
   ASSERT_EQ(o.sock.try_receive(f), Status::kOk);
@@ -531,7 +531,7 @@ TEST(Receive, ErrorFramesBypassDataFilters) {
   const Filter only[] = {Filter::exact(0x300)};
   ASSERT_EQ(o.sock.set_filters(only), Status::kOk);
   o.ops.rx.push_back(FakeSocketOps::error(CAN_ERR_BUSOFF, {}));
-  Frame f;
+  hal::CanFrame f;
   ASSERT_EQ(o.sock.try_receive(f), Status::kOk);
   EXPECT_TRUE(f.is_error());
 }
@@ -542,11 +542,11 @@ TEST(NoAllocation, SendAndReceiveAfterOpenDoNotAllocate) {
   o.ops.rx.push_back(FakeSocketOps::error(CAN_ERR_BUSOFF, {}));
   for (int i = 0; i < 50; ++i) o.ops.send_script.push_back(i % 2 == 0 ? -ENOBUFS : static_cast<ssize_t>(CAN_MTU));
   o.ops.record = false;
-  Frame f;
+  hal::CanFrame f;
   const long before = g_allocs.load();
   for (int i = 0; i < 101; ++i) ASSERT_EQ(o.sock.receive(f, o.ops.now + kMs), Status::kOk);
   EXPECT_EQ(o.sock.receive(f, o.ops.now + kMs), Status::kTimeout);
-  for (int i = 0; i < 50; ++i) (void)o.sock.send(f.is_error() ? Frame{} : f, o.ops.now + kMs);
+  for (int i = 0; i < 50; ++i) (void)o.sock.send(f.is_error() ? hal::CanFrame{} : f, o.ops.now + kMs);
   const long after = g_allocs.load();
   EXPECT_EQ(after - before, 0);
   EXPECT_EQ(o.sock.counters().tx_queue_full, 25u);

@@ -68,9 +68,9 @@ std::string BackendHolder::open(const BackendSpec& spec, sim::Plant* plant) {
         return "the sim-can backend has no actuation delay or sensor noise (use the in-process "
                "backend for those)";
       }
-      io_ = std::make_unique<hal::SocketFrameIo>();
+      io_ = std::make_unique<socketcan::SocketCanBus>();
       socketcan::OpenText text{};
-      if (io_->open(spec.iface.c_str(), hal::SocketFrameIo::Side::kController, &text) !=
+      if (io_->open(spec.iface.c_str(), hal::sim_socket_options(hal::SimSide::kController), &text) !=
           socketcan::Status::kOk) {
         bus_unavailable_ = true;
         return std::string("CAN: ") + text.c_str();
@@ -86,11 +86,11 @@ std::string BackendHolder::open(const BackendSpec& spec, sim::Plant* plant) {
                "in (use the in-process backend for other delays and noise)";
       }
       delay_ticks_ = 1;
-      cia402::CanBus* bus = spec.cia402_bus;
+      hal::CanBus* bus = spec.cia402_bus;
       if (bus == nullptr) {
-        cia_bus_ = std::make_unique<cia402::SocketCanBus>();
+        cia_bus_ = std::make_unique<socketcan::SocketCanBus>();
         socketcan::OpenText text{};
-        if (cia_bus_->open(spec.iface.c_str(), cia402::SocketCanBus::Side::kMaster, &text) !=
+        if (cia_bus_->open(spec.iface.c_str(), cia402::socket_options(cia402::SocketSide::kMaster), &text) !=
             socketcan::Status::kOk) {
           bus_unavailable_ = true;
           return std::string("CAN: ") + text.c_str();

@@ -15,13 +15,15 @@
 #include <vector>
 
 #include "aslpd/cia402/cia402_hal.hpp"
+#include "aslpd/cia402/socket_options.hpp"
 #include "aslpd/executive.hpp"
 #include "aslpd/hal/gravity_model.hpp"
 #include "aslpd/hal/inprocess_hal.hpp"
 #include "aslpd/hal/sim_can_hal.hpp"
-#include "aslpd/hal/socket_frame_io.hpp"
+#include "aslpd/hal/sim_socket.hpp"
 #include "aslpd/return_move.hpp"
 #include "aslpd/sim/measured_plant.hpp"
+#include "aslpd/socketcan/socket_can_bus.hpp"
 
 namespace aslpd::tools {
 
@@ -42,7 +44,7 @@ struct BackendSpec {
   hal::SimCanConfig sim_can{};
   // cia402: the drives; cia402_bus: use this bus instead of opening `iface` (tests).
   cia402::Cia402Config cia402{};
-  cia402::CanBus* cia402_bus = nullptr;
+  hal::CanBus* cia402_bus = nullptr;
   // cia402: the loop's gravity model, for the holding-torque preload before enable and the
   // safe stop's holding torque (must outlive the backend); nullptr: no preload (0 N m).
   const hal::GravityModel* gravity = nullptr;
@@ -114,9 +116,9 @@ class BackendHolder {
   BackendSpec spec_{};
   std::unique_ptr<sim::MeasuredPlant> measured_;
   std::unique_ptr<hal::InProcessHal> inproc_;
-  std::unique_ptr<hal::SocketFrameIo> io_;
+  std::unique_ptr<socketcan::SocketCanBus> io_;
   std::unique_ptr<hal::SimCanHal> sim_hal_;
-  std::unique_ptr<cia402::SocketCanBus> cia_bus_;
+  std::unique_ptr<socketcan::SocketCanBus> cia_bus_;
   std::unique_ptr<cia402::Cia402Hal> cia_hal_;
   hal::Hal* active_ = nullptr;
   bool bus_unavailable_ = false;

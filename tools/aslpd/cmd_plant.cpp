@@ -15,9 +15,10 @@
 #include <string>
 #include <vector>
 
-#include "aslpd/hal/socket_frame_io.hpp"
+#include "aslpd/hal/sim_socket.hpp"
 #include "aslpd/sim/virtual_drives.hpp"
 #include "aslpd/socketcan/socket.hpp"
+#include "aslpd/socketcan/socket_can_bus.hpp"
 #include "aslpd/sim/plant_server.hpp"
 #include "commands.hpp"
 
@@ -127,7 +128,7 @@ int run_cia402(const PlantArgs& a) {
     std::fprintf(stderr, "aslpd plant: %d virtual CiA 402 drive(s) on %s (fault: %s; personality: %s, %s)\n",
                  vc.count, a.iface.c_str(), a.fault.c_str(), sim::to_string(personality), who);
   }
-  socketcan::Frame in{};
+  hal::CanFrame in{};
   sim::CanFrame out[sim::VirtualDrives::kMaxOut];
   // Frames that could not go (interface down, queue full) are dropped and counted, the
   // first of each outage logged: a drive does not die with its bus.
@@ -211,9 +212,10 @@ void log_counters(const sim::PlantServerCounters& c, const char* when) {
 
 int run_plant(const PlantArgs& a) {
   if (a.protocol == "cia402") return run_cia402(a);
-  hal::SocketFrameIo io;
+  socketcan::SocketCanBus io;
   socketcan::OpenText text{};
-  if (io.open(a.iface.c_str(), hal::SocketFrameIo::Side::kPlant, &text) != socketcan::Status::kOk) {
+  if (io.open(a.iface.c_str(), hal::sim_socket_options(hal::SimSide::kPlant), &text) !=
+      socketcan::Status::kOk) {
     std::fprintf(stderr, "aslpd plant: error: %s\n", text.c_str());
     return 4;
   }
@@ -227,22 +229,22 @@ int run_plant(const PlantArgs& a) {
     std::fprintf(stderr, "aslpd plant: serving on %s (robot %s)\n", a.iface.c_str(),
                  a.robot.empty() ? "as selected" : a.robot.c_str());
   }
-  simproto::Frame in{};
-  simproto::Frame out[sim::PlantServer::kMaxReplies];
+  hal::CanFrame in{};
+  hal::CanFrame out[sim::PlantServer::kMaxReplies];
   std::uint32_t logged_rejects = 0;
   std::int64_t next_log_ns = io.now_ns() + 5'000'000'000;
   while (g_stop == 0) {
     // Wake at least every 100 ms to notice a signal.
-    const hal::IoResult r = io.receive(in, io.now_ns() + 100'000'000);
-    if (r == hal::IoResult::kError) {
+    const hal::BusResult r = io.receive(in, io.now_ns() + 100'000'000);
+    if (r != hal::BusResult::kOk && r != hal::BusResult::kTimeout) {
       std::fprintf(stderr, "aslpd plant: error: receive failed on %s\n", a.iface.c_str());
       return 1;
     }
-    if (r == hal::IoResult::kOk) {
+    if (r == hal::BusResult::kOk) {
       const std::uint32_t before = server.counters().rejected_total();
       const int n = server.handle(in, out);
       for (int i = 0; i < n; ++i) {
-        if (io.send(out[i], io.now_ns() + 100'000'000) != hal::IoResult::kOk) {
+        if (io.send(out[i], io.now_ns() + 100'000'000) != hal::BusResult::kOk) {
           std::fprintf(stderr, "aslpd plant: error: send failed on %s\n", a.iface.c_str());
           return 1;
         }

@@ -26,7 +26,7 @@ struct SerialStudyConfig {
   // cia402 only: the drives (node ids, scales, limits, timeouts); see paper_cia402_config().
   // cia402_bus: use this bus instead of opening `iface` (tests connect drives in memory).
   cia402::Cia402Config cia402{};
-  cia402::CanBus* cia402_bus = nullptr;
+  hal::CanBus* cia402_bus = nullptr;
   int iterations = 9;        // numbered 0 .. iterations-1
   double rate_hz = 4000.0;   // see README: 4 -> 8 kHz moves no cell > 2 %
   double disturbance = 1.0;  // a in d1 = a 0.3 sin t, d2 = a 0.1 (1 - e^-t)

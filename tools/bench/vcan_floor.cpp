@@ -9,10 +9,11 @@
 #include <atomic>
 #include <thread>
 
-#include "aslpd/cia402/can_bus.hpp"
 #include "aslpd/cia402/canopen.hpp"
-#include "aslpd/hal/socket_frame_io.hpp"
+#include "aslpd/cia402/socket_options.hpp"
+#include "aslpd/hal/sim_socket.hpp"
 #include "aslpd/sim/sim_protocol.hpp"
+#include "aslpd/socketcan/socket_can_bus.hpp"
 
 extern char** environ;
 
@@ -26,18 +27,18 @@ constexpr std::int64_t kFrameDeadlineNs = 2'000'000'000;  // generous: the VM st
 // answer every TORQUE-sized frame with a STATE-sized one until told to stop
 // or idle for the deadline.
 [[noreturn]] void sim_echo(const char* iface, int joints, std::size_t cycles) {
-  hal::SocketFrameIo io;
-  if (io.open(iface, hal::SocketFrameIo::Side::kPlant, nullptr) != socketcan::Status::kOk) _exit(3);
-  sp::Frame reply{};
+  socketcan::SocketCanBus io;
+  if (io.open(iface, hal::sim_socket_options(hal::SimSide::kPlant), nullptr) != socketcan::Status::kOk) _exit(3);
+  hal::CanFrame reply{};
   reply.id = sp::kIdState;
   reply.len = sp::state_len(joints);
   // Ready: the parent starts timing only once this side is bound.
-  if (io.send(reply, io.now_ns() + kFrameDeadlineNs) != hal::IoResult::kOk) _exit(4);
-  sp::Frame in{};
+  if (io.send(reply, io.now_ns() + kFrameDeadlineNs) != hal::BusResult::kOk) _exit(4);
+  hal::CanFrame in{};
   for (std::size_t i = 0; i < cycles; ++i) {
     const std::int64_t dl = io.now_ns() + kFrameDeadlineNs;
-    if (io.receive(in, dl) != hal::IoResult::kOk) _exit(5);
-    if (io.send(reply, dl) != hal::IoResult::kOk) _exit(6);
+    if (io.receive(in, dl) != hal::BusResult::kOk) _exit(5);
+    if (io.send(reply, dl) != hal::BusResult::kOk) _exit(6);
   }
   _exit(0);
 }
@@ -51,26 +52,26 @@ std::int64_t monotonic_ns() {
 }
 
 std::string sim_lockstep_floor(const char* iface, int joints, std::span<std::int64_t> cycle_ns) {
-  hal::SocketFrameIo io;
+  socketcan::SocketCanBus io;
   socketcan::OpenText text{};
-  if (io.open(iface, hal::SocketFrameIo::Side::kController, &text) != socketcan::Status::kOk) {
+  if (io.open(iface, hal::sim_socket_options(hal::SimSide::kController), &text) != socketcan::Status::kOk) {
     return std::string("open ") + iface + ": " + text.c_str();
   }
   const pid_t child = fork();
   if (child < 0) return "fork failed";
   if (child == 0) sim_echo(iface, joints, cycle_ns.size());
-  sp::Frame torque{};
+  hal::CanFrame torque{};
   torque.id = sp::kIdTorque;
   torque.len = sp::torque_len(joints);
-  sp::Frame in{};
+  hal::CanFrame in{};
   std::string err;
-  if (io.receive(in, io.now_ns() + 10 * kFrameDeadlineNs) != hal::IoResult::kOk) {
+  if (io.receive(in, io.now_ns() + 10 * kFrameDeadlineNs) != hal::BusResult::kOk) {
     err = "the echo process did not come up";
   }
   std::int64_t last = monotonic_ns();
   for (std::size_t i = 0; i < cycle_ns.size() && err.empty(); ++i) {
     const std::int64_t dl = io.now_ns() + kFrameDeadlineNs;
-    if (io.send(torque, dl) != hal::IoResult::kOk || io.receive(in, dl) != hal::IoResult::kOk) {
+    if (io.send(torque, dl) != hal::BusResult::kOk || io.receive(in, dl) != hal::BusResult::kOk) {
       err = "round trip " + std::to_string(i) + " failed";
       break;
     }
@@ -87,23 +88,23 @@ std::string sim_lockstep_floor(const char* iface, int joints, std::span<std::int
 
 std::string cia402_floor(const char* iface, int drives, std::span<std::int64_t> cycle_ns) {
   if (drives < 1 || drives > cia402::kMaxNodeId - 1) return "drive count out of range";
-  cia402::SocketCanBus master;
-  cia402::SocketCanBus echo;
+  socketcan::SocketCanBus master;
+  socketcan::SocketCanBus echo;
   socketcan::OpenText text{};
-  if (master.open(iface, cia402::SocketCanBus::Side::kMaster, &text) != socketcan::Status::kOk ||
-      echo.open(iface, cia402::SocketCanBus::Side::kAll, &text) != socketcan::Status::kOk) {
+  if (master.open(iface, cia402::socket_options(cia402::SocketSide::kMaster), &text) != socketcan::Status::kOk ||
+      echo.open(iface, cia402::socket_options(cia402::SocketSide::kAll), &text) != socketcan::Status::kOk) {
     return std::string("open ") + iface + ": " + text.c_str();
   }
   // Both sockets are bound before the first frame: nothing to wait for.
   std::atomic<bool> echo_failed{false};
   std::thread responder([&] {
-    socketcan::Frame in{};
-    socketcan::Frame tpdo{};
+    hal::CanFrame in{};
+    hal::CanFrame tpdo{};
     tpdo.len = 8;
     std::size_t syncs = 0;
     while (syncs < cycle_ns.size()) {
       const std::int64_t dl = echo.now_ns() + kFrameDeadlineNs;
-      if (echo.receive(in, dl) != cia402::BusResult::kOk) {
+      if (echo.receive(in, dl) != hal::BusResult::kOk) {
         echo_failed.store(true);
         return;
       }
@@ -111,28 +112,28 @@ std::string cia402_floor(const char* iface, int drives, std::span<std::int64_t> 
       ++syncs;
       for (int d = 0; d < drives; ++d) {
         tpdo.id = cia402::cob::kTpdo1 + static_cast<std::uint32_t>(d + 1);
-        if (echo.send(tpdo, dl) != cia402::BusResult::kOk) {
+        if (echo.send(tpdo, dl) != hal::BusResult::kOk) {
           echo_failed.store(true);
           return;
         }
       }
     }
   });
-  socketcan::Frame rpdo[cia402::kMaxNodeId]{};
+  hal::CanFrame rpdo[cia402::kMaxNodeId]{};
   for (int d = 0; d < drives; ++d)
     rpdo[d] = cia402::rpdo1(static_cast<std::uint8_t>(d + 1), 0x000F, 0);
-  const socketcan::Frame sync = cia402::sync();
-  socketcan::Frame in{};
+  const hal::CanFrame sync = cia402::sync();
+  hal::CanFrame in{};
   std::string err;
   std::int64_t last = monotonic_ns();
   for (std::size_t i = 0; i < cycle_ns.size(); ++i) {
     const std::int64_t dl = master.now_ns() + kFrameDeadlineNs;
     bool good = true;
     for (int d = 0; d < drives && good; ++d)
-      good = master.send(rpdo[d], dl) == cia402::BusResult::kOk;
-    good = good && master.send(sync, dl) == cia402::BusResult::kOk;
+      good = master.send(rpdo[d], dl) == hal::BusResult::kOk;
+    good = good && master.send(sync, dl) == hal::BusResult::kOk;
     for (int d = 0; d < drives && good; ++d)
-      good = master.receive(in, dl) == cia402::BusResult::kOk;
+      good = master.receive(in, dl) == hal::BusResult::kOk;
     if (!good) {
       err = "cycle " + std::to_string(i) + " failed";
       break;

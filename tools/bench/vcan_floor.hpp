@@ -5,12 +5,12 @@
 //  - sim_lockstep_floor: one TORQUE-sized FD frame out, one STATE-sized FD
 //    frame back per tick (torque_len / state_len of the sim protocol); the
 //    echo in a forked child, as the plant is its own process. Sockets:
-//    hal::SocketFrameIo, controller side and plant side, as SimCanHal and
+//    socketcan::SocketCanBus, controller side and plant side, as SimCanHal and
 //    `aslpd plant` open them.
 //  - cia402_floor: per cycle `drives` RPDO1-sized frames (4 B) and a SYNC
 //    (0 B) out, `drives` TPDO1-sized frames (8 B) back; the echo answers each
 //    SYNC from a thread, as the virtual drives run in aslpd_timing. Sockets:
-//    cia402::SocketCanBus, master side and all-frames side, as Cia402Hal and
+//    socketcan::SocketCanBus, master side and all-frames side, as Cia402Hal and
 //    the drives open them.
 // Each fills cycle_ns[i] with the time of cycle i (send of its first frame to
 // receipt of its last reply) and returns "" or what failed. Set-up allocates;

@@ -7,13 +7,14 @@
 #include <numbers>
 #include <thread>
 
-#include "aslpd/cia402/can_bus.hpp"
+#include "aslpd/cia402/socket_options.hpp"
 #include "aslpd/executive.hpp"
 #include "aslpd/hal/sim_can_hal.hpp"
-#include "aslpd/hal/socket_frame_io.hpp"
+#include "aslpd/hal/sim_socket.hpp"
 #include "aslpd/reference.hpp"
 #include "aslpd/sim/sim_protocol.hpp"
 #include "aslpd/sim/virtual_drives.hpp"
+#include "aslpd/socketcan/socket_can_bus.hpp"
 #include "serial_study.hpp"
 #include "vcan_floor.hpp"
 
@@ -79,7 +80,7 @@ class DrivesThread {
  public:
   std::string start(const char* iface, int drives) {
     socketcan::OpenText text{};
-    if (bus_.open(iface, cia402::SocketCanBus::Side::kAll, &text) != socketcan::Status::kOk) {
+    if (bus_.open(iface, cia402::socket_options(cia402::SocketSide::kAll), &text) != socketcan::Status::kOk) {
       return std::string("open ") + iface + ": " + text.c_str();
     }
     for (int first = 0; first < drives; first += sim::kMaxVirtualDrives) {
@@ -103,7 +104,7 @@ class DrivesThread {
  private:
   bool send_all(const sim::CanFrame* f, int n) {
     for (int i = 0; i < n; ++i) {
-      if (bus_.send(f[i], bus_.now_ns() + 100'000'000) != cia402::BusResult::kOk) return false;
+      if (bus_.send(f[i], bus_.now_ns() + 100'000'000) != hal::BusResult::kOk) return false;
     }
     return true;
   }
@@ -112,20 +113,20 @@ class DrivesThread {
     for (auto& s : sets_) {
       if (!send_all(out, s->boot(bus_.now_ns(), out))) failed_.store(true);
     }
-    socketcan::Frame in{};
+    hal::CanFrame in{};
     while (!stop_.load(std::memory_order_relaxed) && !failed_.load()) {
-      const cia402::BusResult r = bus_.receive(in, bus_.now_ns() + 2'000'000);
+      const hal::BusResult r = bus_.receive(in, bus_.now_ns() + 2'000'000);
       const std::int64_t now = bus_.now_ns();
       for (auto& s : sets_) {
-        if (r == cia402::BusResult::kOk && !send_all(out, s->handle(in, now, out)))
+        if (r == hal::BusResult::kOk && !send_all(out, s->handle(in, now, out)))
           failed_.store(true);
         if (!send_all(out, s->poll(now, out))) failed_.store(true);
       }
-      if (r != cia402::BusResult::kOk && r != cia402::BusResult::kTimeout) failed_.store(true);
+      if (r != hal::BusResult::kOk && r != hal::BusResult::kTimeout) failed_.store(true);
     }
   }
 
-  cia402::SocketCanBus bus_;
+  socketcan::SocketCanBus bus_;
   std::vector<std::unique_ptr<sim::VirtualDrives>> sets_;
   std::atomic<bool> stop_{false};
   std::atomic<bool> failed_{false};
@@ -142,9 +143,9 @@ std::string cia402_ours(const CanOptions& o, int drives, double rate_hz, CycleSt
   DrivesThread plant;
   if (std::string e = plant.start(o.iface.c_str(), drives); !e.empty()) return e;
   const cia402::Cia402Config cfg = timing_cia402_config(drives);
-  cia402::SocketCanBus bus;
+  socketcan::SocketCanBus bus;
   socketcan::OpenText text{};
-  if (bus.open(o.iface.c_str(), cia402::SocketCanBus::Side::kMaster, &text) !=
+  if (bus.open(o.iface.c_str(), cia402::socket_options(cia402::SocketSide::kMaster), &text) !=
       socketcan::Status::kOk) {
     return std::string("open ") + o.iface + ": " + text.c_str();
   }
@@ -175,9 +176,9 @@ std::string lockstep_ours(const CanOptions& o, CycleStats& out) {
   if (plant < 0) return "cannot start " + o.aslpd_cli + " plant";
   std::string err;
   {
-    hal::SocketFrameIo io;
+    socketcan::SocketCanBus io;
     socketcan::OpenText text{};
-    if (io.open(o.iface.c_str(), hal::SocketFrameIo::Side::kController, &text) !=
+    if (io.open(o.iface.c_str(), hal::sim_socket_options(hal::SimSide::kController), &text) !=
         socketcan::Status::kOk) {
       bench::stop_child(plant);
       return std::string("open ") + o.iface + ": " + text.c_str();
@@ -253,9 +254,9 @@ void run_can_path(const CanOptions& o, CanSection& out) {
     return;
   }
   {
-    cia402::SocketCanBus probe;
+    socketcan::SocketCanBus probe;
     socketcan::OpenText text{};
-    if (probe.open(o.iface.c_str(), cia402::SocketCanBus::Side::kMaster, &text) !=
+    if (probe.open(o.iface.c_str(), cia402::socket_options(cia402::SocketSide::kMaster), &text) !=
         socketcan::Status::kOk) {
       // The socket's text says what to do, but may be cut at its buffer: keep the reason.
       std::string reason = text.c_str();

@@ -201,7 +201,7 @@ const char* format_fault(const Cia402Fault& f, char* buf, std::size_t size) noex
   return buf;
 }
 
-Cia402Hal::Cia402Hal(CanBus& bus, const Cia402Config& cfg) noexcept : bus_(bus), cfg_(cfg) {}
+Cia402Hal::Cia402Hal(hal::CanBus& bus, const Cia402Config& cfg) noexcept : bus_(bus), cfg_(cfg) {}
 
 int Cia402Hal::drive_of(std::uint8_t node) const {
   for (int d = 0; d < cfg_.drives; ++d) {
@@ -307,21 +307,21 @@ Code Cia402Hal::configure(double period_s) {
 
 namespace {
 // What a bus result means to us; `other` for a plain I/O error.
-Error bus_error(BusResult r, Error other) {
+Error bus_error(hal::BusResult r, Error other) {
   switch (r) {
-    case BusResult::kOk: return Error::kNone;
-    case BusResult::kBusOff: return Error::kBusOff;
-    case BusResult::kTxQueueFull: return Error::kTxQueueFull;
-    case BusResult::kNetworkDown: return Error::kNetworkDown;
-    case BusResult::kErrorPassive: return Error::kErrorPassive;
+    case hal::BusResult::kOk: return Error::kNone;
+    case hal::BusResult::kBusOff: return Error::kBusOff;
+    case hal::BusResult::kTxQueueFull: return Error::kTxQueueFull;
+    case hal::BusResult::kNetworkDown: return Error::kNetworkDown;
+    case hal::BusResult::kErrorPassive: return Error::kErrorPassive;
     default: return other;
   }
 }
 }  // namespace
 
 Error Cia402Hal::send(const Frame& f) {
-  const BusResult r = bus_.send(f, bus_.now_ns() + 100'000'000);
-  if (r != BusResult::kOk) return bus_error(r, Error::kSendFailed);
+  const hal::BusResult r = bus_.send(f, bus_.now_ns() + 100'000'000);
+  if (r != hal::BusResult::kOk) return bus_error(r, Error::kSendFailed);
   ++counters_.frames_sent;
   return Error::kNone;
 }
@@ -334,7 +334,7 @@ Error Cia402Hal::send_until(const Frame& f, std::int64_t deadline_ns) {
     if (now >= deadline_ns) return e;
     // 200 us: about two frames' time at 1 Mbit/s, for the queue to drain.
     const std::int64_t wake = now + 200'000 < deadline_ns ? now + 200'000 : deadline_ns;
-    if (bus_.receive(rx_, wake) == BusResult::kOk) dispatch(rx_, bus_.now_ns());
+    if (bus_.receive(rx_, wake) == hal::BusResult::kOk) dispatch(rx_, bus_.now_ns());
   }
 }
 
@@ -480,14 +480,14 @@ Error Cia402Hal::sdo_transfer(int d, const Frame& req, std::uint16_t index, std:
     for (;;) {
       service_heartbeat(bus_.now_ns());
       const std::int64_t wake = next_heartbeat_ns_ < until ? next_heartbeat_ns_ : until;
-      const BusResult r = bus_.receive(rx_, wake);
-      if (r == BusResult::kTimeout) {
+      const hal::BusResult r = bus_.receive(rx_, wake);
+      if (r == hal::BusResult::kTimeout) {
         if (bus_.now_ns() >= until) break;
         continue;
       }
-      if (r != BusResult::kOk) {
+      if (r != hal::BusResult::kOk) {
         sdo_pending_ = false;
-        return note(r == BusResult::kBusOff ? Error::kBusOff : Error::kReceiveFailed);
+        return note(r == hal::BusResult::kBusOff ? Error::kBusOff : Error::kReceiveFailed);
       }
       dispatch(rx_, bus_.now_ns());
       if (!sdo_done_) continue;
@@ -527,7 +527,7 @@ Error Cia402Hal::wait_boot_ups() {
   const std::int64_t start = bus_.now_ns();
   // Boot-ups queued before our reset (a drive that powered up earlier) say nothing
   // about the reset we are about to ask for: drain them first.
-  while (bus_.receive(rx_, bus_.now_ns()) == BusResult::kOk) dispatch(rx_, bus_.now_ns());
+  while (bus_.receive(rx_, bus_.now_ns()) == hal::BusResult::kOk) dispatch(rx_, bus_.now_ns());
   for (int d = 0; d < cfg_.drives; ++d) info_[d].booted = false;
   // Each of our nodes, never the broadcast (node 0): other nodes may share the bus.
   for (int d = 0; d < cfg_.drives; ++d) {
@@ -550,10 +550,10 @@ Error Cia402Hal::wait_boot_ups() {
     }
     service_heartbeat(now);
     const std::int64_t wake = next_heartbeat_ns_ < until ? next_heartbeat_ns_ : until;
-    const BusResult r = bus_.receive(rx_, wake);
-    if (r == BusResult::kOk) dispatch(rx_, bus_.now_ns());
-    else if (r != BusResult::kTimeout) {
-      fail(r == BusResult::kBusOff ? Error::kBusOff : Error::kReceiveFailed, missing);
+    const hal::BusResult r = bus_.receive(rx_, wake);
+    if (r == hal::BusResult::kOk) dispatch(rx_, bus_.now_ns());
+    else if (r != hal::BusResult::kTimeout) {
+      fail(r == hal::BusResult::kBusOff ? Error::kBusOff : Error::kReceiveFailed, missing);
       return fault_.error;
     }
   }
@@ -794,12 +794,12 @@ Code Cia402Hal::prepare_iteration(const JointVector& q0_rad, const JointVector& 
   if (was_prepared && !safe_stopped_ && sync_sent_ >= 0) {
     const std::uint32_t all = (n >= 32) ? 0xFFFFFFFFu : ((1u << n) - 1u);
     const std::int64_t until = bus_.now_ns() + ns(cfg_.tpdo_timeout_s);
-    while (got_mask_ != all && bus_.receive(rx_, until) == BusResult::kOk) {
+    while (got_mask_ != all && bus_.receive(rx_, until) == hal::BusResult::kOk) {
       dispatch(rx_, bus_.now_ns());
     }
   }
   // Drain what else arrived, noting statuswords and EMCYs.
-  while (bus_.receive(rx_, bus_.now_ns()) == BusResult::kOk) dispatch(rx_, bus_.now_ns());
+  while (bus_.receive(rx_, bus_.now_ns()) == hal::BusResult::kOk) dispatch(rx_, bus_.now_ns());
   if (fault_.error != Error::kNone) return to_code(fault_.error);
   for (int d = 0; d < n; ++d) {
     if (info_[d].state != PowerState::kOperationEnabled || safe_stopped_) {
@@ -863,8 +863,8 @@ Code Cia402Hal::read_state(Tick k, hal::JointState& out) {
     const std::uint32_t all = (n >= 32) ? 0xFFFFFFFFu : ((1u << n) - 1u);
     const std::int64_t until = bus_.now_ns() + ns(cfg_.tpdo_timeout_s);
     while (got_mask_ != all) {
-      const BusResult r = bus_.receive(rx_, until);
-      if (r == BusResult::kTimeout) {
+      const hal::BusResult r = bus_.receive(rx_, until);
+      if (r == hal::BusResult::kTimeout) {
         if (stalled(bus_.now_ns(), k)) return to_code(fault_.error);  // we slept, not the drive
         int missing = 0;
         while (missing < n && (got_mask_ & (1u << missing)) != 0) ++missing;
@@ -872,7 +872,7 @@ Code Cia402Hal::read_state(Tick k, hal::JointState& out) {
         fault_.tick = k;
         return c;
       }
-      if (r != BusResult::kOk) {
+      if (r != hal::BusResult::kOk) {
         const Code c = fail(bus_error(r, Error::kReceiveFailed), -1);
         fault_.tick = k;
         return c;
@@ -1043,8 +1043,8 @@ Code Cia402Hal::request_safe_stop(const FaultDetail& why) {
     return c;
   };
   while (confirmed() < n) {
-    const BusResult r = bus_.receive(rx_, until);
-    if (r != BusResult::kOk) break;
+    const hal::BusResult r = bus_.receive(rx_, until);
+    if (r != hal::BusResult::kOk) break;
     dispatch(rx_, bus_.now_ns());
   }
   Code result = Code::kOk;
@@ -1079,7 +1079,7 @@ Code Cia402Hal::service(double for_s) {
     if (now >= until) break;
     service_heartbeat(now);
     const std::int64_t wake = next_heartbeat_ns_ < until ? next_heartbeat_ns_ : until;
-    if (bus_.receive(rx_, wake) == BusResult::kOk) dispatch(rx_, bus_.now_ns());
+    if (bus_.receive(rx_, wake) == hal::BusResult::kOk) dispatch(rx_, bus_.now_ns());
   }
   if (active_ && !check_heartbeats(bus_.now_ns())) return to_code(fault_.error);
   return fault_.error == Error::kNone ? Code::kOk : to_code(fault_.error);

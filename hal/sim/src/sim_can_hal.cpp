@@ -6,7 +6,7 @@ namespace aslpd::hal {
 
 namespace sp = simproto;
 
-SimCanHal::SimCanHal(FrameIo& io, const SimCanConfig& cfg) : io_(io), cfg_(cfg) {}
+SimCanHal::SimCanHal(CanBus& bus, const SimCanConfig& cfg) : bus_(bus), cfg_(cfg) {}
 
 Code SimCanHal::configure(double period_s) {
   configured_ = false;
@@ -21,7 +21,7 @@ Code SimCanHal::configure(double period_s) {
   s.substeps = cfg_.substeps;
   s.disturbance = cfg_.disturbance;
   s.period_s = period_s;
-  if (io_.send(sp::encode_select(s), deadline()) != IoResult::kOk) return Code::kHalWriteFailed;
+  if (bus_.send(sp::encode_select(s), deadline()) != BusResult::kOk) return Code::kHalWriteFailed;
   ++counters_.frames_sent;
   sp::Ack a{};
   if (const Code c = wait_ack(static_cast<std::uint8_t>(sp::kIdSelect & 0xFFu), a); !ok(c)) return c;
@@ -39,12 +39,12 @@ Code SimCanHal::activate() {
 Code SimCanHal::wait_ack(std::uint8_t command, sp::Ack& out) {
   const std::int64_t until = deadline();
   for (;;) {
-    const IoResult r = io_.receive(rx_, until);
-    if (r == IoResult::kTimeout) {
+    const BusResult r = bus_.receive(rx_, until);
+    if (r == BusResult::kTimeout) {
       ++counters_.timeouts;
       return Code::kHalTimeout;
     }
-    if (r != IoResult::kOk) return Code::kHalReadFailed;
+    if (r != BusResult::kOk) return Code::kHalReadFailed;
     if (rx_.id == sp::kIdAck && sp::decode_ack(rx_, out) == sp::Reject::kNone &&
         out.command == command) {
       return Code::kOk;
@@ -59,12 +59,12 @@ Code SimCanHal::wait_state(std::uint32_t tick) {
   unsigned seen = 0;
   const std::int64_t until = deadline();
   while (seen != all) {
-    const IoResult r = io_.receive(rx_, until);
-    if (r == IoResult::kTimeout) {
+    const BusResult r = bus_.receive(rx_, until);
+    if (r == BusResult::kTimeout) {
       ++counters_.timeouts;
       return Code::kHalTimeout;
     }
-    if (r != IoResult::kOk) return Code::kHalReadFailed;
+    if (r != BusResult::kOk) return Code::kHalReadFailed;
     if (rx_.id != sp::kIdState) {
       ++counters_.unexpected;
       continue;
@@ -104,9 +104,9 @@ Code SimCanHal::prepare_iteration(const JointVector& q0_rad, const JointVector& 
   have_state_ = false;
   prepared_ = false;
   for (int p = 0; p < sp::state_parts(n); ++p) {
-    const sp::Frame f =
+    const CanFrame f =
         sp::encode_state(sp::kIdReset, iteration_index_, q0_rad.data(), qdot0_rad_s.data(), n, p, 0);
-    if (io_.send(f, deadline()) != IoResult::kOk) return Code::kHalWriteFailed;
+    if (bus_.send(f, deadline()) != BusResult::kOk) return Code::kHalWriteFailed;
     ++counters_.frames_sent;
   }
   if (const Code c = wait_state(0); !ok(c)) return c;
@@ -137,8 +137,8 @@ Code SimCanHal::write_torque(Tick k, const JointVector& torque_Nm) {
   const int n = cfg_.joints;
   if (torque_Nm.size() != n) return Code::kConfigJointCount;
   for (int i = 0; i < n; ++i) tau_[i] = torque_Nm(i);
-  if (io_.send(sp::encode_torque(static_cast<std::uint32_t>(k), tau_, n), deadline()) !=
-      IoResult::kOk) {
+  if (bus_.send(sp::encode_torque(static_cast<std::uint32_t>(k), tau_, n), deadline()) !=
+      BusResult::kOk) {
     return Code::kHalWriteFailed;
   }
   ++counters_.frames_sent;
@@ -149,21 +149,15 @@ Code SimCanHal::write_torque(Tick k, const JointVector& torque_Nm) {
 Code SimCanHal::request_safe_stop(const FaultDetail& why) {
   (void)why;
   safe_stopped_ = true;
-  sp::Frame hold{};
-  hold.id = sp::kIdHold;
-  hold.len = 0;
   // Best effort and bounded: a dead plant must not block the stop path.
-  if (io_.send(hold, deadline()) != IoResult::kOk) return Code::kHalWriteFailed;
+  if (bus_.send(sp::encode_hold(), deadline()) != BusResult::kOk) return Code::kHalWriteFailed;
   ++counters_.frames_sent;
   sp::Ack a{};
   return wait_ack(static_cast<std::uint8_t>(sp::kIdHold & 0xFFu), a);
 }
 
 Code SimCanHal::query_plant(sp::Ack& out) {
-  sp::Frame q{};
-  q.id = sp::kIdQuery;
-  q.len = 0;
-  if (io_.send(q, deadline()) != IoResult::kOk) return Code::kHalWriteFailed;
+  if (bus_.send(sp::encode_query(), deadline()) != BusResult::kOk) return Code::kHalWriteFailed;
   ++counters_.frames_sent;
   return wait_ack(static_cast<std::uint8_t>(sp::kIdQuery & 0xFFu), out);
 }

@@ -289,11 +289,11 @@ bool Socket::matches_filters(std::uint32_t raw_id) const noexcept {
   return false;
 }
 
-Status Socket::send_once(const Frame& f) noexcept {
+Status Socket::send_once(const hal::CanFrame& f) noexcept {
   const bool fd = f.is_fd();
   const bool ext = f.is_extended();
-  const bool rtr = (f.flags & flag::kRemote) != 0;
-  if ((fd && !fd_enabled_) || !valid_length(f.len, fd) || (fd && rtr) || f.is_error() ||
+  const bool rtr = (f.flags & hal::can_flag::kRemote) != 0;
+  if ((fd && !fd_enabled_) || !hal::valid_can_length(f.len, fd) || (fd && rtr) || f.is_error() ||
       f.id > (ext ? CAN_EFF_MASK : CAN_SFF_MASK)) {
     ++counters_.tx_invalid;
     return Status::kInvalidFrame;
@@ -302,8 +302,8 @@ Status Socket::send_once(const Frame& f) noexcept {
   k.can_id = f.id | (ext ? CAN_EFF_FLAG : 0u) | (rtr ? CAN_RTR_FLAG : 0u);
   k.len = f.len;
   if (fd) {
-    k.flags = static_cast<std::uint8_t>(((f.flags & flag::kBrs) != 0 ? CANFD_BRS : 0) |
-                                        ((f.flags & flag::kEsi) != 0 ? CANFD_ESI : 0));
+    k.flags = static_cast<std::uint8_t>(((f.flags & hal::can_flag::kBrs) != 0 ? CANFD_BRS : 0) |
+                                        ((f.flags & hal::can_flag::kEsi) != 0 ? CANFD_ESI : 0));
   }
   std::memcpy(k.data, f.data.data(), f.len);
   const std::size_t size = fd ? kCanFdMtu : kCanMtu;
@@ -328,12 +328,12 @@ Status Socket::send_once(const Frame& f) noexcept {
   return n == -ENETDOWN ? Status::kNetworkDown : Status::kIoError;
 }
 
-Status Socket::try_send(const Frame& frame) noexcept {
+Status Socket::try_send(const hal::CanFrame& frame) noexcept {
   if (fd_ < 0) return Status::kNotOpen;
   return send_once(frame);
 }
 
-Status Socket::send(const Frame& frame, std::int64_t deadline_ns) noexcept {
+Status Socket::send(const hal::CanFrame& frame, std::int64_t deadline_ns) noexcept {
   if (fd_ < 0) return Status::kNotOpen;
   for (;;) {
     const Status s = send_once(frame);
@@ -353,7 +353,7 @@ Status Socket::send(const Frame& frame, std::int64_t deadline_ns) noexcept {
   }
 }
 
-void Socket::account_error(const Frame& f) noexcept {
+void Socket::account_error(const hal::CanFrame& f) noexcept {
   ++counters_.rx_error_frames;
   const ErrorInfo e = decode_error(f);
   if (e.bus_off) ++counters_.bus_off;
@@ -370,7 +370,7 @@ void Socket::account_error(const Frame& f) noexcept {
   if (e.implies_state) bus_state_ = e.state;
 }
 
-Status Socket::receive_once(Frame& out) noexcept {
+Status Socket::receive_once(hal::CanFrame& out) noexcept {
   for (;;) {
     iovec iov{frame_buf_.data(), kCanFdMtu};
     msghdr msg{};
@@ -418,27 +418,27 @@ Status Socket::receive_once(Frame& out) noexcept {
 
     if ((k.can_id & CAN_ERR_FLAG) != 0) {
       out.id = k.can_id & CAN_ERR_MASK;
-      out.flags = flag::kError;
-      out.len = std::min<std::uint8_t>(k.len, static_cast<std::uint8_t>(kClassicMaxPayload));
+      out.flags = hal::can_flag::kError;
+      out.len = std::min<std::uint8_t>(k.len, static_cast<std::uint8_t>(hal::kCanClassicMaxPayload));
     } else {
       if (!matches_filters(k.can_id)) {
         ++counters_.rx_filtered;
         continue;  // queued before set_filters(): not for us
       }
       const bool ext = (k.can_id & CAN_EFF_FLAG) != 0;
-      if (!valid_length(k.len, fd)) {
+      if (!hal::valid_can_length(k.len, fd)) {
         ++counters_.rx_short;
         return Status::kShortRead;
       }
       out.id = k.can_id & (ext ? CAN_EFF_MASK : CAN_SFF_MASK);
       out.len = k.len;
       std::uint8_t fl = 0;
-      if (ext) fl |= flag::kExtended;
-      if ((k.can_id & CAN_RTR_FLAG) != 0 && !fd) fl |= flag::kRemote;
+      if (ext) fl |= hal::can_flag::kExtended;
+      if ((k.can_id & CAN_RTR_FLAG) != 0 && !fd) fl |= hal::can_flag::kRemote;
       if (fd) {
-        fl |= flag::kFd;
-        if ((k.flags & CANFD_BRS) != 0) fl |= flag::kBrs;
-        if ((k.flags & CANFD_ESI) != 0) fl |= flag::kEsi;
+        fl |= hal::can_flag::kFd;
+        if ((k.flags & CANFD_BRS) != 0) fl |= hal::can_flag::kBrs;
+        if ((k.flags & CANFD_ESI) != 0) fl |= hal::can_flag::kEsi;
       }
       out.flags = fl;
     }
@@ -453,12 +453,12 @@ Status Socket::receive_once(Frame& out) noexcept {
   }
 }
 
-Status Socket::try_receive(Frame& frame) noexcept {
+Status Socket::try_receive(hal::CanFrame& frame) noexcept {
   if (fd_ < 0) return Status::kNotOpen;
   return receive_once(frame);
 }
 
-Status Socket::receive(Frame& frame, std::int64_t deadline_ns) noexcept {
+Status Socket::receive(hal::CanFrame& frame, std::int64_t deadline_ns) noexcept {
   if (fd_ < 0) return Status::kNotOpen;
   for (;;) {
     const Status s = receive_once(frame);

@@ -28,7 +28,7 @@ void PlantServer::count(sp::Reject r) {
   }
 }
 
-int PlantServer::ack(std::uint32_t command_id, std::uint8_t status, sp::Frame* out) const {
+int PlantServer::ack(std::uint32_t command_id, std::uint8_t status, hal::CanFrame* out) const {
   sp::Ack a{};
   a.command = static_cast<std::uint8_t>(command_id & 0xFFu);
   a.status = status;
@@ -43,7 +43,7 @@ int PlantServer::ack(std::uint32_t command_id, std::uint8_t status, sp::Frame* o
   return 1;
 }
 
-int PlantServer::state_reply(std::uint32_t tick, sp::Frame* out) {
+int PlantServer::state_reply(std::uint32_t tick, hal::CanFrame* out) {
   plant_->state(std::span<double>(q_, usize(dof_)), std::span<double>(v_, usize(dof_)));
   const int parts = sp::state_parts(dof_);
   const std::uint16_t flags = held_ ? sp::kStateFlagHeld : 0;
@@ -51,7 +51,7 @@ int PlantServer::state_reply(std::uint32_t tick, sp::Frame* out) {
   return parts;
 }
 
-int PlantServer::on_select(const sp::Frame& in, sp::Frame* out) {
+int PlantServer::on_select(const hal::CanFrame& in, hal::CanFrame* out) {
   sp::Select s{};
   if (const sp::Reject r = sp::decode_select(in, s); r != sp::Reject::kNone) {
     count(r);
@@ -80,7 +80,7 @@ int PlantServer::on_select(const sp::Frame& in, sp::Frame* out) {
   return ack(sp::kIdSelect, 0, out);
 }
 
-int PlantServer::on_reset(const sp::Frame& in, sp::Frame* out) {
+int PlantServer::on_reset(const hal::CanFrame& in, hal::CanFrame* out) {
   if (plant_ == nullptr) {
     count(sp::Reject::kNotSelected);
     return 0;
@@ -115,7 +115,7 @@ int PlantServer::on_reset(const sp::Frame& in, sp::Frame* out) {
   return state_reply(0, out);
 }
 
-int PlantServer::on_torque(const sp::Frame& in, sp::Frame* out) {
+int PlantServer::on_torque(const hal::CanFrame& in, hal::CanFrame* out) {
   if (plant_ == nullptr || !ready_ || held_) {
     count(sp::Reject::kNotSelected);
     return 0;
@@ -135,7 +135,7 @@ int PlantServer::on_torque(const sp::Frame& in, sp::Frame* out) {
   return state_reply(expected_tick_, out);
 }
 
-int PlantServer::on_hold(sp::Frame* out) {
+int PlantServer::on_hold(hal::CanFrame* out) {
   if (plant_ == nullptr) {
     count(sp::Reject::kNotSelected);
     return ack(sp::kIdHold, 1, out);
@@ -150,7 +150,7 @@ int PlantServer::on_hold(sp::Frame* out) {
   return ack(sp::kIdHold, 0, out);
 }
 
-int PlantServer::handle(const sp::Frame& in, sp::Frame* out) {
+int PlantServer::handle(const hal::CanFrame& in, hal::CanFrame* out) {
   if (in.id < sp::kIdFirst || in.id > sp::kIdLast) {
     ++counters_.foreign;
     return 0;

@@ -7,28 +7,35 @@ namespace aslpd::simproto {
 
 namespace {
 
-void put_u16(Frame& f, std::size_t at, std::uint16_t v) {
+// Every frame of the protocol is an FD frame (docs/sim-protocol.md).
+hal::CanFrame fd_frame() {
+  hal::CanFrame f{};
+  f.flags = hal::can_flag::kFd;
+  return f;
+}
+
+void put_u16(hal::CanFrame& f, std::size_t at, std::uint16_t v) {
   f.data[at] = static_cast<std::uint8_t>(v & 0xFFu);
   f.data[at + 1] = static_cast<std::uint8_t>(v >> 8);
 }
-void put_u32(Frame& f, std::size_t at, std::uint32_t v) {
+void put_u32(hal::CanFrame& f, std::size_t at, std::uint32_t v) {
   for (std::size_t i = 0; i < 4; ++i) f.data[at + i] = static_cast<std::uint8_t>(v >> (8 * i));
 }
-void put_f32(Frame& f, std::size_t at, double v) {
+void put_f32(hal::CanFrame& f, std::size_t at, double v) {
   const auto x = static_cast<float>(v);
   std::uint32_t bits = 0;
   std::memcpy(&bits, &x, sizeof bits);
   put_u32(f, at, bits);
 }
-std::uint16_t get_u16(const Frame& f, std::size_t at) {
+std::uint16_t get_u16(const hal::CanFrame& f, std::size_t at) {
   return static_cast<std::uint16_t>(f.data[at] | (f.data[at + 1] << 8));
 }
-std::uint32_t get_u32(const Frame& f, std::size_t at) {
+std::uint32_t get_u32(const hal::CanFrame& f, std::size_t at) {
   std::uint32_t v = 0;
   for (std::size_t i = 0; i < 4; ++i) v |= static_cast<std::uint32_t>(f.data[at + i]) << (8 * i);
   return v;
 }
-double get_f32(const Frame& f, std::size_t at) {
+double get_f32(const hal::CanFrame& f, std::size_t at) {
   const std::uint32_t bits = get_u32(f, at);
   float x = 0.0F;
   std::memcpy(&x, &bits, sizeof x);
@@ -59,8 +66,8 @@ int state_parts(int joints) {
   return (joints + kJointsPerStateFrame - 1) / kJointsPerStateFrame;
 }
 
-Frame encode_torque(std::uint32_t tick, const double* torque_Nm, int joints) {
-  Frame f{};
+hal::CanFrame encode_torque(std::uint32_t tick, const double* torque_Nm, int joints) {
+  hal::CanFrame f = fd_frame();
   f.id = kIdTorque;
   f.len = torque_len(joints);
   put_u32(f, 0, tick);
@@ -69,7 +76,7 @@ Frame encode_torque(std::uint32_t tick, const double* torque_Nm, int joints) {
   return f;
 }
 
-Reject decode_torque(const Frame& f, int expected_joints, std::uint32_t& tick, double* torque_Nm) {
+Reject decode_torque(const hal::CanFrame& f, int expected_joints, std::uint32_t& tick, double* torque_Nm) {
   if (f.len < 8) return Reject::kLength;
   const int n = f.data[4];
   if (n != expected_joints) return Reject::kJointCount;
@@ -83,9 +90,9 @@ Reject decode_torque(const Frame& f, int expected_joints, std::uint32_t& tick, d
   return Reject::kNone;
 }
 
-Frame encode_state(std::uint32_t id, std::uint32_t index, const double* q_rad,
+hal::CanFrame encode_state(std::uint32_t id, std::uint32_t index, const double* q_rad,
                    const double* qdot_rad_s, int joints, int part, std::uint16_t flags) {
-  Frame f{};
+  hal::CanFrame f = fd_frame();
   f.id = id;
   const int m = joints_in_part(joints, part);
   f.len = state_len(m);
@@ -101,7 +108,7 @@ Frame encode_state(std::uint32_t id, std::uint32_t index, const double* q_rad,
   return f;
 }
 
-Reject decode_state(const Frame& f, int expected_joints, StateHeader& h, double* q_rad,
+Reject decode_state(const hal::CanFrame& f, int expected_joints, StateHeader& h, double* q_rad,
                     double* qdot_rad_s) {
   if (f.len < 8) return Reject::kLength;
   const int n = f.data[4];
@@ -125,8 +132,8 @@ Reject decode_state(const Frame& f, int expected_joints, StateHeader& h, double*
   return Reject::kNone;
 }
 
-Frame encode_select(const Select& s) {
-  Frame f{};
+hal::CanFrame encode_select(const Select& s) {
+  hal::CanFrame f = fd_frame();
   f.id = kIdSelect;
   f.len = 12;
   f.data[0] = static_cast<std::uint8_t>(s.robot);
@@ -136,7 +143,7 @@ Frame encode_select(const Select& s) {
   return f;
 }
 
-Reject decode_select(const Frame& f, Select& s) {
+Reject decode_select(const hal::CanFrame& f, Select& s) {
   if (f.len != 12) return Reject::kLength;
   const std::uint8_t robot = f.data[0];
   if (robot != static_cast<std::uint8_t>(Robot::kSerialArm) &&
@@ -157,8 +164,8 @@ Reject decode_select(const Frame& f, Select& s) {
   return Reject::kNone;
 }
 
-Frame encode_ack(const Ack& a) {
-  Frame f{};
+hal::CanFrame encode_ack(const Ack& a) {
+  hal::CanFrame f = fd_frame();
   f.id = kIdAck;
   f.len = 32;
   f.data[0] = a.command;
@@ -173,7 +180,7 @@ Frame encode_ack(const Ack& a) {
   return f;
 }
 
-Reject decode_ack(const Frame& f, Ack& a) {
+Reject decode_ack(const hal::CanFrame& f, Ack& a) {
   if (f.len != 32) return Reject::kLength;
   a.command = f.data[0];
   a.status = f.data[1];
@@ -185,6 +192,18 @@ Reject decode_ack(const Frame& f, Ack& a) {
   a.rejected_not_selected = get_u32(f, 20);
   a.ticks_stepped = get_u32(f, 24);
   return Reject::kNone;
+}
+
+hal::CanFrame encode_hold() {
+  hal::CanFrame f = fd_frame();
+  f.id = kIdHold;
+  return f;
+}
+
+hal::CanFrame encode_query() {
+  hal::CanFrame f = fd_frame();
+  f.id = kIdQuery;
+  return f;
 }
 
 }  // namespace aslpd::simproto

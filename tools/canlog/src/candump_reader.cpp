@@ -6,7 +6,7 @@ namespace aslpd::canlog {
 
 namespace {
 
-namespace flag = socketcan::flag;
+namespace flag = hal::can_flag;
 
 int hex_value(char c) {
   if (c >= '0' && c <= '9') return c - '0';
@@ -112,7 +112,7 @@ bool parse_timestamp(Cursor& c, Record& out, ParseError& err) {
 }
 
 // Hex data bytes up to `max` (stops at the end, a space or '_'); '.' allowed between bytes.
-bool parse_data(Cursor& c, std::size_t max, socketcan::Frame& f, ParseError& err) {
+bool parse_data(Cursor& c, std::size_t max, hal::CanFrame& f, ParseError& err) {
   std::size_t n = 0;
   while (!c.end() && !is_space(c.peek()) && c.peek() != '_') {
     if (c.peek() == '.' && n > 0) {
@@ -139,7 +139,7 @@ bool parse_data(Cursor& c, std::size_t max, socketcan::Frame& f, ParseError& err
     c.take();
     if (n >= max) {
       return fail(err, LineError::kData, col,
-                  max == socketcan::kClassicMaxPayload
+                  max == hal::kCanClassicMaxPayload
                       ? "data: more than 8 bytes in a classic frame (CAN FD frames use '##')"
                       : "data: more than 64 bytes in a CAN FD frame");
     }
@@ -201,7 +201,7 @@ bool parse_line(std::string_view line, Record& out, ParseError& err) {
                 digits == 0 ? "expected a frame like 123#DEADBEEF after the interface name"
                             : "expected '#' after the identifier");
   }
-  socketcan::Frame& f = out.frame;
+  hal::CanFrame& f = out.frame;
   if (digits == 3) {
     if (id > 0x7FFu)
       return fail(err, LineError::kIdentifier, id_col, "standard identifier above 0x7FF");
@@ -241,8 +241,8 @@ bool parse_line(std::string_view line, Record& out, ParseError& err) {
     if ((flags & 0x01) != 0) f.flags |= flag::kBrs;
     if ((flags & 0x02) != 0) f.flags |= flag::kEsi;
     const std::size_t data_col = c.column();
-    if (!parse_data(c, socketcan::kMaxPayload, f, err)) return false;
-    if (!socketcan::valid_length(f.len, true)) {
+    if (!parse_data(c, hal::kCanMaxPayload, f, err)) return false;
+    if (!hal::valid_can_length(f.len, true)) {
       return fail(err, LineError::kLength, data_col,
                   "CAN FD frame of " + std::to_string(f.len) +
                       " bytes (valid FD lengths: 0-8, 12, 16, 20, 24, 32, 48, 64)");
@@ -265,7 +265,7 @@ bool parse_line(std::string_view line, Record& out, ParseError& err) {
       f.len = static_cast<std::uint8_t>(dlc);
     }
   } else {
-    if (!parse_data(c, socketcan::kClassicMaxPayload, f, err)) return false;
+    if (!parse_data(c, hal::kCanClassicMaxPayload, f, err)) return false;
   }
   if (c.peek() == '_') {  // raw DLC 9..15 of a classic 8-byte frame
     const std::size_t col = c.column();
@@ -295,7 +295,7 @@ bool parse_line(std::string_view line, Record& out, ParseError& err) {
   return true;
 }
 
-std::string format_frame(const socketcan::Frame& f, std::uint8_t len8_dlc) {
+std::string format_frame(const hal::CanFrame& f, std::uint8_t len8_dlc) {
   static const char* const kHex = "0123456789ABCDEF";
   std::string s;
   auto hex = [&](std::uint32_t v, int digits) {
@@ -309,7 +309,7 @@ std::string format_frame(const socketcan::Frame& f, std::uint8_t len8_dlc) {
     hex(f.id & 0x7FFu, 3);
   }
   s += '#';
-  const std::size_t n = f.len <= socketcan::kMaxPayload ? f.len : socketcan::kMaxPayload;
+  const std::size_t n = f.len <= hal::kCanMaxPayload ? f.len : hal::kCanMaxPayload;
   if (f.is_fd()) {
     s += '#';
     hex(((f.flags & flag::kBrs) != 0 ? 1u : 0u) | ((f.flags & flag::kEsi) != 0 ? 2u : 0u), 1);

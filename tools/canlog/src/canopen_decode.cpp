@@ -7,6 +7,7 @@
 #include "aslpd/cia402/canopen.hpp"
 #include "aslpd/cia402/object_names.hpp"
 #include "aslpd/sim/sim_protocol.hpp"
+#include "aslpd/socketcan/error_frame.hpp"
 
 namespace aslpd::canlog {
 
@@ -14,7 +15,7 @@ namespace {
 
 namespace co = aslpd::cia402;
 namespace sp = aslpd::simproto;
-using socketcan::Frame;
+using hal::CanFrame;
 
 __attribute__((format(printf, 1, 2))) std::string fmt(const char* f, ...) {
   char buf[512];
@@ -28,11 +29,11 @@ __attribute__((format(printf, 1, 2))) std::string fmt(const char* f, ...) {
                                       : sizeof buf - 1);
 }
 
-std::uint16_t get16(const Frame& f, int at) {
+std::uint16_t get16(const CanFrame& f, int at) {
   return static_cast<std::uint16_t>(f.data[static_cast<std::size_t>(at)] |
                                     f.data[static_cast<std::size_t>(at + 1)] << 8);
 }
-std::uint32_t get32(const Frame& f, int at) {
+std::uint32_t get32(const CanFrame& f, int at) {
   std::uint32_t v = 0;
   for (int i = 0; i < 4; ++i)
     v |= static_cast<std::uint32_t>(f.data[static_cast<std::size_t>(at + i)]) << (8 * i);
@@ -53,7 +54,7 @@ std::string bytes(unsigned n) {
   return fmt("%u byte%s", n, n == 1 ? "" : "s");
 }
 
-Decoded malformed(Decoded d, const Frame& f, const char* expected) {
+Decoded malformed(Decoded d, const CanFrame& f, const char* expected) {
   d.malformed = true;
   d.text += " malformed: " + bytes(f.len) + " (expected " + expected + ")";
   return d;
@@ -92,7 +93,7 @@ std::string statusword_text(std::uint16_t sw) {
   return s + ")";
 }
 
-Decoded nmt(const Frame& f) {
+Decoded nmt(const CanFrame& f) {
   Decoded d{"NMT", -1, false, "NMT", {}};
   if (f.len != 2) return malformed(d, f, "2");
   const std::uint8_t cs = f.data[0];
@@ -115,7 +116,7 @@ Decoded nmt(const Frame& f) {
   return d;
 }
 
-Decoded sync_frame(const Frame& f) {
+Decoded sync_frame(const CanFrame& f) {
   Decoded d{"SYNC", -1, false, "SYNC", {}};
   if (f.len == 0) return d;
   if (f.len == 1) {
@@ -126,7 +127,7 @@ Decoded sync_frame(const Frame& f) {
   return malformed(d, f, "0 or 1");
 }
 
-Decoded emcy(const Frame& f) {
+Decoded emcy(const CanFrame& f) {
   std::uint8_t node = 0;
   co::Emcy e{};
   Decoded d{"EMCY",
@@ -155,7 +156,7 @@ Decoded emcy(const Frame& f) {
   return d;
 }
 
-Decoded heartbeat(const Frame& f) {
+Decoded heartbeat(const CanFrame& f) {
   const int node = static_cast<int>(f.id - co::cob::kHeartbeat);
   Decoded d{"heartbeat", node, false, fmt("heartbeat node %d", node), {}};
   std::uint8_t n = 0;
@@ -178,7 +179,7 @@ Decoded heartbeat(const Frame& f) {
   return d;
 }
 
-Decoded sdo_reply(const Frame& f) {
+Decoded sdo_reply(const CanFrame& f) {
   const int node = static_cast<int>(f.id - co::cob::kSdoTx);
   Decoded d{"SDO reply", node, false, fmt("SDO reply node %d", node), {}};
   co::SdoReply r{};
@@ -217,7 +218,7 @@ Decoded sdo_reply(const Frame& f) {
   return d;
 }
 
-Decoded sdo_request(const Frame& f) {
+Decoded sdo_request(const CanFrame& f) {
   const int node = static_cast<int>(f.id - co::cob::kSdoRx);
   Decoded d{"SDO request", node, false, fmt("SDO request node %d", node), {}};
   if (f.len != 8) return malformed(d, f, "8");
@@ -257,7 +258,7 @@ Decoded sdo_request(const Frame& f) {
   return d;
 }
 
-Decoded pdo(const Frame& f) {
+Decoded pdo(const CanFrame& f) {
   const std::uint32_t fc = f.id & 0x780u;
   const int node = static_cast<int>(f.id & 0x7Fu);
   // 0x180 TPDO1, 0x200 RPDO1, 0x280 TPDO2, ... 0x500 RPDO4.
@@ -325,11 +326,7 @@ const char* reject_text(sp::Reject r) {
   return "?";
 }
 
-Decoded sim(const Frame& f) {
-  sp::Frame s{};
-  s.id = f.id;
-  s.len = f.len;
-  std::memcpy(s.data.data(), f.data.data(), sp::kMaxLen);
+Decoded sim(const CanFrame& f) {
   Decoded d{"sim", -1, false, "sim", {}};
   const int joints = f.len > 4 ? f.data[4] : 0;
   auto bad = [&](const char* what, sp::Reject r) {
@@ -341,7 +338,7 @@ Decoded sim(const Frame& f) {
     case sp::kIdTorque: {
       std::uint32_t tick = 0;
       double tau[sp::kMaxJoints] = {};
-      const sp::Reject r = sp::decode_torque(s, joints, tick, tau);
+      const sp::Reject r = sp::decode_torque(f, joints, tick, tau);
       if (r != sp::Reject::kNone) return bad("TORQUE", r);
       d.text = fmt("sim TORQUE tick %u, %d joints: torque_Nm %s", tick, joints,
                    floats(tau, joints).c_str());
@@ -356,7 +353,7 @@ Decoded sim(const Frame& f) {
       sp::StateHeader h{};
       double q[sp::kMaxJoints] = {};
       double v[sp::kMaxJoints] = {};
-      const sp::Reject r = sp::decode_state(s, joints, h, q, v);
+      const sp::Reject r = sp::decode_state(f, joints, h, q, v);
       if (r != sp::Reject::kNone) return bad(what, r);
       const int first = h.part * sp::kJointsPerStateFrame;
       const int rest = h.joints - first;
@@ -374,7 +371,7 @@ Decoded sim(const Frame& f) {
     }
     case sp::kIdSelect: {
       sp::Select sel{};
-      const sp::Reject r = sp::decode_select(s, sel);
+      const sp::Reject r = sp::decode_select(f, sel);
       if (r != sp::Reject::kNone) return bad("SELECT", r);
       d.text = fmt("sim SELECT %s, substeps %d, disturbance %.7g, period %.7g s",
                    sel.robot == sp::Robot::kSerialArm ? "serial arm" : "five-bar", sel.substeps,
@@ -384,7 +381,7 @@ Decoded sim(const Frame& f) {
     }
     case sp::kIdAck: {
       sp::Ack a{};
-      const sp::Reject r = sp::decode_ack(s, a);
+      const sp::Reject r = sp::decode_ack(f, a);
       if (r != sp::Reject::kNone) return bad("ACK", r);
       const char* st = a.status == 0   ? "ok"
                        : a.status == 1 ? "malformed"
@@ -413,7 +410,7 @@ Decoded sim(const Frame& f) {
   }
 }
 
-Decoded error_frame(const Frame& f) {
+Decoded error_frame(const CanFrame& f) {
   const socketcan::ErrorInfo e = socketcan::decode_error(f);
   Decoded d{"error frame", -1, false, "error frame:", {}};
   std::string parts;
@@ -442,7 +439,7 @@ Decoded error_frame(const Frame& f) {
 
 }  // namespace
 
-Decoded decode_frame(const Frame& f) {
+Decoded decode_frame(const CanFrame& f) {
   if (f.is_error()) return error_frame(f);
   if (f.is_extended()) {
     return Decoded{"unknown",
@@ -451,7 +448,7 @@ Decoded decode_frame(const Frame& f) {
                    fmt("extended frame 0x%08X, ", f.id) + bytes(f.len) + " (not CANopen)",
                    {}};
   }
-  if ((f.flags & socketcan::flag::kRemote) != 0) {
+  if ((f.flags & hal::can_flag::kRemote) != 0) {
     Decoded d{"remote", -1, false, fmt("remote request 0x%03X, DLC %u", f.id, f.len), {}};
     if (f.id > co::cob::kHeartbeat && f.id <= co::cob::kHeartbeat + co::kMaxNodeId) {
       d.node = static_cast<int>(f.id - co::cob::kHeartbeat);

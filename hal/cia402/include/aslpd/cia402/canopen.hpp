@@ -1,5 +1,5 @@
 // CANopen (CiA 301) and CiA 402 frames the master builds and parses: pure functions
-// over socketcan::Frame (plain data, no Linux header). Classic CAN, 11-bit ids, little
+// over hal::CanFrame (plain data, no Linux header). Classic CAN, 11-bit ids, little
 // endian. The identifiers, commands and state words are those of CiA 301 / CiA 402 (see
 // /work/shared/notes/can-protocols.md for the summary the unit tests were written from).
 //
@@ -9,11 +9,12 @@
 
 #include <cstdint>
 
-#include "aslpd/socketcan/frame.hpp"
+#include "aslpd/hal/can_frame.hpp"
 
 namespace aslpd::cia402 {
 
-using socketcan::Frame;
+// The CANopen layer's short name for the one CAN frame type.
+using Frame = hal::CanFrame;
 
 inline constexpr std::uint8_t kMaxNodeId = 127;
 

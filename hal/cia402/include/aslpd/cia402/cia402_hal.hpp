@@ -61,9 +61,9 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "aslpd/cia402/can_bus.hpp"
 #include "aslpd/cia402/canopen.hpp"
 #include "aslpd/cia402/pdo_plan.hpp"
+#include "aslpd/hal/can_bus.hpp"
 #include "aslpd/hal/gravity_model.hpp"
 #include "aslpd/hal/hal.hpp"
 
@@ -298,7 +298,7 @@ struct DriveInfo {
 
 class Cia402Hal final : public hal::Hal {
  public:
-  Cia402Hal(CanBus& bus, const Cia402Config& cfg) noexcept;
+  Cia402Hal(hal::CanBus& bus, const Cia402Config& cfg) noexcept;
 
   int joints() const override { return cfg_.drives; }
   Code configure(double period_s) override;
@@ -407,7 +407,7 @@ class Cia402Hal final : public hal::Hal {
   int drive_of(std::uint8_t node) const;
   std::int64_t ns(double s) const { return static_cast<std::int64_t>(s * 1e9); }
 
-  CanBus& bus_;
+  hal::CanBus& bus_;
   Cia402Config cfg_;
   double period_s_ = 0.0;
   BusLoad load_{};

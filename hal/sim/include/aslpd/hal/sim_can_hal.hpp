@@ -16,8 +16,9 @@
 
 #include <cstdint>
 
-#include "aslpd/hal/frame_io.hpp"
+#include "aslpd/hal/can_bus.hpp"
 #include "aslpd/hal/hal.hpp"
+#include "aslpd/sim/sim_protocol.hpp"
 
 namespace aslpd::hal {
 
@@ -40,7 +41,9 @@ struct SimCanCounters {
 
 class SimCanHal final : public Hal {
  public:
-  SimCanHal(FrameIo& io, const SimCanConfig& cfg);
+  // `bus`: the CAN seam (socketcan::SocketCanBus with sim_socket_options(kController) on
+  // a real interface; tests connect a PlantServer in memory).
+  SimCanHal(CanBus& bus, const SimCanConfig& cfg);
 
   int joints() const override { return cfg_.joints; }
   Code configure(double period_s) override;
@@ -59,9 +62,9 @@ class SimCanHal final : public Hal {
  private:
   Code wait_ack(std::uint8_t command, simproto::Ack& out);
   Code wait_state(std::uint32_t tick);
-  std::int64_t deadline() { return io_.now_ns() + timeout_ns_; }
+  std::int64_t deadline() { return bus_.now_ns() + timeout_ns_; }
 
-  FrameIo& io_;
+  CanBus& bus_;
   SimCanConfig cfg_;
   std::int64_t timeout_ns_ = 0;
   bool configured_ = false;
@@ -74,7 +77,7 @@ class SimCanHal final : public Hal {
   double q_[simproto::kMaxJoints]{};
   double v_[simproto::kMaxJoints]{};
   double tau_[simproto::kMaxJoints]{};
-  simproto::Frame rx_{};
+  CanFrame rx_{};
   SimCanCounters counters_{};
 };
 

@@ -2,7 +2,7 @@
 //
 // Lifecycle: open() does all setup (socket, options, filters, bind, link checks) and may
 // fail with a clear Status plus a human-readable text. After open, nothing allocates:
-// send/receive work on caller-provided Frames and buffers inside the Socket object.
+// send/receive work on caller-provided hal::CanFrames and on buffers inside the Socket.
 // Errors are values (Status), never exceptions; this file builds with -fno-exceptions.
 //
 // Memory: sizeof(Socket) is about 0.6 KB (filter copy, control-message buffer, counters),
@@ -32,7 +32,7 @@
 #include <cstdint>
 #include <span>
 
-#include "aslpd/socketcan/frame.hpp"
+#include "aslpd/socketcan/error_frame.hpp"
 #include "aslpd/socketcan/socket_ops.hpp"
 
 namespace aslpd::socketcan {
@@ -150,17 +150,17 @@ class Socket {
 
   // Sends one frame; waits (ppoll) for socket buffer space until `deadline_ns`
   // (CLOCK_MONOTONIC, see SocketOps::monotonic_ns). kTxQueueFull returns at once.
-  Status send(const Frame& frame, std::int64_t deadline_ns) noexcept;
+  Status send(const hal::CanFrame& frame, std::int64_t deadline_ns) noexcept;
   // Sends without waiting at all.
-  Status try_send(const Frame& frame) noexcept;
+  Status try_send(const hal::CanFrame& frame) noexcept;
 
   // Receives the next data or error frame, waiting until `deadline_ns` (CLOCK_MONOTONIC).
-  // Error frames come back with flag::kError (decode with decode_error()); they also update
-  // bus_state() and the per-kind counters. Frames not matching the current filters are
-  // counted (rx_filtered) and skipped.
-  Status receive(Frame& frame, std::int64_t deadline_ns) noexcept;
+  // Error frames come back with hal::can_flag::kError (decode with decode_error()); they
+  // also update bus_state() and the per-kind counters. Frames not matching the current
+  // filters are counted (rx_filtered) and skipped.
+  Status receive(hal::CanFrame& frame, std::int64_t deadline_ns) noexcept;
   // Receives only what is already queued (kTimeout when nothing is).
-  Status try_receive(Frame& frame) noexcept;
+  Status try_receive(hal::CanFrame& frame) noexcept;
 
   // Replaces the kernel filters (empty = all data frames). One setsockopt.
   Status set_filters(std::span<const Filter> filters) noexcept;
@@ -170,10 +170,10 @@ class Socket {
   [[nodiscard]] SocketOps& ops() const noexcept { return *ops_; }
 
  private:
-  Status send_once(const Frame& frame) noexcept;
-  Status receive_once(Frame& frame) noexcept;   // kTimeout == nothing queued
+  Status send_once(const hal::CanFrame& frame) noexcept;
+  Status receive_once(hal::CanFrame& frame) noexcept;   // kTimeout == nothing queued
   bool matches_filters(std::uint32_t raw_id) const noexcept;
-  void account_error(const Frame& frame) noexcept;
+  void account_error(const hal::CanFrame& frame) noexcept;
   Status apply_filters(int fd, std::span<const Filter> filters) noexcept;
 
   SocketOps* ops_;

@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <memory>
 
+#include "aslpd/hal/can_frame.hpp"
 #include "aslpd/sim/plant.hpp"
 #include "aslpd/sim/sim_protocol.hpp"
 
@@ -50,7 +51,7 @@ class PlantServer {
 
   // Handles one frame; writes the replies to send (in order) into out and
   // returns how many (0..kMaxReplies).
-  int handle(const simproto::Frame& in, simproto::Frame* out);
+  int handle(const hal::CanFrame& in, hal::CanFrame* out);
 
   // Pins set from the plant process's command line: a select that asks for
   // another robot or disturbance level is refused (ack status 2) and counted,
@@ -64,12 +65,12 @@ class PlantServer {
   std::uint32_t expected_tick() const { return expected_tick_; }
 
  private:
-  int on_select(const simproto::Frame& in, simproto::Frame* out);
-  int on_reset(const simproto::Frame& in, simproto::Frame* out);
-  int on_torque(const simproto::Frame& in, simproto::Frame* out);
-  int on_hold(simproto::Frame* out);
-  int ack(std::uint32_t command_id, std::uint8_t status, simproto::Frame* out) const;
-  int state_reply(std::uint32_t tick, simproto::Frame* out);
+  int on_select(const hal::CanFrame& in, hal::CanFrame* out);
+  int on_reset(const hal::CanFrame& in, hal::CanFrame* out);
+  int on_torque(const hal::CanFrame& in, hal::CanFrame* out);
+  int on_hold(hal::CanFrame* out);
+  int ack(std::uint32_t command_id, std::uint8_t status, hal::CanFrame* out) const;
+  int state_reply(std::uint32_t tick, hal::CanFrame* out);
   void count(simproto::Reject r);
 
   std::unique_ptr<Plant> plant_;

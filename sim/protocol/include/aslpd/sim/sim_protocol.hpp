@@ -1,7 +1,7 @@
 // The frame protocol between the sim backend (hal/sim) and the virtual plant
 // process (sim/plant_server). Documented in docs/sim-protocol.md; this header
-// is its single definition, used by both sides. Byte-level and OS-free: each
-// side copies to and from its transport's frame type.
+// is its single definition, used by both sides. Byte-level and OS-free, on the
+// one CAN frame type (hal::CanFrame): every encoder makes an FD frame.
 //
 // CAN FD frames (up to 64 bytes; vcan carries them), 11-bit ids, every
 // multi-byte field little-endian, every physical value IEEE-754 float32
@@ -10,9 +10,10 @@
 // Cost: encode/decode are O(n) byte copies, no allocation, no exceptions.
 #pragma once
 
-#include <array>
 #include <cstddef>
 #include <cstdint>
+
+#include "aslpd/hal/can_frame.hpp"
 
 namespace aslpd::simproto {
 
@@ -28,13 +29,7 @@ inline constexpr std::uint32_t kIdLast = 0x10F;
 
 inline constexpr int kMaxJoints = 12;
 inline constexpr int kJointsPerStateFrame = 7;  // 8 header + 7 x 2 x 4 = 64 bytes
-inline constexpr std::size_t kMaxLen = 64;
-
-struct Frame {
-  std::uint32_t id = 0;
-  std::uint8_t len = 0;
-  std::array<std::uint8_t, kMaxLen> data{};
-};
+inline constexpr std::size_t kMaxLen = hal::kCanMaxPayload;  // an FD frame's payload
 
 enum class Robot : std::uint8_t { kSerialArm = 1, kFiveBar = 2 };
 
@@ -55,8 +50,8 @@ std::uint8_t torque_len(int joints);
 std::uint8_t state_len(int joints_in_frame);
 
 // Torque: [u32 tick][u8 joints][u8 0][u16 0][f32 torque_Nm x joints]
-Frame encode_torque(std::uint32_t tick, const double* torque_Nm, int joints);
-Reject decode_torque(const Frame& f, int expected_joints, std::uint32_t& tick, double* torque_Nm);
+hal::CanFrame encode_torque(std::uint32_t tick, const double* torque_Nm, int joints);
+Reject decode_torque(const hal::CanFrame& f, int expected_joints, std::uint32_t& tick, double* torque_Nm);
 
 // State (and the reset command, same layout): [u32 tick or iteration]
 // [u8 joints total][u8 part][u16 flags][f32 q_rad x m][f32 qdot_rad_s x m],
@@ -69,10 +64,10 @@ struct StateHeader {
 };
 inline constexpr std::uint16_t kStateFlagHeld = 0x0001;  // the plant is braked (safe stop)
 int state_parts(int joints);
-Frame encode_state(std::uint32_t id, std::uint32_t index, const double* q_rad,
+hal::CanFrame encode_state(std::uint32_t id, std::uint32_t index, const double* q_rad,
                    const double* qdot_rad_s, int joints, int part, std::uint16_t flags);
 // Writes the part's joints into q_rad/qdot_rad_s at their joint positions.
-Reject decode_state(const Frame& f, int expected_joints, StateHeader& h, double* q_rad,
+Reject decode_state(const hal::CanFrame& f, int expected_joints, StateHeader& h, double* q_rad,
                     double* qdot_rad_s);
 
 // Select: [u8 robot][u8 0][u16 substeps][f32 disturbance a][f32 period_s]
@@ -82,8 +77,8 @@ struct Select {
   double disturbance = 1.0;
   double period_s = 0.0;
 };
-Frame encode_select(const Select& s);
-Reject decode_select(const Frame& f, Select& s);
+hal::CanFrame encode_select(const Select& s);
+Reject decode_select(const hal::CanFrame& f, Select& s);
 
 // Ack: [u8 to command (low byte of its id)][u8 status 0 ok][u8 joints][u8 0]
 //      [u32 rejected_length][u32 rejected_unknown][u32 rejected_stale]
@@ -99,7 +94,11 @@ struct Ack {
   std::uint32_t rejected_not_selected = 0;
   std::uint32_t ticks_stepped = 0;
 };
-Frame encode_ack(const Ack& a);
-Reject decode_ack(const Frame& f, Ack& a);
+hal::CanFrame encode_ack(const Ack& a);
+Reject decode_ack(const hal::CanFrame& f, Ack& a);
+
+// Hold and query: no payload.
+hal::CanFrame encode_hold();
+hal::CanFrame encode_query();
 
 }  // namespace aslpd::simproto

@@ -81,11 +81,11 @@
 
 #include "aslpd/sim/serial_arm.hpp"
 #include "aslpd/sim/plant.hpp"
-#include "aslpd/socketcan/frame.hpp"
+#include "aslpd/hal/can_frame.hpp"
 
 namespace aslpd::sim {
 
-using CanFrame = socketcan::Frame;
+using hal::CanFrame;
 
 inline constexpr int kMaxVirtualDrives = 2;  // the serial arm's joints
 

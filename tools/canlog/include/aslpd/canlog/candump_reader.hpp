@@ -25,7 +25,7 @@
 #include <string>
 #include <string_view>
 
-#include "aslpd/socketcan/frame.hpp"
+#include "aslpd/hal/can_frame.hpp"
 
 namespace aslpd::canlog {
 
@@ -40,7 +40,7 @@ struct Record {
   std::int64_t time_s = 0;    // timestamp, whole seconds (as candump wrote them)
   std::uint32_t time_ns = 0;  // fraction of the second, ns (candump writes us)
   std::string iface;          // e.g. "vcan0"
-  socketcan::Frame frame{};  // id without flags; flags: kExtended, kRemote, kFd, kBrs, kEsi, kError
+  hal::CanFrame frame{};  // id without flags; flags: kExtended, kRemote, kFd, kBrs, kEsi, kError
   std::uint8_t len8_dlc = 0;  // classic frames with 8 bytes: the raw DLC 9..15 when given, else 0
   char direction = '\0';      // 'T' (sent), 'R' (received) when the line says so
 };
@@ -71,7 +71,7 @@ struct ParseError {
 
 // The frame part in candump syntax, e.g. "123#DEADBEEF", "12345678#R", "123##1AB",
 // "20000004#0004000000000000": what parse_line reads, uppercase, no separators.
-[[nodiscard]] std::string format_frame(const socketcan::Frame& f, std::uint8_t len8_dlc = 0);
+[[nodiscard]] std::string format_frame(const hal::CanFrame& f, std::uint8_t len8_dlc = 0);
 
 struct Counters {
   std::uint64_t lines = 0;      // lines read (every one is a frame, malformed or blank)

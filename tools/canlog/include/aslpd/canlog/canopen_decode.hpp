@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "aslpd/canlog/candump_reader.hpp"
-#include "aslpd/socketcan/frame.hpp"
+#include "aslpd/hal/can_frame.hpp"
 
 namespace aslpd::canlog {
 
@@ -35,7 +35,7 @@ struct Decoded {
   std::vector<Field> fields;  // the decoded values, for --json
 };
 
-[[nodiscard]] Decoded decode_frame(const socketcan::Frame& f);
+[[nodiscard]] Decoded decode_frame(const hal::CanFrame& f);
 
 // Node filter of `--nodes`: frames for no particular node (SYNC, NMT to all, sim protocol,
 // error frames) always pass; node frames pass when their node is in the set.

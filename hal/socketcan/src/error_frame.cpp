@@ -1,4 +1,4 @@
-#include "aslpd/socketcan/frame.hpp"
+#include "aslpd/socketcan/error_frame.hpp"
 
 #include <linux/can.h>
 #include <linux/can/error.h>
@@ -15,7 +15,7 @@ const char* to_string(BusState s) noexcept {
   return "unknown";
 }
 
-ErrorInfo decode_error(const Frame& frame) noexcept {
+ErrorInfo decode_error(const hal::CanFrame& frame) noexcept {
   ErrorInfo e{};
   if (!frame.is_error()) return e;
   const std::uint32_t c = frame.id;
@@ -65,6 +65,6 @@ static_assert(ctrl::kRxOverflow == CAN_ERR_CRTL_RX_OVERFLOW && ctrl::kTxOverflow
               ctrl::kRxWarning == CAN_ERR_CRTL_RX_WARNING && ctrl::kTxWarning == CAN_ERR_CRTL_TX_WARNING &&
               ctrl::kRxPassive == CAN_ERR_CRTL_RX_PASSIVE && ctrl::kTxPassive == CAN_ERR_CRTL_TX_PASSIVE &&
               ctrl::kActive == CAN_ERR_CRTL_ACTIVE);
-static_assert(kMaxPayload == CANFD_MAX_DLEN && kClassicMaxPayload == CAN_MAX_DLEN);
+static_assert(hal::kCanMaxPayload == CANFD_MAX_DLEN && hal::kCanClassicMaxPayload == CAN_MAX_DLEN);
 
 }  // namespace aslpd::socketcan

@@ -1,54 +1,15 @@
-// CAN frames as plain data, and the decoding of SocketCAN error frames.
+// The decoding of SocketCAN error frames (hal::CanFrame with can_flag::kError).
 //
-// Costs: a Frame is 80 bytes, trivially copyable, never allocates. decode_error() is a
-// few bit tests on one frame (no syscalls, no memory). Nothing here includes a Linux
-// header, so protocol code can use Frame without depending on SocketCAN.
+// Costs: decode_error() is a few bit tests on one frame (no syscalls, no memory).
+// Only error_frame.cpp includes the kernel's <linux/can/error.h>; this header is OS-free,
+// so tools can decode logged error frames without a socket.
 #pragma once
 
-#include <array>
-#include <cstddef>
 #include <cstdint>
-#include <type_traits>
+
+#include "aslpd/hal/can_frame.hpp"
 
 namespace aslpd::socketcan {
-
-// Largest payload of any frame we carry (CAN FD: 64 bytes; classic CAN: 8).
-inline constexpr std::size_t kMaxPayload = 64;
-inline constexpr std::size_t kClassicMaxPayload = 8;
-
-// Frame flag bits (Frame::flags).
-namespace flag {
-inline constexpr std::uint8_t kExtended = 0x01;  // 29-bit identifier
-inline constexpr std::uint8_t kRemote = 0x02;    // remote transmission request (classic only)
-inline constexpr std::uint8_t kFd = 0x04;        // CAN FD frame (len up to 64)
-inline constexpr std::uint8_t kBrs = 0x08;       // FD bit-rate switch
-inline constexpr std::uint8_t kEsi = 0x10;       // FD error state indicator (sender error passive)
-inline constexpr std::uint8_t kError = 0x20;     // error frame from the driver: decode with decode_error()
-}  // namespace flag
-
-// One classic or FD frame. Unused payload bytes are don't-care (zeroed on receive).
-struct Frame {
-  std::uint32_t id = 0;     // identifier without flag bits (11 or 29 bits); error class bits for kError
-  std::uint8_t len = 0;     // payload bytes: 0..8 classic, 0..8,12,16,20,24,32,48,64 FD
-  std::uint8_t flags = 0;   // flag::* bits
-  std::array<std::uint8_t, kMaxPayload> data{};
-  // Receive time stamped by the kernel when the frame entered the socket layer,
-  // CLOCK_REALTIME in ns (SO_TIMESTAMPNS). 0 when unknown (and on frames we build to send).
-  std::int64_t rx_time_ns = 0;
-
-  [[nodiscard]] constexpr bool is_fd() const noexcept { return (flags & flag::kFd) != 0; }
-  [[nodiscard]] constexpr bool is_extended() const noexcept { return (flags & flag::kExtended) != 0; }
-  [[nodiscard]] constexpr bool is_error() const noexcept { return (flags & flag::kError) != 0; }
-};
-static_assert(std::is_trivially_copyable_v<Frame>);
-static_assert(sizeof(Frame) <= 80);
-
-// True if `len` is a valid payload length for a classic (fd = false) or FD frame.
-[[nodiscard]] constexpr bool valid_length(std::uint8_t len, bool fd) noexcept {
-  if (len <= 8) return true;
-  if (!fd) return false;
-  return len == 12 || len == 16 || len == 20 || len == 24 || len == 32 || len == 48 || len == 64;
-}
 
 // Bus state of the controller as error frames report it (ISO 11898-1 fault confinement).
 enum class BusState : std::uint8_t {
@@ -97,6 +58,6 @@ struct ErrorInfo {
 };
 
 // Decodes an error frame (frame.is_error()); for any other frame returns a default ErrorInfo.
-[[nodiscard]] ErrorInfo decode_error(const Frame& frame) noexcept;
+[[nodiscard]] ErrorInfo decode_error(const hal::CanFrame& frame) noexcept;
 
 }  // namespace aslpd::socketcan
