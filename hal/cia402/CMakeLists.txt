@@ -1,5 +1,6 @@
 # aslpd_hal_cia402: CANopen master subset + CiA 402 drives in CST as a hal::Hal backend.
-# Depends on the HAL interface and the SocketCAN transport only.
+# The master runs over the HAL interface's CAN seam (hal::CanBus); aslpd_socketcan is
+# linked for socket_options() (the master's SocketCAN settings) only.
 add_library(aslpd_hal_cia402 STATIC src/canopen.cpp src/cia402_hal.cpp src/drive_checks.cpp
   src/pdo_plan.cpp src/pdo_setup.cpp src/socket_options.cpp)
 target_include_directories(aslpd_hal_cia402 PUBLIC include)

@@ -45,8 +45,8 @@ sp::Select select_for(sp::Robot r) {
 }
 
 // select, reset (all parts), `ticks` torque frames, hold, query: what a run sends.
-std::vector<hal::CanFrame> controller_frames(sp::Robot robot, int joints, int ticks) {
-  std::vector<hal::CanFrame> fs_;
+std::vector<aslpd::hal::CanFrame> controller_frames(sp::Robot robot, int joints, int ticks) {
+  std::vector<aslpd::hal::CanFrame> fs_;
   fs_.push_back(sp::encode_select(select_for(robot)));
   double q[sp::kMaxJoints] = {0.0, 1.0, 0.2, 0.3, 0.4};
   double v[sp::kMaxJoints] = {3.0, 0.0};
@@ -57,10 +57,10 @@ std::vector<hal::CanFrame> controller_frames(sp::Robot robot, int joints, int ti
     double tau[sp::kMaxJoints] = {20.0 * std::sin(0.01 * k), -5.0, 1.0};
     fs_.push_back(sp::encode_torque(static_cast<std::uint32_t>(k), tau, joints));
   }
-  hal::CanFrame hold{};
+  aslpd::hal::CanFrame hold{};
   hold.id = sp::kIdHold;
   fs_.push_back(hold);
-  hal::CanFrame query{};
+  aslpd::hal::CanFrame query{};
   query.id = sp::kIdQuery;
   fs_.push_back(query);
   return fs_;
@@ -70,16 +70,16 @@ void plant_server_seeds(const fs::path& dir) {
   for (const auto& [name, robot, joints] : {std::tuple{"serial_run", sp::Robot::kSerialArm, 2},
                                             std::tuple{"fivebar_run", sp::Robot::kFiveBar, 2}}) {
     Buf b{0x00};  // no pins
-    for (const hal::CanFrame& f : controller_frames(robot, joints, 12)) aslpd::fuzz::write_frame(f, b);
+    for (const aslpd::hal::CanFrame& f : controller_frames(robot, joints, 12)) aslpd::fuzz::write_frame(f, b);
     save(dir, name, b);
   }
   // Stale, duplicate and wrong-length frames after a good start; a pinned process.
   Buf b{0x03};
   auto run = controller_frames(sp::Robot::kSerialArm, 2, 3);
-  for (const hal::CanFrame& f : run) aslpd::fuzz::write_frame(f, b);
+  for (const aslpd::hal::CanFrame& f : run) aslpd::fuzz::write_frame(f, b);
   double tau[2] = {1.0, 2.0};
   aslpd::fuzz::write_frame(sp::encode_torque(1, tau, 2), b);  // duplicate
-  hal::CanFrame bad = sp::encode_torque(3, tau, 2);
+  aslpd::hal::CanFrame bad = sp::encode_torque(3, tau, 2);
   bad.len = 12;
   aslpd::fuzz::write_frame(bad, b);
   save(dir, "stale_and_malformed", b);

@@ -61,6 +61,26 @@ inline std::string slurp(const std::string& path) {
   return ss.str();
 }
 
+#ifdef ASLPD_SOURCE_DIR
+// examples/paper-serial-cia402-real-arm.yaml as written, but on the runner's interface and
+// with `iterations` iterations, into `path`. "" when written, else the line of the example
+// that was not found (the example changed: the caller's assertion names the line).
+inline std::string write_real_arm_example(const std::string& path, int iterations) {
+  std::string example =
+      slurp(std::string(ASLPD_SOURCE_DIR) + "/examples/paper-serial-cia402-real-arm.yaml");
+  for (const auto& [from, to] :
+       {std::pair<std::string, std::string>{"interface: vcan0",
+                                            std::string("interface: ") + iface()},
+        {"  iterations: 9", "  iterations: " + std::to_string(iterations)}}) {
+    const auto at = example.find(from);
+    if (at == std::string::npos) return from;
+    example.replace(at, from.size(), to);
+  }
+  std::ofstream(path) << example;
+  return "";
+}
+#endif
+
 // Starts args[0] (searched on PATH) with args; stdout into out_file and stderr into err_file
 // (empty: inherited; the same name for both: one file with both). -1 when it cannot start.
 inline pid_t spawn(const std::vector<std::string>& args, const std::string& out_file = {},

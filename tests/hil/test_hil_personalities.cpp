@@ -33,6 +33,7 @@ using hil::Plant;
 using hil::slurp;
 using hil::spawn;
 using hil::wait_exit;
+using hil::write_real_arm_example;
 
 struct Outcome {
   int code;
@@ -57,16 +58,8 @@ fs::path scratch() {
   if (!made) {
     fs::remove_all(d);
     fs::create_directories(d);
-    std::string example =
-        slurp(std::string(ASLPD_SOURCE_DIR) + "/examples/paper-serial-cia402-real-arm.yaml");
-    for (const auto& [from, to] : {std::pair<std::string, std::string>{
-                                       "interface: vcan0", std::string("interface: ") + iface()},
-                                   {"  iterations: 9", "  iterations: 1"}}) {
-      const auto at = example.find(from);
-      EXPECT_NE(at, std::string::npos) << from;
-      if (at != std::string::npos) example.replace(at, from.size(), to);
-    }
-    std::ofstream(d / "real-arm.yaml") << example;
+    EXPECT_EQ(write_real_arm_example((d / "real-arm.yaml").string(), 1), "")
+        << "line not in the example";
     made = true;
   }
   return d;

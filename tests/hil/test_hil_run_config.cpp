@@ -41,6 +41,7 @@ using aslpd::hil::iface;
 using aslpd::hil::slurp;
 using aslpd::hil::spawn;
 using aslpd::hil::wait_exit;
+using aslpd::hil::write_real_arm_example;
 // The virtual plant process, waited for until it serves (tests/hil/hil_support.hpp): two
 // virtual CiA 402 drives with the default resolutions (200 N m rated, 2^20 increments,
 // 0x606C in increments/s), the drives of the example and of `reproduce serial --backend
@@ -173,16 +174,8 @@ TEST(HilRunConfig, RealArmExampleEqualsReproduceSerialReturnMoveWithoutASimulati
   fs::create_directories(d);
   // The example as written, on the runner's interface, two iterations (each 7 s of task and
   // a 2-3 s return move: ~20 000 SYNCs per program in the emulated VM).
-  std::string example =
-      slurp(std::string(ASLPD_SOURCE_DIR) + "/examples/paper-serial-cia402-real-arm.yaml");
-  for (const auto& [from, to] : {std::pair<std::string, std::string>{
-                                     "interface: vcan0", std::string("interface: ") + iface()},
-                                 {"  iterations: 9", "  iterations: 2"}}) {
-    const auto at = example.find(from);
-    ASSERT_NE(at, std::string::npos) << from;
-    example.replace(at, from.size(), to);
-  }
-  std::ofstream(d / "real-arm.yaml") << example;
+  ASSERT_EQ(write_real_arm_example((d / "real-arm.yaml").string(), 2), "")
+      << "line not in the example";
 
   // The detector first: a run that resets between iterations is seen doing so.
   {
