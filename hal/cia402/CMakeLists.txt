@@ -1,7 +1,10 @@
 # aslpd_hal_cia402: CANopen master subset + CiA 402 drives in CST as a hal::Hal backend.
 # Depends on the HAL interface and the SocketCAN transport only.
-add_library(aslpd_hal_cia402 STATIC src/canopen.cpp src/cia402_hal.cpp src/drive_checks.cpp
-  src/pdo_plan.cpp src/pdo_setup.cpp src/can_bus.cpp)
+# The master: cia402_hal.cpp is the coordinator; link, nmt_supervisor, sdo_client,
+# drive_power and safe_stop are its rooms (include/aslpd/cia402/master/).
+add_library(aslpd_hal_cia402 STATIC src/canopen.cpp src/cia402_hal.cpp src/fault_text.cpp
+  src/link.cpp src/nmt_supervisor.cpp src/sdo_client.cpp src/drive_power.cpp src/safe_stop.cpp
+  src/drive_checks.cpp src/drive_setup.cpp src/pdo_plan.cpp src/pdo_setup.cpp src/can_bus.cpp)
 target_include_directories(aslpd_hal_cia402 PUBLIC include)
 target_link_libraries(aslpd_hal_cia402 PUBLIC aslpd_hal_iface aslpd_socketcan
   PRIVATE aslpd_warnings aslpd_realtime)

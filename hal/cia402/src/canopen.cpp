@@ -247,9 +247,15 @@ const char* to_string(PowerState s) noexcept {
 
 BusLoad bus_load(int drives, bool statusword_cyclic, double period_s, double bitrate_bps,
                  double heartbeat_period_s) noexcept {
-  BusLoad b{};
   const int per_drive = frame_bits(4) + frame_bits(8) + (statusword_cyclic ? frame_bits(2) : 0);
-  b.bits_per_cycle = frame_bits(0) + drives * per_drive;
+  return finish_bus_load(frame_bits(0) + drives * per_drive, drives, period_s, bitrate_bps,
+                         heartbeat_period_s);
+}
+
+BusLoad finish_bus_load(int bits_per_cycle, int drives, double period_s, double bitrate_bps,
+                        double heartbeat_period_s) noexcept {
+  BusLoad b{};
+  b.bits_per_cycle = bits_per_cycle;
   b.cycle_bus_time_s = static_cast<double>(b.bits_per_cycle) / bitrate_bps;
   double bits_per_s = static_cast<double>(b.bits_per_cycle) / period_s;
   if (heartbeat_period_s > 0.0) {

@@ -310,7 +310,7 @@ Error Cia402Hal::refuse_absent(int d, std::uint16_t index, std::uint8_t sub) {
   fault_.index = index;
   fault_.sub = sub;
   fault_.write = false;
-  fault_.abort_code = sdo_reply_.value;  // the abort that said "absent"
+  fault_.abort_code = sdo_.reply().value;  // the abort that said "absent"
   return Error::kRequiredObjectAbsent;
 }
 
@@ -319,7 +319,7 @@ Error Cia402Hal::read_optional(int d, std::uint16_t index, std::uint8_t sub, std
   const Cia402Fault keep = fault_;
   const Error e = sdo_read(d, index, sub, value);
   present = e == Error::kNone;
-  if (e == Error::kSdoAbort && absent_code(sdo_reply_.value)) {
+  if (e == Error::kSdoAbort && absent_code(sdo_.reply().value)) {
     fault_ = keep;  // absence is an answer, not a failure: the caller decides
     return Error::kNone;
   }
@@ -332,7 +332,7 @@ Error Cia402Hal::write_checked(int d, std::uint16_t index, std::uint8_t sub, std
   const Cia402Fault keep = fault_;
   const Error e = sdo_write(d, index, sub, value, size);
   if (e != Error::kSdoAbort) return e;
-  const std::uint32_t code = sdo_reply_.value;
+  const std::uint32_t code = sdo_.reply().value;
   if (code == abort_code::kReadOnly) {
     // Read-only where CiA 402 allows it (0x60C2 fixed by the drive's firmware): fine if it
     // already holds what we need, and never silently different.
@@ -372,7 +372,7 @@ Error Cia402Hal::set_interpolation_period(int d, std::uint32_t period_us) {
     e = sdo_write(d, 0x60C2, 2, static_cast<std::uint8_t>(exp10), 1);
   }
   if (e != Error::kSdoAbort) return e;
-  const std::uint32_t code = sdo_reply_.value;
+  const std::uint32_t code = sdo_.reply().value;
   if (absent_code(code) && refused_sub == 1) {  // the object, not just its exponent
     fault_ = keep;
     add_note(d, 0x60C2, 0, NoteKind::kAbsent);

@@ -130,17 +130,9 @@ int plan_bits_per_cycle(const PdoPlan& p) noexcept {
 
 BusLoad plan_bus_load(const PdoPlan* plans, int drives, double period_s, double bitrate_bps,
                       double heartbeat_period_s) noexcept {
-  BusLoad b{};
-  b.bits_per_cycle = frame_bits(0);
-  for (int d = 0; d < drives; ++d) b.bits_per_cycle += plan_bits_per_cycle(plans[d]);
-  b.cycle_bus_time_s = static_cast<double>(b.bits_per_cycle) / bitrate_bps;
-  double bits_per_s = static_cast<double>(b.bits_per_cycle) / period_s;
-  if (heartbeat_period_s > 0.0) {
-    bits_per_s += static_cast<double>((drives + 1) * frame_bits(1)) / heartbeat_period_s;
-  }
-  b.load = bits_per_s / bitrate_bps;
-  b.max_rate_hz = 1.0 / b.cycle_bus_time_s;
-  return b;
+  int bits = frame_bits(0);
+  for (int d = 0; d < drives; ++d) bits += plan_bits_per_cycle(plans[d]);
+  return finish_bus_load(bits, drives, period_s, bitrate_bps, heartbeat_period_s);
 }
 
 Frame encode_rpdo(const PdoPlan& p, std::uint16_t cw, std::int16_t pm) noexcept {

@@ -33,7 +33,7 @@ Error Cia402Hal::setup_pdo(int d, std::uint16_t comm, std::uint16_t map, std::ui
     const Cia402Fault keep = fault_;
     const Error e = sdo_write(d, comm, 2, type, 1);
     if (e == Error::kSdoAbort && type_fallback && type >= 254 &&
-        sdo_reply_.value == abort_code::kValueRange) {
+        sdo_.reply().value == abort_code::kValueRange) {
       // Event-driven refused: every SYNC instead (costs a frame per cycle, counted below).
       fault_ = keep;
       type = 1;
@@ -48,7 +48,7 @@ Error Cia402Hal::setup_pdo(int d, std::uint16_t comm, std::uint16_t map, std::ui
   }
   const Cia402Fault keep = fault_;
   const Error e = sdo_write(d, map, 0, 0, 1);
-  if (e == Error::kSdoAbort && sdo_reply_.value == abort_code::kReadOnly) {
+  if (e == Error::kSdoAbort && sdo_.reply().value == abort_code::kReadOnly) {
     // A static mapping: what the drive sends (expects) is what it holds; read it.
     fault_ = keep;
     std::uint32_t n = 0;
@@ -137,9 +137,7 @@ void Cia402Hal::on_tpdo(int d, int k, const Frame& f) {
     // Event-driven or every SYNC alike: any statusword but "operation enabled" during a run
     // is a fault (a synchronous one simply repeats "operation enabled" every SYNC).
     ++counters_.statuswords_received;
-    statusword_[d] = v.statusword;
-    const PowerState st = decode_statusword(v.statusword);
-    info_[d].state = st;
+    const PowerState st = power_.observe(d, v.statusword);  // kept, info().state set
     if (running_ && st != PowerState::kOperationEnabled && fault_.error == Error::kNone) {
       const bool faulted = st == PowerState::kFault || st == PowerState::kFaultReactionActive;
       fail(faulted ? Error::kDriveFault : Error::kLeftOperation, d);

@@ -173,5 +173,9 @@ struct BusLoad {
 // heartbeat_period_s > 0 amortises one 1-byte heartbeat per node (drives + master) per period.
 [[nodiscard]] BusLoad bus_load(int drives, bool statusword_cyclic, double period_s,
                                double bitrate_bps, double heartbeat_period_s) noexcept;
+// The common tail of bus_load() and plan_bus_load() (pdo_plan.hpp): the load of
+// bits_per_cycle every period_s plus the heartbeats amortised as above, at bitrate_bps.
+[[nodiscard]] BusLoad finish_bus_load(int bits_per_cycle, int drives, double period_s,
+                                      double bitrate_bps, double heartbeat_period_s) noexcept;
 
 }  // namespace aslpd::cia402

@@ -48,6 +48,12 @@
 //    falls. Safe Torque Off is the drive hardware's job (wired STO input), not the bus's.
 //  deactivate(): orderly shutdown: the safe-stop reaction, disable voltage, NMT stop.
 //
+// Rooms (members by value, include/aslpd/cia402/master/, each with its costs): Link (the
+// shared frame path and fault record), NmtSupervisor (boot-ups, NMT, heartbeats, reboots),
+// SdoClient (one bounded transfer at a time), DrivePower (the power state machine, preload,
+// brake), SafeStop (the stop, its retries and confirmation). Cia402Hal is the coordinator:
+// configuration, bring-up order, the lockstep (prepare_iteration / read_state /
+// write_torque) and the dispatch of every received frame to its room.
 // Memory: sizeof(Cia402Hal) ~ 6 KB, all fixed arrays (kMaxDrives drives); no heap ever.
 // Per tick: read_state: n TPDO receives (+ ppoll while waiting), a few compares, one clock
 // read (stall check) and n plausibility checks; write_torque: n + 1 sends (+1 heartbeat every
@@ -63,13 +69,18 @@
 
 #include "aslpd/cia402/can_bus.hpp"
 #include "aslpd/cia402/canopen.hpp"
+#include "aslpd/cia402/master/drive_power.hpp"
+#include "aslpd/cia402/master/link.hpp"
+#include "aslpd/cia402/master/nmt_supervisor.hpp"
+#include "aslpd/cia402/master/safe_stop.hpp"
+#include "aslpd/cia402/master/sdo_client.hpp"
 #include "aslpd/cia402/pdo_plan.hpp"
 #include "aslpd/hal/gravity_model.hpp"
 #include "aslpd/hal/hal.hpp"
 
 namespace aslpd::cia402 {
 
-inline constexpr int kMaxDrives = kMaxJoints;
+// kMaxDrives (= kMaxJoints): master/link.hpp.
 
 // Our own detailed error numbers (mapped onto aslpd::Code for the executive), by kind.
 enum class Error : std::uint16_t {
@@ -299,6 +310,9 @@ struct DriveInfo {
 class Cia402Hal final : public hal::Hal {
  public:
   Cia402Hal(CanBus& bus, const Cia402Config& cfg) noexcept;
+  // The rooms hold references to this object's members: never copied or moved.
+  Cia402Hal(const Cia402Hal&) = delete;
+  Cia402Hal& operator=(const Cia402Hal&) = delete;
 
   int joints() const override { return cfg_.drives; }
   Code configure(double period_s) override;
@@ -320,31 +334,35 @@ class Cia402Hal final : public hal::Hal {
   const BusLoad& bus_load() const { return load_; }
   // Where drive d's objects sit in its PDOs (our layout until activate() read the drive's).
   const PdoPlan& pdo_plan(int drive) const { return plan_[drive]; }
-  bool safe_stopped() const { return safe_stopped_; }
+  bool safe_stopped() const { return safe_stop_.stopped(); }
   // The SYNC count at which the safe stop was sent (-1: none) and the tick of the fault.
-  std::int64_t safe_stop_sync() const { return safe_stop_sync_; }
+  std::int64_t safe_stop_sync() const { return safe_stop_.stop_sync(); }
   // The tick (SYNC index of the iteration) at which the safe stop went out (-1: none).
-  std::int64_t safe_stop_tick() const { return safe_stop_tick_; }
+  std::int64_t safe_stop_tick() const { return safe_stop_.stop_tick(); }
   // Drives that confirmed their safe state (statusword) after the last safe stop.
-  int safe_confirmed() const { return safe_confirmed_; }
+  int safe_confirmed() const { return safe_stop_.confirmed(); }
   const Cia402Config& config() const { return cfg_; }
 
   // The holding-torque model for the preload at enable and the torque sent with the safe
   // stop (nullptr: zero preload; the safe stop repeats the last command). Not owned; must
   // outlive the HAL and have joints() == drives. Set before activate().
-  void set_gravity_model(const hal::GravityModel* model) { gravity_ = model; }
+  void set_gravity_model(const hal::GravityModel* model) { power_.set_gravity_model(model); }
   // Notes of the last activate() (each said once), in the order found.
   int note_count() const { return note_count_; }
   const Cia402Note& note(int i) const { return notes_[i]; }
   int notes_dropped() const { return notes_dropped_; }
 
   // Per mille written to 0x6071 just before drive d's last "enable operation".
-  std::int16_t preload_pm(int drive) const { return preload_pm_[drive]; }
+  std::int16_t preload_pm(int drive) const { return power_.preload_pm(drive); }
 
-  // Building blocks, public for the bring-up tests.
+  // Building blocks, public for the bring-up tests (SdoClient's transfers).
   Error sdo_write(int drive, std::uint16_t index, std::uint8_t sub, std::uint32_t value,
-                  std::uint8_t size);
-  Error sdo_read(int drive, std::uint16_t index, std::uint8_t sub, std::uint32_t& value);
+                  std::uint8_t size) {
+    return sdo_.write(drive, index, sub, value, size);
+  }
+  Error sdo_read(int drive, std::uint16_t index, std::uint8_t sub, std::uint32_t& value) {
+    return sdo_.read(drive, index, sub, value);
+  }
 
  private:
   Error bring_up();
@@ -382,39 +400,25 @@ class Cia402Hal final : public hal::Hal {
   // Tick path (dispatch): TPDO k of drive d by its plan. O(1) plus the decode.
   void on_tpdo(int d, int k, const Frame& f);
   void on_malformed(int d, const Frame& f);
-  Error enable_drive(int d);
-  Error set_brake(int d, bool applied, double wait_s);
-  Error preload_torque(int d);
-  std::int16_t hold_pm(int d, const double* q_rad, bool& ok);
-  Error wait_state(int d, PowerState wanted);
-  Error wait_boot_ups();
-  Error send(const Frame& f);
-  // Safe-stop path only: retries a frame the bus refused (TX queue full is transient)
-  // until deadline_ns, waiting on the receive side meanwhile. Bounded; never on the tick path.
-  Error send_until(const Frame& f, std::int64_t deadline_ns);
+  Error send(const Frame& f) { return link_.send(f); }
   bool stalled(std::int64_t now_ns, Tick k);
-  void send_sdo_abort(int drive, std::uint16_t index, std::uint8_t sub);
-  // The request/wait/retry loop behind sdo_write and sdo_read: sends req, waits up to
-  // sdo_timeout_s per attempt for the reply to index:sub (servicing heartbeats, dispatching
-  // other frames), 1 + sdo_retries attempts, no retry after an abort; on success the reply
-  // is in sdo_reply_. Bring-up only (blocking, bounded), never on the tick path.
-  Error sdo_transfer(int drive, const Frame& req, std::uint16_t index, std::uint8_t sub,
-                     bool write);
+  // Every frame received, whichever room waited for it: TPDOs by plan, heartbeats to the
+  // NmtSupervisor, SDO replies to the SdoClient, EMCYs recorded here. O(n) + O(1).
   void dispatch(const Frame& f, std::int64_t now_ns);
-  void service_heartbeat(std::int64_t now_ns);
-  bool check_heartbeats(std::int64_t now_ns);
-  Code fail(Error e, int drive);
+  static void dispatch_to(void* self, const Frame& f, std::int64_t now_ns);
+  Code fail(Error e, int drive) { return link_.fail(e, drive); }
   int drive_of(std::uint8_t node) const;
   std::int64_t ns(double s) const { return static_cast<std::int64_t>(s * 1e9); }
 
   CanBus& bus_;
   Cia402Config cfg_;
+  Cia402Fault fault_{};
+  Cia402Counters counters_{};
   double period_s_ = 0.0;
   BusLoad load_{};
   bool configured_ = false;
   bool active_ = false;
   bool prepared_ = false;
-  bool safe_stopped_ = false;
   bool running_ = false;  // run-time supervision armed (EMCY/statusword -> fault)
 
   // Lockstep
@@ -422,10 +426,7 @@ class Cia402Hal final : public hal::Hal {
   std::int64_t sync_total_ = 0;   // SYNCs since activate
   std::int64_t have_tick_ = -1;   // tick whose TPDOs are all in
   std::uint32_t got_mask_ = 0;    // drives whose TPDO1 for sync_sent_ arrived
-  std::int64_t safe_stop_sync_ = -1;
-  std::int64_t safe_stop_tick_ = -1;
   std::int64_t last_sync_ns_ = 0;  // when the last SYNC went out (stall detection)
-  int safe_confirmed_ = 0;
 
   // Per drive
   Tpdo1 tpdo_[kMaxDrives]{};
@@ -434,35 +435,24 @@ class Cia402Hal final : public hal::Hal {
   bool have_prev_[kMaxDrives]{};
   double q_rad_[kMaxDrives]{};        // the converted sample of have_tick_
   double qdot_rad_s_[kMaxDrives]{};
-  std::uint16_t statusword_[kMaxDrives]{};
-  std::int64_t last_heartbeat_ns_[kMaxDrives]{};
   DriveInfo info_[kMaxDrives]{};
   std::int16_t max_torque_pm_[kMaxDrives]{};
   double max_step_rad_[kMaxDrives]{};   // plausibility bound per period (configure)
   int malformed_[kMaxDrives]{};         // wrong-length frames this iteration
-  bool reboot_seen_[kMaxDrives]{};      // boot-up after bring-up (activate clears it)
-  std::int16_t preload_pm_[kMaxDrives]{};
   std::uint8_t rpdo_present_[kMaxDrives]{};  // bit k: 0x1400 + k exists (probe_pdos)
   std::uint8_t tpdo_present_[kMaxDrives]{};  // bit k: 0x1800 + k exists
   Cia402Note notes_[kMaxNotes]{};
   int note_count_ = 0;
   int notes_dropped_ = 0;
   std::int16_t last_pm_[kMaxDrives]{};   // last target torque sent by RPDO
-  const hal::GravityModel* gravity_ = nullptr;
-  JointVector g_q_rad_;                  // gravity model in/out, sized at configure
-  JointVector g_torque_Nm_;
-
-  // SDO client: one transfer in flight at a time.
-  bool sdo_pending_ = false;
-  int sdo_drive_ = -1;
-  bool sdo_done_ = false;
-  SdoReply sdo_reply_{};
-  Parse sdo_parse_ = Parse::kOk;
-
-  std::int64_t next_heartbeat_ns_ = 0;
   Frame rx_{};
-  Cia402Fault fault_{};
-  Cia402Counters counters_{};
+
+  // The rooms (master/*.hpp), each owning its state; declared after what they refer to.
+  Link link_{bus_, cfg_, fault_, counters_, &Cia402Hal::dispatch_to, this};
+  NmtSupervisor nmt_{link_, info_, active_, running_};
+  SdoClient sdo_{link_, nmt_};
+  DrivePower power_{link_, sdo_, nmt_, info_, last_pm_};
+  SafeStop safe_stop_{link_, sdo_, power_, info_, plan_, last_pm_};
 };
 
 }  // namespace aslpd::cia402
