@@ -32,8 +32,9 @@ PowerState DrivePower::observe(int d, std::uint16_t statusword) {
 }
 
 std::uint16_t DrivePower::reaction_controlword(int d) const {
-  return link_.cfg().drive[d].reaction == SafeStopReaction::kQuickStop ? controlword::kQuickStop
-                                                                      : controlword::kDisableVoltage;
+  return link_.cfg().drive[d].reaction == SafeStopReaction::kQuickStop
+             ? controlword::kQuickStop
+             : controlword::kDisableVoltage;
 }
 
 Error DrivePower::wait_state(int d, PowerState wanted) {
@@ -164,7 +165,8 @@ bool DrivePower::shut_down(int d) {
   bool ok = true;
   const PowerState st = decode_statusword(static_cast<std::uint16_t>(sw));
   // The brake holds the arm before the power stage goes off (and stays applied).
-  if (set_brake(d, true, st == PowerState::kOperationEnabled ? link_.cfg().drive[d].brake_apply_s : 0.0) !=
+  if (set_brake(d, true,
+                st == PowerState::kOperationEnabled ? link_.cfg().drive[d].brake_apply_s : 0.0) !=
       Error::kNone) {
     ok = false;
   }

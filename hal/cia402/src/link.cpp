@@ -7,12 +7,18 @@ namespace aslpd::cia402 {
 
 Error bus_error(BusResult r, Error other) noexcept {
   switch (r) {
-    case BusResult::kOk: return Error::kNone;
-    case BusResult::kBusOff: return Error::kBusOff;
-    case BusResult::kTxQueueFull: return Error::kTxQueueFull;
-    case BusResult::kNetworkDown: return Error::kNetworkDown;
-    case BusResult::kErrorPassive: return Error::kErrorPassive;
-    default: return other;
+    case BusResult::kOk:
+      return Error::kNone;
+    case BusResult::kBusOff:
+      return Error::kBusOff;
+    case BusResult::kTxQueueFull:
+      return Error::kTxQueueFull;
+    case BusResult::kNetworkDown:
+      return Error::kNetworkDown;
+    case BusResult::kErrorPassive:
+      return Error::kErrorPassive;
+    default:
+      return other;
   }
 }
 

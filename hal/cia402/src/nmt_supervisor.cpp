@@ -20,7 +20,8 @@ void NmtSupervisor::service_heartbeat(std::int64_t now_ns) {
   const Cia402Config& cfg = link_.cfg();
   (void)link_.send(heartbeat(cfg.master_node_id, NmtState::kOperational));
   next_heartbeat_ns_ += Link::ns(cfg.master_heartbeat_period_s);
-  if (next_heartbeat_ns_ <= now_ns) next_heartbeat_ns_ = now_ns + Link::ns(cfg.master_heartbeat_period_s);
+  if (next_heartbeat_ns_ <= now_ns)
+    next_heartbeat_ns_ = now_ns + Link::ns(cfg.master_heartbeat_period_s);
 }
 
 bool NmtSupervisor::check_heartbeats(std::int64_t now_ns) {
@@ -67,7 +68,8 @@ Error NmtSupervisor::on_heartbeat(int d, NmtState st, std::int64_t now_ns) {
 Error NmtSupervisor::start_all() {
   const Cia402Config& cfg = link_.cfg();
   for (int d = 0; d < cfg.drives; ++d) {
-    if (const Error e = link_.send(nmt(NmtCommand::kStart, cfg.drive[d].node_id)); e != Error::kNone) {
+    if (const Error e = link_.send(nmt(NmtCommand::kStart, cfg.drive[d].node_id));
+        e != Error::kNone) {
       return e;
     }
   }
@@ -76,7 +78,8 @@ Error NmtSupervisor::start_all() {
 
 void NmtSupervisor::stop_all() {
   const Cia402Config& cfg = link_.cfg();
-  for (int d = 0; d < cfg.drives; ++d) (void)link_.send(nmt(NmtCommand::kStop, cfg.drive[d].node_id));
+  for (int d = 0; d < cfg.drives; ++d)
+    (void)link_.send(nmt(NmtCommand::kStop, cfg.drive[d].node_id));
 }
 
 Error NmtSupervisor::wait_boot_ups() {

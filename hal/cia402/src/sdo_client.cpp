@@ -88,7 +88,8 @@ Error SdoClient::write(int d, std::uint16_t index, std::uint8_t sub, std::uint32
 }
 
 Error SdoClient::read(int d, std::uint16_t index, std::uint8_t sub, std::uint32_t& value) {
-  const Error e = transfer(d, sdo_upload(link_.cfg().drive[d].node_id, index, sub), index, sub, false);
+  const Error e =
+      transfer(d, sdo_upload(link_.cfg().drive[d].node_id, index, sub), index, sub, false);
   if (e == Error::kNone) value = reply_.value;
   return e;
 }

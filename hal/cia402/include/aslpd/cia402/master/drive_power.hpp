@@ -68,7 +68,7 @@ class DrivePower {
   DriveInfo* info_;        // state, mode_display
   std::int16_t* last_pm_;  // Cia402Hal's
   const hal::GravityModel* gravity_ = nullptr;
-  JointVector g_q_rad_;    // gravity model in/out, sized at configure
+  JointVector g_q_rad_;  // gravity model in/out, sized at configure
   JointVector g_torque_Nm_;
   std::uint16_t statusword_[kMaxDrives]{};
   std::int16_t preload_pm_[kMaxDrives]{};

@@ -37,7 +37,7 @@ class SafeStop {
   // Retries f until the bus takes it or deadline_ns, receiving meanwhile. Bounded.
   Error send_until(const Frame& f, std::int64_t deadline_ns);
 
-  void clear();  // a new iteration: no stop yet
+  void clear();                     // a new iteration: no stop yet
   void arm() { stopped_ = false; }  // activate(): the drives are enabled again
   bool stopped() const { return stopped_; }
   std::int64_t stop_sync() const { return stop_sync_; }
