@@ -54,7 +54,8 @@
 // brake), SafeStop (the stop, its retries and confirmation). Cia402Hal is the coordinator:
 // configuration, bring-up order, the lockstep (prepare_iteration / read_state /
 // write_torque) and the dispatch of every received frame to its room.
-// Memory: sizeof(Cia402Hal) ~ 6 KB, all fixed arrays (kMaxDrives drives); no heap ever.
+// Memory: sizeof(Cia402Hal) ~ 8 KB (7920 bytes on x86-64, the rooms included), all fixed
+// arrays (kMaxDrives drives); no heap ever.
 // Per tick: read_state: n TPDO receives (+ ppoll while waiting), a few compares, one clock
 // read (stall check) and n plausibility checks; write_torque: n + 1 sends (+1 heartbeat every
 // master_heartbeat_period_s), n + 2 clock reads (a stall check before every send after the

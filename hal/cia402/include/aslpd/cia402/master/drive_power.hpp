@@ -13,7 +13,7 @@
 // each state is reached (each bounded by state_timeout_s), + brake_release_s. shut_down: 3-4
 // SDO transfers + polls + brake_apply_s. observe(): O(1) (tick path, from dispatch).
 // hold_pm(): one gravity-model call (the model's cost) + O(n). Memory: 2 x kMaxDrives
-// int16, 2 JointVectors (sized at configure), ~250 bytes. No heap after configure.
+// int16, 2 JointVectors (sized at configure): 320 bytes (x86-64). No heap after configure.
 #pragma once
 
 #include <cstdint>

@@ -10,7 +10,7 @@
 //
 // Costs: send(): one bus send (deadline 100 ms) + one clock read, a counter. pump(): one
 // receive (blocking until wake_ns at most) + one clock read + dispatch. fail(): O(1).
-// Memory: 4 references, a function pointer and one Frame (~100 bytes).
+// Memory: 4 references, a function pointer and one Frame: 128 bytes (x86-64).
 #pragma once
 
 #include <cstdint>

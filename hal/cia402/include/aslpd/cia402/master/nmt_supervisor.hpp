@@ -10,8 +10,8 @@
 // boot_timeout_s (blocking, bounded), serving the heartbeat. Run time: on_heartbeat() is
 // O(1) (dispatch, tick path); check_heartbeats() O(n) compares; service_heartbeat() a clock
 // compare and at most one 1-byte frame per master_heartbeat_period_s. idle(for_s) blocks
-// for exactly for_s (receives and dispatches meanwhile). Memory: 2 x kMaxDrives words +
-// flags, ~220 bytes. No heap, no exceptions, no locks, no text.
+// for exactly for_s (receives and dispatches meanwhile). Memory: kMaxDrives words, kMaxDrives
+// flags + 4 references: 152 bytes (x86-64). No heap, no exceptions, no locks, no text.
 #pragma once
 
 #include <cstdint>

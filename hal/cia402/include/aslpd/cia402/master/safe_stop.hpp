@@ -10,7 +10,8 @@
 // Costs (fault path only, never per tick): n brake SDO transfers (brake_control drives),
 // n + 1 frames, each retried for at most safe_stop_confirm_s in total; the confirmation
 // waits at most until the same deadline; the fallback 2 SDO transfers per unconfirmed drive
-// (bounded by sdo_timeout_s and retries). Memory: ~32 bytes. No heap, no exceptions.
+// (bounded by sdo_timeout_s and retries). Memory: 80 bytes (x86-64, mostly references).
+// No heap, no exceptions, no locks, no text.
 #pragma once
 
 #include <cstdint>

@@ -8,7 +8,7 @@
 //
 // Costs: per transfer at most (1 + sdo_retries) x (one request frame + sdo_timeout_s of
 // waiting), plus one abort frame after the last timeout: blocking, bounded, never on the
-// tick path. on_reply() (dispatch) is O(1). Memory: ~24 bytes. No heap, no exceptions.
+// tick path. on_reply() (dispatch) is O(1). Memory: 48 bytes (x86-64). No heap, no exceptions.
 #pragma once
 
 #include <cstdint>
