@@ -128,9 +128,13 @@ TEST(ConfigEds, EveryOtherPersonalityValidates) {
   }
 }
 
-// An EDS written here: the checks a personality does not reach.
+// An EDS written here: the checks a personality does not reach. One directory per test:
+// ctest runs each test as its own process, in parallel (-j), and a shared drive.eds was
+// overwritten by another test between the write and the load.
 LoadResult load_snippet(const std::string& eds_text) {
-  const fs::path dir = fs::path(::testing::TempDir()) / "aslpd_config_eds";
+  const fs::path dir = fs::path(::testing::TempDir()) /
+                       ("aslpd_config_eds_" +
+                        std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
   fs::create_directories(dir);
   std::ofstream(dir / "drive.eds") << eds_text;
   return aslpd::config::load_config_text(with_eds("drive.eds"), "arm.yaml", dir.string());
