@@ -132,7 +132,7 @@ constexpr std::uint32_t kRange = 0x06090030u;
 constexpr std::uint32_t kNotMappable = 0x06040041u;
 
 TEST(VirtualDrivePersonalities, NamesRoundTripAndUnknownNamesAreRefused) {
-  EXPECT_EQ(std::size(kPersonalities), 11u);
+  EXPECT_EQ(std::size(kPersonalities), 15u);
   for (Personality p : kPersonalities) {
     Personality q = Personality::kSlowSdo;
     if (p == q) q = Personality::kStandard;

@@ -28,7 +28,7 @@ constexpr bool restricted_can_id(std::uint32_t id) {
          (id >= 0x601u && id <= 0x67Fu) || (id >= 0x6E0u && id <= 0x6FFu) || id >= 0x701u;
 }
 
-constexpr int kMaxEntries = 160;  // 9 + 4 x 26 communication + 28 application objects
+constexpr int kMaxEntries = 160;  // 10 + 4 x 26 communication + 36 application objects (at most)
 constexpr int kPdos = 4;
 
 struct Entry {
@@ -61,6 +61,16 @@ struct VirtualDrives::Node {
   std::uint32_t enables = 0;
   std::uint32_t brake_drops = 0;  // moments the arm had neither power stage nor brake
   bool dropping = false;
+  // The drive's own brake latch: set when the power stage goes off (and at power-on), so a
+  // master-owned brake is applied whatever 0x60FE:1 says until the master writes 0x60FE:1
+  // by SDO or the power stage comes on again (a real drive never leaves a disabled axis
+  // unbraked; stale cyclic RPDO data of a master that missed the fault do not release it).
+  bool brake_forced = true;
+  bool brake_was_applied = true;
+  std::int64_t brake_applied_ns = 0;
+  bool limit_active = false;        // statusword bit 11: the applied torque was clipped
+  bool boot_fault_pending = false;  // faulted-at-boot: fault after the next boot-up
+  bool boot_fault_cleared = false;  // faulted-at-boot: a fault reset cleared it for good
   std::int64_t next_heartbeat_ns = 0;
   std::int64_t last_master_hb_ns = 0;   // 0: consumer not started
   bool hb_expired = false;
@@ -119,6 +129,7 @@ struct VirtualDrives::Node {
     add(0x1001, 0, 1, kRO, true, 0);
     add(0x1005, 0, 4, kRW, false, 0x80);
     if (!is(Personality::kRoInterpolation)) add(0x1006, 0, 4, kRW, false, 0);
+    add(0x1007, 0, 4, kRW, false, 0);  // synchronous window length (us), 0 = off
     add(0x1016, 0, 1, kRO, false, 1);
     add(0x1016, 1, 4, kRW, false, 0);
     add(0x1017, 0, 2, kRW, false, 0);
@@ -179,7 +190,13 @@ struct VirtualDrives::Node {
     add(0x603F, 0, 2, kRO, true, 0);
     add(0x6040, 0, 2, kRW, true, 0);
     add(0x6041, 0, 2, kRO, true, 0);
-    add(0x605A, 0, 2, kRW, false, 2);
+    // Fault-reaction option codes. fixed-reactions: 0x605A and 0x605E read-only at 0
+    // (coast: "disable drive function, motor free to rotate").
+    const bool fixed_reactions = is(Personality::kFixedReactions);
+    add(0x605A, 0, 2, fixed_reactions ? kRO : kRW, false, fixed_reactions ? 0u : 2u);
+    add(0x605B, 0, 2, kRW, false, 0);
+    add(0x605C, 0, 2, kRW, false, 1);
+    add(0x605E, 0, 2, fixed_reactions ? kRO : kRW, false, fixed_reactions ? 0u : 2u);
     add(0x6060, 0, 1, kRW, true, 0);
     add(0x6061, 0, 1, kRO, true, 0);
     add(0x6064, 0, 4, kRO, true, 0);
@@ -255,16 +272,37 @@ struct VirtualDrives::Node {
   bool master_brake() { return (get(0x60FE, 2) & 1u) != 0; }
   // Applied: the master's output bit when it owns the brake, else the drive's own logic
   // (applied whenever the power stage is not in operation enabled).
+  // Whatever the owner, the drive's own latch (power stage went off) applies it too.
   bool brake_applied() {
-    return master_brake() ? (get(0x60FE, 1) & 1u) != 0 : state != DriveState::kOperationEnabled;
+    return master_brake() ? brake_forced || (get(0x60FE, 1) & 1u) != 0 : state != DriveState::kOperationEnabled;
   }
-  std::uint16_t statusword() const {
+  // The torque (per mille of 0x6076) the power stage applies from 0x6071, and whether it was
+  // clipped (statusword bit 11): by 0x6072, or by current-limit's internal limit below it.
+  // torque-ignored applies none (a drive in the wrong internal mode).
+  std::int16_t applied_torque_pm(bool& clipped) {
+    clipped = false;
+    if (is(Personality::kTorqueIgnored)) return 0;
+    auto pm = static_cast<std::int32_t>(static_cast<std::int16_t>(get(0x6071, 0)));
+    auto max = static_cast<std::int32_t>(get(0x6072, 0));
+    if (is(Personality::kCurrentLimit) && max > kCurrentLimitPermille) max = kCurrentLimitPermille;
+    if (pm > max || pm < -max) {
+      clipped = true;
+      pm = pm > max ? max : -max;
+    }
+    return static_cast<std::int16_t>(pm);
+  }
+  std::uint16_t statusword() {
     switch (state) {
       case DriveState::kNotReady: return 0x0000;
       case DriveState::kSwitchOnDisabled: return 0x0240;
       case DriveState::kReady: return 0x0231;
       case DriveState::kSwitchedOn: return 0x0233;
-      case DriveState::kOperationEnabled: return 0x1237;
+      case DriveState::kOperationEnabled: {
+        // Bit 12 in CST: "drive follows the command value" (target torque used); bit 11
+        // internal limit active.
+        const bool follows = get(0x6061, 0) == 10 && !is(Personality::kTorqueIgnored);
+        return static_cast<std::uint16_t>(0x0237u | (follows ? 0x1000u : 0u) | (limit_active ? 0x0800u : 0u));
+      }
       case DriveState::kQuickStopActive: return 0x0217;
       case DriveState::kFault: return 0x0208;
     }
@@ -298,6 +336,10 @@ const char* to_string(Personality p) {
     case Personality::kScaleMismatch: return "scale-mismatch";
     case Personality::kSlowBoot: return "slow-boot";
     case Personality::kSlowSdo: return "slow-sdo";
+    case Personality::kTorqueIgnored: return "torque-ignored";
+    case Personality::kCurrentLimit: return "current-limit";
+    case Personality::kFaultedAtBoot: return "faulted-at-boot";
+    case Personality::kFixedReactions: return "fixed-reactions";
   }
   return "?";
 }
@@ -339,6 +381,9 @@ std::int16_t VirtualDrives::enable_torque_pm(int i) const {
 bool VirtualDrives::brake_applied(int i) const { return nodes_[static_cast<std::size_t>(i)].brake_applied(); }
 std::uint32_t VirtualDrives::brake_drops(int i) const {
   return nodes_[static_cast<std::size_t>(i)].brake_drops;
+}
+std::int64_t VirtualDrives::brake_applied_ns(int i) const {
+  return nodes_[static_cast<std::size_t>(i)].brake_applied_ns;
 }
 std::uint32_t VirtualDrives::enables(int i) const {
   return nodes_[static_cast<std::size_t>(i)].enables;
@@ -412,21 +457,26 @@ void VirtualDrives::emit_events(int i) {
 void VirtualDrives::set_state(int i, DriveState s) {
   Node& n = nodes_[static_cast<std::size_t>(i)];
   const bool entering = s == DriveState::kOperationEnabled && n.state != s;
+  const auto powered = [](DriveState x) {
+    return x == DriveState::kOperationEnabled || x == DriveState::kQuickStopActive;
+  };
+  if (powered(n.state) && !powered(s)) n.brake_forced = true;  // power stage off: brake on
+  if (entering) n.brake_forced = false;
   n.state = s;
-  n.set(0x6041, 0, n.statusword());
-  if (s != DriveState::kOperationEnabled) n.active_torque_pm = 0;
-  check_brake(i);
+  if (s != DriveState::kOperationEnabled) {
+    n.active_torque_pm = 0;
+    n.limit_active = false;
+  }
   if (entering) {
     // The power stage comes on with the target torque in force now (limited by 0x6072):
     // what a vertical arm gets in the first instant. Recorded for the tests (and 0x2F01).
-    auto pm = static_cast<std::int32_t>(static_cast<std::int16_t>(n.get(0x6071, 0)));
-    const auto max = static_cast<std::int32_t>(n.get(0x6072, 0));
-    pm = pm > max ? max : (pm < -max ? -max : pm);
-    n.active_torque_pm = static_cast<std::int16_t>(pm);
+    n.active_torque_pm = n.applied_torque_pm(n.limit_active);
     n.enable_torque_pm = n.active_torque_pm;
     ++n.enables;
     n.set(0x2F01, 0, static_cast<std::uint16_t>(n.enable_torque_pm));
   }
+  n.set(0x6041, 0, n.statusword());
+  check_brake(i);
   update_hold();
   emit_events(i);
 }
@@ -438,6 +488,9 @@ void VirtualDrives::check_brake(int i) {
   const bool drop = n.master_brake() && !n.brake_applied() && n.state != DriveState::kOperationEnabled;
   if (drop && !n.dropping) ++n.brake_drops;
   n.dropping = drop;
+  const bool applied = n.brake_applied();
+  if (applied && !n.brake_was_applied) n.brake_applied_ns = now_ns_;
+  n.brake_was_applied = applied;
 }
 
 void VirtualDrives::update_hold() {
@@ -488,6 +541,15 @@ void VirtualDrives::controlword(int i, std::uint16_t cw) {
     if (reset_edge) {
       n.set(0x603F, 0, 0);
       n.set(0x1001, 0, 0);
+      if (n.is(Personality::kFaultedAtBoot)) {
+        // The boot fault is gone for good; "error reset / no error" EMCY (code 0x0000).
+        n.boot_fault_cleared = true;
+        n.last_emcy = 0;
+        if (n.nmt == 0x05 || n.nmt == 0x7F) {
+          emit(frame(0x080u + n.p.node_id, 8));
+          ++counters_.emcys_sent;
+        }
+      }
       set_state(i, DriveState::kSwitchOnDisabled);
     }
     return;
@@ -559,6 +621,14 @@ void VirtualDrives::boot_node(int i, bool whole_node, std::int64_t now_ns) {
   if (whole_node) {
     n.app_defaults();
     n.state = DriveState::kNotReady;
+    n.limit_active = false;
+    // Power-on: the drive's own brake logic holds the (unpowered) axis.
+    n.brake_forced = true;
+    n.brake_was_applied = true;
+    n.brake_applied_ns = now_ns;
+    // faulted-at-boot: the over-current fault is there at every power-on / reset node
+    // until a fault reset has cleared it.
+    n.boot_fault_pending = n.is(Personality::kFaultedAtBoot) && !n.boot_fault_cleared;
   }
   for (int k = 0; k < kPdos; ++k) {
     n.rpdo_pending[k] = false;
@@ -589,7 +659,9 @@ void VirtualDrives::finish_boot(int i, std::int64_t now_ns) {
   n.booting = false;
   n.next_heartbeat_ns = now_ns;
   n.nmt = 0x7F;
-  if (n.state == DriveState::kNotReady) set_state(i, DriveState::kSwitchOnDisabled);
+  const bool boot_fault = n.boot_fault_pending;
+  n.boot_fault_pending = false;
+  if (n.state == DriveState::kNotReady && !boot_fault) set_state(i, DriveState::kSwitchOnDisabled);
   else if (n.state == DriveState::kOperationEnabled || n.state == DriveState::kQuickStopActive) {
     // Communication reset while the power stage is on: treat as the loss of the master.
     abort_connection(i, 0x8130);
@@ -598,9 +670,12 @@ void VirtualDrives::finish_boot(int i, std::int64_t now_ns) {
   f.data[0] = 0x00;
   emit(f);
   ++counters_.heartbeats_sent;
+  // faulted-at-boot: in Fault from the boot-up on, its EMCY as soon as pre-operational.
+  if (boot_fault) enter_fault(i, kBootFaultCode);
 }
 
 int VirtualDrives::boot(std::int64_t now_ns, CanFrame* out) {
+  now_ns_ = now_ns;
   out_ = out;
   out_n_ = 0;
   for (int i = 0; i < cfg_.count; ++i) boot_node(i, true, now_ns);
@@ -732,6 +807,16 @@ void VirtualDrives::on_sdo(int i, const CanFrame& in, std::int64_t now_ns) {
   }
   if (index == 0x6060 && value != 8 && value != 9 && value != 10) return abort(kAbortRange);
   if (index == 0x605A && static_cast<std::int16_t>(value) > 8) return abort(kAbortRange);
+  // CiA 402 option codes this drive implements (no manufacturer-specific negative ones):
+  // 0x605B / 0x605C 0 disable drive function, 1 slow down ramp; 0x605E 0..4.
+  if ((index == 0x605B || index == 0x605C) && static_cast<std::int16_t>(value) != 0 &&
+      static_cast<std::int16_t>(value) != 1) {
+    return abort(kAbortRange);
+  }
+  if (index == 0x605E && (static_cast<std::int16_t>(value) < 0 || static_cast<std::int16_t>(value) > 4)) {
+    return abort(kAbortRange);
+  }
+  if (index == 0x1007 && value > kMaxCyclePeriodUs) return abort(kAbortRange);
   // The arm takes one RK4 step per SYNC period: refuse periods it cannot integrate (found by
   // fuzzing: 0x1006 = 50 s drove the arm to NaN). 100 ms is 100x the period we run at.
   if (index == 0x1006 && value > kMaxCyclePeriodUs) return abort(kAbortRange);
@@ -753,6 +838,7 @@ void VirtualDrives::on_sdo(int i, const CanFrame& in, std::int64_t now_ns) {
   if (index == 0x6040) controlword(i, static_cast<std::uint16_t>(value));
   if (index == 0x6060) {
     n.set(0x6061, 0, value);
+    n.set(0x6041, 0, n.statusword());  // bit 12 follows the mode
     update_hold();
     emit_events(i);
   }
@@ -761,13 +847,15 @@ void VirtualDrives::on_sdo(int i, const CanFrame& in, std::int64_t now_ns) {
   if (index == 0x2F00 && sub == 3 && value == 1) reset_plant();
   if (index == 0x1017) n.next_heartbeat_ns = 0;
   if (index == 0x60FE) {
+    if (sub == 1) n.brake_forced = false;  // an explicit command of the master
     check_brake(i);
     update_hold();
   }
 }
 
 void VirtualDrives::on_sync(std::int64_t now_ns) {
-  (void)now_ns;
+  last_sync_ns_ = now_ns;
+  sync_seen_ = true;
   ++counters_.syncs;
   // 1. The period that ends now, with the torques latched at the previous SYNC.
   if (!sample_only_ && !held_) {
@@ -845,6 +933,7 @@ void VirtualDrives::on_sync(std::int64_t now_ns) {
       const auto map = static_cast<std::uint16_t>(0x1600 + k);
       int at = 0;
       bool new_cw = false;
+      bool brake = false;
       std::uint16_t cw = 0;
       const std::uint32_t count = n.get(map, 0);
       for (std::uint8_t s = 1; s <= count && s <= 8; ++s) {
@@ -859,15 +948,21 @@ void VirtualDrives::on_sync(std::int64_t now_ns) {
           new_cw = true;
           cw = static_cast<std::uint16_t>(val);
         }
+        brake = brake || idx == 0x60FE;
       }
       if (new_cw) controlword(i, cw);
+      if (brake) {  // 0x60FE:1 from the RPDO acts at the SYNC, like the torque
+        check_brake(i);
+        update_hold();
+      }
     }
     if (n.state == DriveState::kOperationEnabled) {
-      auto pm = static_cast<std::int32_t>(static_cast<std::int16_t>(n.get(0x6071, 0)));
-      const auto max = static_cast<std::int32_t>(n.get(0x6072, 0));
-      if (pm > max) pm = max;
-      if (pm < -max) pm = -max;
-      n.active_torque_pm = static_cast<std::int16_t>(pm);
+      const bool was_limited = n.limit_active;
+      n.active_torque_pm = n.applied_torque_pm(n.limit_active);
+      if (n.limit_active != was_limited) {  // statusword bit 11 changed
+        n.set(0x6041, 0, n.statusword());
+        emit_events(i);
+      }
     } else {
       n.active_torque_pm = 0;
     }
@@ -875,6 +970,7 @@ void VirtualDrives::on_sync(std::int64_t now_ns) {
 }
 
 int VirtualDrives::handle(const CanFrame& in, std::int64_t now_ns, CanFrame* out) {
+  now_ns_ = now_ns;
   out_ = out;
   out_n_ = 0;
   if (in.is_error() || in.is_fd() || in.is_extended()) {
@@ -917,6 +1013,13 @@ int VirtualDrives::handle(const CanFrame& in, std::int64_t now_ns, CanFrame* out
           emcy(i, 0x8210);
           break;
         }
+        // 0x1007 synchronous window: a synchronous RPDO later than the window after the SYNC
+        // is discarded (CiA 301), as a real drive does with a late PDO.
+        const std::uint32_t window_us = n.get(0x1007, 0);
+        if (window_us > 0 && sync_seen_ && now_ns - last_sync_ns_ > static_cast<std::int64_t>(window_us) * 1000) {
+          ++counters_.rpdos_late;
+          break;
+        }
         ++counters_.rpdos;
         std::memcpy(n.rpdo_data[k], in.data.data(), 8);
         n.rpdo_pending[k] = true;
@@ -957,6 +1060,7 @@ void VirtualDrives::hold_sdo_reply(int i, std::uint16_t index, int first, std::i
 }
 
 int VirtualDrives::poll(std::int64_t now_ns, CanFrame* out) {
+  now_ns_ = now_ns;
   out_ = out;
   out_n_ = 0;
   for (int i = 0; i < cfg_.count; ++i) {

@@ -71,6 +71,18 @@
 //    boot slowly: firmware checks, encoder initialisation). Tests the master's boot wait.
 //  - slow-sdo: every SDO reply 20 ms late (held, released by poll()), as drives whose SDO
 //    server runs in a slow background task. Tests the master's SDO timeouts and pacing.
+//  - torque-ignored: in operation enabled statusword bit 12 stays 0 and no torque comes
+//    from 0x6071 (a drive in the wrong internal mode). Tests a master that checks bit 12.
+//  - current-limit: an internal current limit at kCurrentLimitPermille of 0x6076 (below
+//    0x6072) clips the torque, statusword bit 11 set while it does.
+//  - faulted-at-boot: in Fault from its boot-up (0x603F = 0x2310, 0x1001 bit 0, one EMCY
+//    once pre-operational), at every power-on / reset node until a fault reset clears it
+//    (0x603F = 0, EMCY 0x0000, switch on disabled).
+//  - fixed-reactions: 0x605A and 0x605E read-only at 0 (coast), unsafe for an arm in gravity.
+// Every node (standard too): statusword bit 12 = 1 only in operation enabled in CST, bit 11
+// while the applied torque is clipped; 0x605A/B/C/E option codes and 0x1007 synchronous
+// window (a later RPDO is discarded, counters().rpdos_late); a master-owned brake is applied
+// by the drive itself whenever its power stage goes off (docs/cia402.md).
 //
 // Memory: fixed arrays (object dictionary ~90 entries per node), the plant made at
 // construction. Cost of a SYNC: one plant step (RK4 x substeps) + O(nodes x mapped objects).
@@ -101,12 +113,17 @@ enum class Personality : std::uint8_t {
   kScaleMismatch,
   kSlowBoot,
   kSlowSdo,
+  kTorqueIgnored,
+  kCurrentLimit,
+  kFaultedAtBoot,
+  kFixedReactions,
 };
 inline constexpr Personality kPersonalities[] = {
     Personality::kStandard,         Personality::kMinimalPdos,      Personality::kRoInterpolation,
     Personality::kNoSpeedLimit,     Personality::kFixedMapping,     Personality::kFixedMappingShort,
     Personality::kRpmVelocity,      Personality::kCyclicStatusOnly, Personality::kScaleMismatch,
-    Personality::kSlowBoot,         Personality::kSlowSdo,
+    Personality::kSlowBoot,         Personality::kSlowSdo,          Personality::kTorqueIgnored,
+    Personality::kCurrentLimit,     Personality::kFaultedAtBoot,    Personality::kFixedReactions,
 };
 // The names of the CLI and the docs ("standard", "minimal-pdos", ...).
 const char* to_string(Personality p);
@@ -118,6 +135,10 @@ bool personality_from_string(const char* name, Personality& p);
 inline constexpr std::uint32_t kSiUnitVelocityRpm = 0x00B44700u;
 inline constexpr std::int64_t kSlowBootNs = 3'000'000'000;  // slow-boot: boot-up delay
 inline constexpr std::int64_t kSlowSdoNs = 20'000'000;      // slow-sdo: reply delay
+// current-limit: the drive's internal (current / i2t) limit, per mille of 0x6076.
+inline constexpr std::int32_t kCurrentLimitPermille = 300;
+// faulted-at-boot: 0x603F / EMCY code of the fault present at power-on (continuous over-current).
+inline constexpr std::uint16_t kBootFaultCode = 0x2310;
 
 struct VirtualDriveParams {
   std::uint8_t node_id = 1;
@@ -178,6 +199,7 @@ struct VirtualDrivesCounters {
   std::uint64_t heartbeat_timeouts = 0;
   std::uint64_t rpdo_timeouts = 0;
   std::uint64_t sdo_delayed = 0;     // replies held back (kSlowSdo)
+  std::uint64_t rpdos_late = 0;      // RPDOs discarded: later than 0x1007 us after the SYNC
 };
 
 // Power states, numbered as this file needs (the master has its own decoding).
@@ -217,6 +239,9 @@ class VirtualDrives {
   // was not in operation enabled (a real arm would have fallen).
   bool brake_applied(int i) const;
   std::uint32_t brake_drops(int i) const;
+  // now_ns of the last moment node i's brake went from open to applied (the boot's now_ns at
+  // power-on, when it starts applied): "applied within the drive's reaction time" in tests.
+  std::int64_t brake_applied_ns(int i) const;
   // The arm's true state (for tests).
   void plant_state(double* q_rad, double* qdot_rad_s) const;
 
@@ -245,6 +270,9 @@ class VirtualDrives {
   std::unique_ptr<Node[]> nodes_;
   bool held_ = true;
   bool sample_only_ = true;
+  std::int64_t now_ns_ = 0;       // the wall clock of the call in progress (brake timing)
+  std::int64_t last_sync_ns_ = 0; // 0x1007 synchronous window: the last SYNC's arrival
+  bool sync_seen_ = false;
   CanFrame* out_ = nullptr;
   int out_n_ = 0;
   VirtualDrivesCounters counters_{};
