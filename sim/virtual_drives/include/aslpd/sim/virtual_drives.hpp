@@ -1,4 +1,4 @@
-// Virtual CiA 402 drives: N CANopen nodes (one per joint of the serial arm) answering on a
+// Virtual CiA 402 drives: up to kMaxVirtualDrives (12) CANopen nodes answering on a
 // CAN bus like servo drives in cyclic synchronous torque mode. Pure engine: frames in,
 // frames out, the wall clock passed in; `aslpd plant --protocol cia402` runs it on a socket
 // and the unit tests drive it in memory. It shares no code with the master (hal/cia402):
@@ -84,8 +84,14 @@
 // window (a later RPDO is discarded, counters().rpdos_late); a master-owned brake is applied
 // by the drive itself whenever its power stage goes off (docs/cia402.md).
 //
-// Memory: fixed arrays (object dictionary ~90 entries per node), the plant made at
-// construction. Cost of a SYNC: one plant step (RK4 x substeps) + O(nodes x mapped objects).
+// Nodes 1..kArmJoints drive the serial arm (2 joints); every further node drives its own
+// 1-DOF inertia (kIndependentInertia_kgm2, no gravity, no friction, same hold rule).
+// Rooms (src/): object_dictionary (the table and its defaults per personality), sdo_server,
+// pdo_engine, state_machine (power states, NMT, boot, brake latch), physics_coupling (arm
+// and inertias), virtual_drives.cpp (dispatch, SYNC sequence, wall-clock duties).
+// Memory: fixed arrays (object dictionary <= 160 entries per node), the plant and the node
+// array made at construction, no heap afterwards. Cost of a SYNC: one arm step (RK4 x
+// substeps) + O(nodes) inertias + O(nodes x PDOs x mapped objects x dictionary finds).
 #pragma once
 
 #include <cstdint>
@@ -99,7 +105,11 @@ namespace aslpd::sim {
 
 using CanFrame = socketcan::Frame;
 
-inline constexpr int kMaxVirtualDrives = 2;  // the serial arm's joints
+// Nodes one VirtualDrives serves. The first kArmJoints drive the paper's serial arm; every
+// further node drives an independent 1-DOF inertia (kIndependentInertia_kgm2, no gravity).
+inline constexpr int kMaxVirtualDrives = 12;
+inline constexpr int kArmJoints = 2;
+inline constexpr double kIndependentInertia_kgm2 = 0.5;
 
 enum class Personality : std::uint8_t {
   kStandard = 0,
@@ -210,7 +220,8 @@ const char* to_string(DriveState s);
 
 class VirtualDrives {
  public:
-  static constexpr int kMaxOut = 32;
+  // Worst case of one call: every node's 4 synchronous TPDOs and 4 event TPDOs at a SYNC.
+  static constexpr int kMaxOut = 8 * kMaxVirtualDrives;
   explicit VirtualDrives(const VirtualDrivesConfig& cfg);
   ~VirtualDrives();
   VirtualDrives(const VirtualDrives&) = delete;
@@ -242,13 +253,24 @@ class VirtualDrives {
   // now_ns of the last moment node i's brake went from open to applied (the boot's now_ns at
   // power-on, when it starts applied): "applied within the drive's reaction time" in tests.
   std::int64_t brake_applied_ns(int i) const;
-  // The arm's true state (for tests).
+  // The arm's true state (for tests): its kArmJoints joints.
   void plant_state(double* q_rad, double* qdot_rad_s) const;
+  // The true state of node i's joint (the arm's joint, or the node's own inertia).
+  void joint_state(int i, double& q_rad, double& qdot_rad_s) const;
 
   struct Node;  // object dictionary + runtime state of one drive (in the .cpp)
 
  private:
+  // virtual_drives.cpp: dispatch and the SYNC sequence.
   void on_sync(std::int64_t now_ns);
+  void inject_planned_fault();
+  // pdo_engine.cpp
+  void send_sync_tpdos();
+  void latch_rpdos();
+  bool receive_rpdo(int i, const CanFrame& in, std::int64_t now_ns);
+  // physics_coupling.cpp
+  void step_physics();
+  void sample_physics();
   void on_nmt(const CanFrame& in, std::int64_t now_ns);
   void on_sdo(int i, const CanFrame& in, std::int64_t now_ns);
   void emit(const CanFrame& f);
@@ -268,6 +290,8 @@ class VirtualDrives {
   VirtualDrivesConfig cfg_;
   std::unique_ptr<SerialArmPlant> plant_;
   std::unique_ptr<Node[]> nodes_;
+  double inertia_q_rad_[kMaxVirtualDrives]{};  // nodes past kArmJoints (physics_coupling)
+  double inertia_qdot_rad_s_[kMaxVirtualDrives]{};
   bool held_ = true;
   bool sample_only_ = true;
   std::int64_t now_ns_ = 0;       // the wall clock of the call in progress (brake timing)
