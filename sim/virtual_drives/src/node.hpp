@@ -40,9 +40,9 @@ struct VirtualDrives::Node : vd::ObjectDictionary {
   bool boot_fault_pending = false;  // faulted-at-boot: fault after the next boot-up
   bool boot_fault_cleared = false;  // faulted-at-boot: a fault reset cleared it for good
   std::int64_t next_heartbeat_ns = 0;
-  std::int64_t last_master_hb_ns = 0;   // 0: consumer not started
+  std::int64_t last_master_hb_ns = 0;  // 0: consumer not started
   bool hb_expired = false;
-  std::int64_t last_rpdo_ns = 0;        // 0: RPDO monitor not started
+  std::int64_t last_rpdo_ns = 0;  // 0: RPDO monitor not started
   bool rpdo_expired = false;
   bool silent_tpdo = false;
   bool silent_heartbeat = false;
@@ -54,16 +54,17 @@ struct VirtualDrives::Node : vd::ObjectDictionary {
   int sdo_held = 0;
   CanFrame sdo_reply[kHeldSdo]{};
   std::int64_t sdo_due_ns[kHeldSdo]{};
-  bool booting = false;             // slow-boot: reset done, boot-up not yet sent
+  bool booting = false;  // slow-boot: reset done, boot-up not yet sent
   std::int64_t boot_due_ns = 0;
-  std::int32_t position_jump = 0;   // kAbsurdTpdo: added to the next TPDO's 0x6064
+  std::int32_t position_jump = 0;  // kAbsurdTpdo: added to the next TPDO's 0x6064
 
   bool master_brake() { return (get(0x60FE, 2) & 1u) != 0; }
   // Applied: the master's output bit when it owns the brake, else the drive's own logic
   // (applied whenever the power stage is not in operation enabled).
   // Whatever the owner, the drive's own latch (power stage went off) applies it too.
   bool brake_applied() {
-    return master_brake() ? brake_forced || (get(0x60FE, 1) & 1u) != 0 : state != DriveState::kOperationEnabled;
+    return master_brake() ? brake_forced || (get(0x60FE, 1) & 1u) != 0
+                          : state != DriveState::kOperationEnabled;
   }
   // The torque (per mille of 0x6076) the power stage applies from 0x6071, and whether it was
   // clipped (statusword bit 11): by 0x6072, or by current-limit's internal limit below it.
@@ -82,18 +83,25 @@ struct VirtualDrives::Node : vd::ObjectDictionary {
   }
   std::uint16_t statusword() {
     switch (state) {
-      case DriveState::kNotReady: return 0x0000;
-      case DriveState::kSwitchOnDisabled: return 0x0240;
-      case DriveState::kReady: return 0x0231;
-      case DriveState::kSwitchedOn: return 0x0233;
+      case DriveState::kNotReady:
+        return 0x0000;
+      case DriveState::kSwitchOnDisabled:
+        return 0x0240;
+      case DriveState::kReady:
+        return 0x0231;
+      case DriveState::kSwitchedOn:
+        return 0x0233;
       case DriveState::kOperationEnabled: {
         // Bit 12 in CST: "drive follows the command value" (target torque used); bit 11
         // internal limit active.
         const bool follows = get(0x6061, 0) == 10 && !is(Personality::kTorqueIgnored);
-        return static_cast<std::uint16_t>(0x0237u | (follows ? 0x1000u : 0u) | (limit_active ? 0x0800u : 0u));
+        return static_cast<std::uint16_t>(0x0237u | (follows ? 0x1000u : 0u) |
+                                          (limit_active ? 0x0800u : 0u));
       }
-      case DriveState::kQuickStopActive: return 0x0217;
-      case DriveState::kFault: return 0x0208;
+      case DriveState::kQuickStopActive:
+        return 0x0217;
+      case DriveState::kFault:
+        return 0x0208;
     }
     return 0;
   }

@@ -28,7 +28,8 @@ void ObjectDictionary::comm_defaults() {
       add(static_cast<std::uint16_t>(0x1400 + k), 5, 2, kRW, false, 0);
       add(static_cast<std::uint16_t>(0x1600 + k), 0, 1, kRW, false, k == 0 ? 1u : 0u);
       for (std::uint8_t s = 1; s <= 8; ++s) {
-        add(static_cast<std::uint16_t>(0x1600 + k), s, 4, kRW, false, (k == 0 && s == 1) ? 0x60400010u : 0u);
+        add(static_cast<std::uint16_t>(0x1600 + k), s, 4, kRW, false,
+            (k == 0 && s == 1) ? 0x60400010u : 0u);
       }
     }
     if (has_tpdo(k)) {
@@ -39,7 +40,8 @@ void ObjectDictionary::comm_defaults() {
       add(static_cast<std::uint16_t>(0x1800 + k), 5, 2, kRW, false, 0);
       add(static_cast<std::uint16_t>(0x1A00 + k), 0, 1, kRW, false, k == 0 ? 1u : 0u);
       for (std::uint8_t s = 1; s <= 8; ++s) {
-        add(static_cast<std::uint16_t>(0x1A00 + k), s, 4, kRW, false, (k == 0 && s == 1) ? 0x60410010u : 0u);
+        add(static_cast<std::uint16_t>(0x1A00 + k), s, 4, kRW, false,
+            (k == 0 && s == 1) ? 0x60410010u : 0u);
       }
     }
   }
@@ -57,7 +59,8 @@ void ObjectDictionary::comm_defaults() {
   }
 }
 
-void ObjectDictionary::fix_map(std::uint16_t index, std::uint32_t count, const std::uint32_t (&e)[8]) {
+void ObjectDictionary::fix_map(std::uint16_t index, std::uint32_t count,
+                               const std::uint32_t (&e)[8]) {
   for (std::uint8_t s = 0; s <= 8; ++s) {
     if (Entry* x = find(index, s)) {
       x->access = kRO;
@@ -92,7 +95,8 @@ void ObjectDictionary::app_defaults() {
   // 3000 rpm of 0x6080 above).
   if (no_speed_limit) {
     const double v = 50.0 * p.velocity_units_per_rev_s;
-    add(0x607F, 0, 4, kRW, false, v >= 4294967295.0 ? 0xFFFFFFFFu : static_cast<std::uint32_t>(std::llround(v)));
+    add(0x607F, 0, 4, kRW, false,
+        v >= 4294967295.0 ? 0xFFFFFFFFu : static_cast<std::uint32_t>(std::llround(v)));
   }
   add(0x608F, 0, 1, kRO, false, 2);
   add(0x608F, 1, 4, kRO, false, p.encoder_increments);
@@ -102,7 +106,7 @@ void ObjectDictionary::app_defaults() {
   add(0x6091, 2, 4, kRO, false, p.gear_shaft_revs);
   const std::uint8_t ip_access = is(Personality::kRoInterpolation) ? kRO : kRW;
   add(0x60C2, 0, 1, kRO, false, 2);
-  add(0x60C2, 1, 1, ip_access, false, 1);     // 1 x 10^-3 s
+  add(0x60C2, 1, 1, ip_access, false, 1);  // 1 x 10^-3 s
   add(0x60C2, 2, 1, ip_access, false, 0xFD);
   // rpm-velocity: SI unit velocity, rpm. The code: Nanotec's object dictionary documents
   // 60A9h "Preset value 00B44700h" with bits 24-31 exponent, 16-23 unit, 8-15 time unit
@@ -131,11 +135,13 @@ std::uint32_t ObjectDictionary::cycle_period_us() {
   int exp = static_cast<std::int8_t>(static_cast<std::uint8_t>(get(0x60C2, 2))) + 6;
   for (; exp > 0; --exp) us *= 10.0;
   for (; exp < 0; ++exp) us /= 10.0;
-  return us > static_cast<double>(kMaxCyclePeriodUs) ? 0u : static_cast<std::uint32_t>(std::llround(us));
+  return us > static_cast<double>(kMaxCyclePeriodUs) ? 0u
+                                                     : static_cast<std::uint32_t>(std::llround(us));
 }
 
 bool ObjectDictionary::mappable_entry(std::uint32_t e, bool receive) {
-  Entry* obj = find(static_cast<std::uint16_t>(e >> 16), static_cast<std::uint8_t>((e >> 8) & 0xFFu));
+  Entry* obj =
+      find(static_cast<std::uint16_t>(e >> 16), static_cast<std::uint8_t>((e >> 8) & 0xFFu));
   if (obj == nullptr || !obj->mappable) return false;
   if (receive && obj->access != kRW) return false;
   return (e & 0xFFu) == 8u * obj->size;

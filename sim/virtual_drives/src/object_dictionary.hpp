@@ -25,7 +25,8 @@ inline constexpr std::uint32_t kAbortMapTooLong = 0x06040042u;
 inline constexpr std::uint32_t kAbortLength = 0x06070010u;
 inline constexpr std::uint32_t kAbortNoSub = 0x06090011u;
 inline constexpr std::uint32_t kAbortRange = 0x06090030u;
-inline constexpr std::uint32_t kMaxCyclePeriodUs = 100000;  // 0x1006 upper bound (one RK4 step per SYNC)
+inline constexpr std::uint32_t kMaxCyclePeriodUs =
+    100000;  // 0x1006 upper bound (one RK4 step per SYNC)
 
 // CiA 301 (7.3.5) restricted CAN-IDs: not for SYNC, TIME, EMCY, PDO or SDO.
 constexpr bool restricted_can_id(std::uint32_t id) {
@@ -33,19 +34,22 @@ constexpr bool restricted_can_id(std::uint32_t id) {
          (id >= 0x601u && id <= 0x67Fu) || (id >= 0x6E0u && id <= 0x6FFu) || id >= 0x701u;
 }
 
-inline constexpr int kMaxEntries = 160;  // 10 + 4 x 26 communication + 36 application objects (at most)
+inline constexpr int kMaxEntries =
+    160;  // 10 + 4 x 26 communication + 36 application objects (at most)
 inline constexpr int kPdos = 4;
 
 struct Entry {
   std::uint16_t index;
   std::uint8_t sub;
-  std::uint8_t size;   // bytes
+  std::uint8_t size;  // bytes
   std::uint8_t access;
   bool mappable;
   std::uint32_t value;
 };
 
-inline std::int64_t ms_ns(std::uint32_t ms) { return static_cast<std::int64_t>(ms) * 1'000'000; }
+inline std::int64_t ms_ns(std::uint32_t ms) {
+  return static_cast<std::int64_t>(ms) * 1'000'000;
+}
 
 // One SYNC / CAN frame of len bytes to id (data zero).
 inline CanFrame frame(std::uint32_t id, std::uint8_t len) {
@@ -87,7 +91,9 @@ class ObjectDictionary {
     if (entries_ < kMaxEntries) od_[entries_++] = Entry{index, sub, size, access, mappable, value};
   }
   bool is(Personality q) const { return p.personality == q; }
-  bool fixed_mapping() const { return is(Personality::kFixedMapping) || is(Personality::kFixedMappingShort); }
+  bool fixed_mapping() const {
+    return is(Personality::kFixedMapping) || is(Personality::kFixedMappingShort);
+  }
   // minimal-pdos: RPDO1, TPDO1 and TPDO2 only.
   bool has_rpdo(int k) const { return !is(Personality::kMinimalPdos) || k == 0; }
   bool has_tpdo(int k) const { return !is(Personality::kMinimalPdos) || k <= 1; }
@@ -95,13 +101,18 @@ class ObjectDictionary {
   void comm_defaults();
   // Application objects (0x2000-0x9FFF) to their defaults: power-on / reset node.
   void app_defaults();
-  double gear() const { return static_cast<double>(p.gear_motor_revs) / static_cast<double>(p.gear_shaft_revs); }
+  double gear() const {
+    return static_cast<double>(p.gear_motor_revs) / static_cast<double>(p.gear_shaft_revs);
+  }
   double torque_lsb_Nm() const { return static_cast<double>(p.rated_torque_mNm) * 1e-6 * gear(); }
   double position_lsb_rad() const {
     return 2.0 * std::numbers::pi /
-           (static_cast<double>(p.encoder_increments) / static_cast<double>(p.encoder_revs) * gear());
+           (static_cast<double>(p.encoder_increments) / static_cast<double>(p.encoder_revs) *
+            gear());
   }
-  double velocity_lsb_rad_s() const { return 2.0 * std::numbers::pi / (p.velocity_units_per_rev_s * gear()); }
+  double velocity_lsb_rad_s() const {
+    return 2.0 * std::numbers::pi / (p.velocity_units_per_rev_s * gear());
+  }
   // An absent PDO (minimal-pdos) is never valid.
   bool pdo_valid(std::uint16_t comm) {
     const Entry* e = find(comm, 1);

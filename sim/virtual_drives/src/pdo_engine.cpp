@@ -26,10 +26,12 @@ void VirtualDrives::emit_events(int i) {
     const std::uint32_t count = n.get(map, 0);
     for (std::uint8_t s = 1; s <= count && s <= 8; ++s) {
       const std::uint32_t e = n.get(map, s);
-      const Entry* obj = n.find(static_cast<std::uint16_t>(e >> 16), static_cast<std::uint8_t>((e >> 8) & 0xFFu));
+      const Entry* obj =
+          n.find(static_cast<std::uint16_t>(e >> 16), static_cast<std::uint8_t>((e >> 8) & 0xFFu));
       const int len = static_cast<int>((e & 0xFFu) / 8u);
       const std::uint32_t v = obj != nullptr ? obj->value : 0;
-      for (int b = 0; b < len && bytes < 8; ++b) buf[bytes++] = static_cast<std::uint8_t>((v >> (8 * b)) & 0xFFu);
+      for (int b = 0; b < len && bytes < 8; ++b)
+        buf[bytes++] = static_cast<std::uint8_t>((v >> (8 * b)) & 0xFFu);
     }
     if (n.tpdo_sent[k] && std::memcmp(buf, n.tpdo_last[k], 8) == 0) continue;
     std::memcpy(n.tpdo_last[k], buf, 8);
@@ -58,13 +60,15 @@ void VirtualDrives::send_sync_tpdos() {
       const std::uint32_t count = n.get(map, 0);
       for (std::uint8_t s = 1; s <= count && s <= 8; ++s) {
         const std::uint32_t e = n.get(map, s);
-        std::uint32_t val = n.get(static_cast<std::uint16_t>(e >> 16), static_cast<std::uint8_t>((e >> 8) & 0xFFu));
+        std::uint32_t val =
+            n.get(static_cast<std::uint16_t>(e >> 16), static_cast<std::uint8_t>((e >> 8) & 0xFFu));
         if ((e >> 16) == 0x6064u && n.position_jump != 0) {
           val = static_cast<std::uint32_t>(static_cast<std::int32_t>(val) + n.position_jump);
         }
         const int len = static_cast<int>((e & 0xFFu) / 8u);
         for (int b = 0; b < len && bytes < 8; ++b) {
-          fr.data[static_cast<std::size_t>(bytes++)] = static_cast<std::uint8_t>((val >> (8 * b)) & 0xFFu);
+          fr.data[static_cast<std::size_t>(bytes++)] =
+              static_cast<std::uint8_t>((val >> (8 * b)) & 0xFFu);
         }
       }
       fr.len = static_cast<std::uint8_t>(bytes);
@@ -91,7 +95,8 @@ void VirtualDrives::latch_rpdos() {
         const std::uint32_t e = n.get(map, s);
         const int len = static_cast<int>((e & 0xFFu) / 8u);
         std::uint32_t val = 0;
-        for (int b = 0; b < len; ++b) val |= static_cast<std::uint32_t>(n.rpdo_data[k][at + b]) << (8 * b);
+        for (int b = 0; b < len; ++b)
+          val |= static_cast<std::uint32_t>(n.rpdo_data[k][at + b]) << (8 * b);
         at += len;
         const auto idx = static_cast<std::uint16_t>(e >> 16);
         n.set(idx, static_cast<std::uint8_t>((e >> 8) & 0xFFu), val);
@@ -129,7 +134,8 @@ bool VirtualDrives::receive_rpdo(int i, const CanFrame& in, std::int64_t now_ns)
     if (!n.pdo_valid(comm) || in.id != (n.get(comm, 1) & 0x7FFu)) continue;
     std::uint32_t bits = 0;
     const std::uint32_t count = n.get(static_cast<std::uint16_t>(0x1600 + k), 0);
-    for (std::uint8_t s = 1; s <= count; ++s) bits += n.get(static_cast<std::uint16_t>(0x1600 + k), s) & 0xFFu;
+    for (std::uint8_t s = 1; s <= count; ++s)
+      bits += n.get(static_cast<std::uint16_t>(0x1600 + k), s) & 0xFFu;
     if (in.len * 8u != bits) {
       ++counters_.rpdo_length_errors;
       emcy(i, 0x8210);
@@ -138,7 +144,8 @@ bool VirtualDrives::receive_rpdo(int i, const CanFrame& in, std::int64_t now_ns)
     // 0x1007 synchronous window: a synchronous RPDO later than the window after the SYNC
     // is discarded (CiA 301), as a real drive does with a late PDO.
     const std::uint32_t window_us = n.get(0x1007, 0);
-    if (window_us > 0 && sync_seen_ && now_ns - last_sync_ns_ > static_cast<std::int64_t>(window_us) * 1000) {
+    if (window_us > 0 && sync_seen_ &&
+        now_ns - last_sync_ns_ > static_cast<std::int64_t>(window_us) * 1000) {
       ++counters_.rpdos_late;
       return true;
     }

@@ -56,8 +56,12 @@ void VirtualDrives::sample_physics() {
     Node& n = nodes_[static_cast<std::size_t>(i)];
     double q = 0.0, v = 0.0;
     joint_state(i, q, v);
-    n.set(0x6064, 0, static_cast<std::uint32_t>(static_cast<std::int32_t>(std::llround(q / n.position_lsb_rad()))));
-    n.set(0x606C, 0, static_cast<std::uint32_t>(static_cast<std::int32_t>(std::llround(v / n.velocity_lsb_rad_s()))));
+    n.set(0x6064, 0,
+          static_cast<std::uint32_t>(
+              static_cast<std::int32_t>(std::llround(q / n.position_lsb_rad()))));
+    n.set(0x606C, 0,
+          static_cast<std::uint32_t>(
+              static_cast<std::int32_t>(std::llround(v / n.velocity_lsb_rad_s()))));
     n.set(0x6077, 0, static_cast<std::uint16_t>(n.active_torque_pm));
   }
 }
@@ -66,14 +70,16 @@ void VirtualDrives::update_hold() {
   bool run = true;
   for (int i = 0; i < cfg_.count; ++i) {
     Node& n = nodes_[static_cast<std::size_t>(i)];
-    run = run && n.state == DriveState::kOperationEnabled && n.get(0x6061, 0) == 10 && !n.brake_applied();
+    run = run && n.state == DriveState::kOperationEnabled && n.get(0x6061, 0) == 10 &&
+          !n.brake_applied();
   }
   if (!run && !held_) {
     // Modelled brakes: every joint stops where it is.
     double q[kArmJoints], v[kArmJoints];
     plant_->state(std::span<double>(q, kArmJoints), std::span<double>(v, kArmJoints));
     for (double& x : v) x = 0.0;
-    plant_->reset(std::span<const double>(q, kArmJoints), std::span<const double>(v, kArmJoints), plant_->time_s());
+    plant_->reset(std::span<const double>(q, kArmJoints), std::span<const double>(v, kArmJoints),
+                  plant_->time_s());
     for (double& x : inertia_qdot_rad_s_) x = 0.0;
   }
   held_ = !run;
@@ -91,7 +97,8 @@ void VirtualDrives::reset_plant() {
       inertia_qdot_rad_s_[i] = static_cast<double>(n.qdot0);
     }
   }
-  plant_->reset(std::span<const double>(q, kArmJoints), std::span<const double>(v, kArmJoints), 0.0);
+  plant_->reset(std::span<const double>(q, kArmJoints), std::span<const double>(v, kArmJoints),
+                0.0);
   for (int i = 0; i < cfg_.count; ++i) {
     Node& n = nodes_[static_cast<std::size_t>(i)];
     // The drive holds no torque from the last iteration (the in-process hold torque is

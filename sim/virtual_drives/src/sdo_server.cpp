@@ -26,26 +26,29 @@ void VirtualDrives::on_sdo(int i, const CanFrame& in, std::int64_t now_ns) {
   const auto index = static_cast<std::uint16_t>(in.data[1] | (in.data[2] << 8));
   const std::uint8_t sub = in.data[3];
   std::uint32_t value = 0;
-  for (int b = 0; b < 4; ++b) value |= static_cast<std::uint32_t>(in.data[static_cast<std::size_t>(4 + b)]) << (8 * b);
+  for (int b = 0; b < 4; ++b)
+    value |= static_cast<std::uint32_t>(in.data[static_cast<std::size_t>(4 + b)]) << (8 * b);
   CanFrame r = frame(0x580u + n.p.node_id, 8);
   r.data[1] = in.data[1];
   r.data[2] = in.data[2];
   r.data[3] = sub;
   const auto abort = [&](std::uint32_t code) {
     r.data[0] = 0x80;
-    for (int b = 0; b < 4; ++b) r.data[static_cast<std::size_t>(4 + b)] = static_cast<std::uint8_t>((code >> (8 * b)) & 0xFFu);
+    for (int b = 0; b < 4; ++b)
+      r.data[static_cast<std::size_t>(4 + b)] =
+          static_cast<std::uint8_t>((code >> (8 * b)) & 0xFFu);
     emit(r);
     ++counters_.sdo_aborts;
   };
   const std::uint8_t ccs = cmd >> 5;
   if (cmd == 0x80) return;  // abort from the client: nothing to answer
-  if (ccs == 2) {  // upload
+  if (ccs == 2) {           // upload
     Entry* e = n.find(index, sub);
     if (e == nullptr) return abort(n.has_index(index) ? kAbortNoSub : kAbortNoObject);
     r.data[0] = static_cast<std::uint8_t>(0x43u | ((4u - e->size) << 2));
     for (int b = 0; b < 4; ++b) {
       r.data[static_cast<std::size_t>(4 + b)] =
-          b < e->size ? static_cast<std::uint8_t>((e->value >> (8 * b)) & 0xFFu) : 0;
+          b < e->size ? static_cast<std::uint8_t>((e->value >> (8 * b)) & 0xFFu) : std::uint8_t{0};
     }
     emit(r);
     return;
@@ -54,7 +57,8 @@ void VirtualDrives::on_sdo(int i, const CanFrame& in, std::int64_t now_ns) {
   Entry* e = n.find(index, sub);
   if (e == nullptr) return abort(n.has_index(index) ? kAbortNoSub : kAbortNoObject);
   if (e->access != kRW) return abort(kAbortReadOnly);
-  const std::uint8_t size = (cmd & 0x01u) != 0 ? static_cast<std::uint8_t>(4u - ((cmd >> 2) & 0x03u)) : e->size;
+  const std::uint8_t size =
+      (cmd & 0x01u) != 0 ? static_cast<std::uint8_t>(4u - ((cmd >> 2) & 0x03u)) : e->size;
   if (size != e->size) return abort(kAbortLength);
   if (size < 4) value &= (1u << (8u * size)) - 1u;
   if (cfg_.fault.kind == InjectedFault::kSdoAbort && cfg_.fault.node == n.p.node_id &&
@@ -81,7 +85,8 @@ void VirtualDrives::on_sdo(int i, const CanFrame& in, std::int64_t now_ns) {
       if (!n.mappable_entry(value, rpdo_map)) return abort(kAbortNotMappable);
     }
   }
-  const bool comm_obj = (index >= 0x1400 && index < 0x1400 + kPdos) || (index >= 0x1800 && index < 0x1800 + kPdos);
+  const bool comm_obj =
+      (index >= 0x1400 && index < 0x1400 + kPdos) || (index >= 0x1800 && index < 0x1800 + kPdos);
   if (comm_obj && sub == 1) {
     const bool was_valid = (e->value & 0x80000000u) == 0;
     const bool valid = (value & 0x80000000u) == 0;
@@ -92,7 +97,8 @@ void VirtualDrives::on_sdo(int i, const CanFrame& in, std::int64_t now_ns) {
     if (valid && restricted_can_id(value & 0x7FFu)) return abort(kAbortRange);
   }
   if (comm_obj && sub == 2 && !(value <= 240 || value >= 254)) return abort(kAbortRange);
-  if (comm_obj && sub == 2 && index >= 0x1800 && n.is(Personality::kCyclicStatusOnly) && value > 240) {
+  if (comm_obj && sub == 2 && index >= 0x1800 && n.is(Personality::kCyclicStatusOnly) &&
+      value > 240) {
     return abort(kAbortRange);  // only synchronous TPDOs
   }
   if (index == 0x6060 && value != 8 && value != 9 && value != 10) return abort(kAbortRange);
@@ -103,7 +109,8 @@ void VirtualDrives::on_sdo(int i, const CanFrame& in, std::int64_t now_ns) {
       static_cast<std::int16_t>(value) != 1) {
     return abort(kAbortRange);
   }
-  if (index == 0x605E && (static_cast<std::int16_t>(value) < 0 || static_cast<std::int16_t>(value) > 4)) {
+  if (index == 0x605E &&
+      (static_cast<std::int16_t>(value) < 0 || static_cast<std::int16_t>(value) > 4)) {
     return abort(kAbortRange);
   }
   if (index == 0x1007 && value > kMaxCyclePeriodUs) return abort(kAbortRange);

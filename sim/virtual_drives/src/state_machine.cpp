@@ -13,7 +13,9 @@ using namespace vd;
 void VirtualDrives::emcy(int i, std::uint16_t code) {
   Node& n = nodes_[static_cast<std::size_t>(i)];
   n.last_emcy = code;
-  const std::uint8_t reg = (code & 0xF000u) == 0x8000u ? 0x11 : (code & 0xF000u) == 0x2000u ? 0x03 : 0x01;
+  const std::uint8_t reg = (code & 0xF000u) == 0x8000u   ? 0x11
+                           : (code & 0xF000u) == 0x2000u ? 0x03
+                                                         : 0x01;
   n.set(0x1001, 0, reg);
   n.set(0x603F, 0, code);
   if (n.nmt != 0x05 && n.nmt != 0x7F) return;  // EMCY only in pre-operational / operational
@@ -56,7 +58,8 @@ void VirtualDrives::set_state(int i, DriveState s) {
 // fall (the simulation still holds it, but counts the moment for the tests).
 void VirtualDrives::check_brake(int i) {
   Node& n = nodes_[static_cast<std::size_t>(i)];
-  const bool drop = n.master_brake() && !n.brake_applied() && n.state != DriveState::kOperationEnabled;
+  const bool drop =
+      n.master_brake() && !n.brake_applied() && n.state != DriveState::kOperationEnabled;
   if (drop && !n.dropping) ++n.brake_drops;
   n.dropping = drop;
   const bool applied = n.brake_applied();
@@ -119,29 +122,40 @@ void VirtualDrives::controlword(int i, std::uint16_t cw) {
       if (shutdown) set_state(i, DriveState::kReady);
       break;
     case DriveState::kReady:
-      if (disable_voltage || quick_stop) set_state(i, DriveState::kSwitchOnDisabled);
-      else if (switch_on) set_state(i, DriveState::kSwitchedOn);
-      else if (enable) set_state(i, DriveState::kOperationEnabled);
+      if (disable_voltage || quick_stop)
+        set_state(i, DriveState::kSwitchOnDisabled);
+      else if (switch_on)
+        set_state(i, DriveState::kSwitchedOn);
+      else if (enable)
+        set_state(i, DriveState::kOperationEnabled);
       break;
     case DriveState::kSwitchedOn:
-      if (disable_voltage || quick_stop) set_state(i, DriveState::kSwitchOnDisabled);
-      else if (shutdown) set_state(i, DriveState::kReady);
-      else if (enable) set_state(i, DriveState::kOperationEnabled);
+      if (disable_voltage || quick_stop)
+        set_state(i, DriveState::kSwitchOnDisabled);
+      else if (shutdown)
+        set_state(i, DriveState::kReady);
+      else if (enable)
+        set_state(i, DriveState::kOperationEnabled);
       break;
     case DriveState::kOperationEnabled:
-      if (disable_voltage) set_state(i, DriveState::kSwitchOnDisabled);
+      if (disable_voltage)
+        set_state(i, DriveState::kSwitchOnDisabled);
       else if (quick_stop) {
         // The stop itself is instantaneous here (the held arm); the option decides where
         // the drive ends: 0..4 switch on disabled, 5..8 stay in quick stop active.
         const auto option = static_cast<std::int16_t>(n.get(0x605A, 0));
         set_state(i, option >= 5 && option <= 8 ? DriveState::kQuickStopActive
                                                 : DriveState::kSwitchOnDisabled);
-      } else if (shutdown) set_state(i, DriveState::kReady);
-      else if (switch_on) set_state(i, DriveState::kSwitchedOn);
+      } else if (shutdown)
+        set_state(i, DriveState::kReady);
+      else if (switch_on)
+        set_state(i, DriveState::kSwitchedOn);
       break;
     case DriveState::kQuickStopActive:
-      if (disable_voltage) set_state(i, DriveState::kSwitchOnDisabled);
-      else if (enable) set_state(i, DriveState::kOperationEnabled);
+      if (disable_voltage)
+        set_state(i, DriveState::kSwitchOnDisabled);
+      else if (enable)
+        set_state(i, DriveState::kOperationEnabled);
       break;
     default:
       break;
@@ -194,7 +208,8 @@ void VirtualDrives::finish_boot(int i, std::int64_t now_ns) {
   n.nmt = 0x7F;
   const bool boot_fault = n.boot_fault_pending;
   n.boot_fault_pending = false;
-  if (n.state == DriveState::kNotReady && !boot_fault) set_state(i, DriveState::kSwitchOnDisabled);
+  if (n.state == DriveState::kNotReady && !boot_fault)
+    set_state(i, DriveState::kSwitchOnDisabled);
   else if (n.state == DriveState::kOperationEnabled || n.state == DriveState::kQuickStopActive) {
     // Communication reset while the power stage is on: treat as the loss of the master.
     abort_connection(i, 0x8130);
@@ -229,11 +244,18 @@ void VirtualDrives::on_nmt(const CanFrame& in, std::int64_t now_ns) {
       case 0x02:
       case 0x80:
         n.nmt = cmd == 0x02 ? 0x04 : 0x7F;
-        if (was_operational && n.state == DriveState::kOperationEnabled) abort_connection(i, 0x8130);
+        if (was_operational && n.state == DriveState::kOperationEnabled)
+          abort_connection(i, 0x8130);
         break;
-      case 0x81: boot_node(i, true, now_ns); break;
-      case 0x82: boot_node(i, false, now_ns); break;
-      default: ++counters_.malformed; break;
+      case 0x81:
+        boot_node(i, true, now_ns);
+        break;
+      case 0x82:
+        boot_node(i, false, now_ns);
+        break;
+      default:
+        ++counters_.malformed;
+        break;
     }
   }
 }

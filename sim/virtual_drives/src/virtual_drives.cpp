@@ -13,34 +13,56 @@ using namespace vd;
 
 const char* to_string(DriveState s) {
   switch (s) {
-    case DriveState::kNotReady: return "not ready to switch on";
-    case DriveState::kSwitchOnDisabled: return "switch on disabled";
-    case DriveState::kReady: return "ready to switch on";
-    case DriveState::kSwitchedOn: return "switched on";
-    case DriveState::kOperationEnabled: return "operation enabled";
-    case DriveState::kQuickStopActive: return "quick stop active";
-    case DriveState::kFault: return "fault";
+    case DriveState::kNotReady:
+      return "not ready to switch on";
+    case DriveState::kSwitchOnDisabled:
+      return "switch on disabled";
+    case DriveState::kReady:
+      return "ready to switch on";
+    case DriveState::kSwitchedOn:
+      return "switched on";
+    case DriveState::kOperationEnabled:
+      return "operation enabled";
+    case DriveState::kQuickStopActive:
+      return "quick stop active";
+    case DriveState::kFault:
+      return "fault";
   }
   return "?";
 }
 
 const char* to_string(Personality p) {
   switch (p) {
-    case Personality::kStandard: return "standard";
-    case Personality::kMinimalPdos: return "minimal-pdos";
-    case Personality::kRoInterpolation: return "ro-interpolation";
-    case Personality::kNoSpeedLimit: return "no-speed-limit";
-    case Personality::kFixedMapping: return "fixed-mapping";
-    case Personality::kFixedMappingShort: return "fixed-mapping-short";
-    case Personality::kRpmVelocity: return "rpm-velocity";
-    case Personality::kCyclicStatusOnly: return "cyclic-status-only";
-    case Personality::kScaleMismatch: return "scale-mismatch";
-    case Personality::kSlowBoot: return "slow-boot";
-    case Personality::kSlowSdo: return "slow-sdo";
-    case Personality::kTorqueIgnored: return "torque-ignored";
-    case Personality::kCurrentLimit: return "current-limit";
-    case Personality::kFaultedAtBoot: return "faulted-at-boot";
-    case Personality::kFixedReactions: return "fixed-reactions";
+    case Personality::kStandard:
+      return "standard";
+    case Personality::kMinimalPdos:
+      return "minimal-pdos";
+    case Personality::kRoInterpolation:
+      return "ro-interpolation";
+    case Personality::kNoSpeedLimit:
+      return "no-speed-limit";
+    case Personality::kFixedMapping:
+      return "fixed-mapping";
+    case Personality::kFixedMappingShort:
+      return "fixed-mapping-short";
+    case Personality::kRpmVelocity:
+      return "rpm-velocity";
+    case Personality::kCyclicStatusOnly:
+      return "cyclic-status-only";
+    case Personality::kScaleMismatch:
+      return "scale-mismatch";
+    case Personality::kSlowBoot:
+      return "slow-boot";
+    case Personality::kSlowSdo:
+      return "slow-sdo";
+    case Personality::kTorqueIgnored:
+      return "torque-ignored";
+    case Personality::kCurrentLimit:
+      return "current-limit";
+    case Personality::kFaultedAtBoot:
+      return "faulted-at-boot";
+    case Personality::kFixedReactions:
+      return "fixed-reactions";
   }
   return "?";
 }
@@ -79,7 +101,9 @@ VirtualDrives::~VirtualDrives() = default;
 std::int16_t VirtualDrives::enable_torque_pm(int i) const {
   return nodes_[static_cast<std::size_t>(i)].enable_torque_pm;
 }
-bool VirtualDrives::brake_applied(int i) const { return nodes_[static_cast<std::size_t>(i)].brake_applied(); }
+bool VirtualDrives::brake_applied(int i) const {
+  return nodes_[static_cast<std::size_t>(i)].brake_applied();
+}
 std::uint32_t VirtualDrives::brake_drops(int i) const {
   return nodes_[static_cast<std::size_t>(i)].brake_drops;
 }
@@ -90,9 +114,15 @@ std::uint32_t VirtualDrives::enables(int i) const {
   return nodes_[static_cast<std::size_t>(i)].enables;
 }
 
-DriveState VirtualDrives::state(int i) const { return nodes_[static_cast<std::size_t>(i)].state; }
-std::uint8_t VirtualDrives::nmt_state(int i) const { return nodes_[static_cast<std::size_t>(i)].nmt; }
-std::uint16_t VirtualDrives::last_emcy(int i) const { return nodes_[static_cast<std::size_t>(i)].last_emcy; }
+DriveState VirtualDrives::state(int i) const {
+  return nodes_[static_cast<std::size_t>(i)].state;
+}
+std::uint8_t VirtualDrives::nmt_state(int i) const {
+  return nodes_[static_cast<std::size_t>(i)].nmt;
+}
+std::uint16_t VirtualDrives::last_emcy(int i) const {
+  return nodes_[static_cast<std::size_t>(i)].last_emcy;
+}
 
 void VirtualDrives::emit(const CanFrame& f) {
   if (out_ != nullptr && out_n_ < kMaxOut) out_[out_n_++] = f;
@@ -148,8 +178,10 @@ int VirtualDrives::handle(const CanFrame& in, std::int64_t now_ns, CanFrame* out
   } else if (in.id == 0x000) {
     on_nmt(in, now_ns);
   } else if (in.id == 0x080) {
-    if (in.len <= 1) on_sync(now_ns);
-    else ++counters_.malformed;
+    if (in.len <= 1)
+      on_sync(now_ns);
+    else
+      ++counters_.malformed;
   } else {
     bool taken = false;
     for (int i = 0; i < cfg_.count; ++i) {
@@ -157,7 +189,8 @@ int VirtualDrives::handle(const CanFrame& in, std::int64_t now_ns, CanFrame* out
       if (in.id == 0x600u + n.p.node_id) {
         const int first = out_n_;
         on_sdo(i, in, now_ns);
-        hold_sdo_reply(i, static_cast<std::uint16_t>(in.data[1] | (in.data[2] << 8)), first, now_ns);
+        hold_sdo_reply(i, static_cast<std::uint16_t>(in.data[1] | (in.data[2] << 8)), first,
+                       now_ns);
         taken = true;
         break;
       }
@@ -205,7 +238,8 @@ int VirtualDrives::poll(std::int64_t now_ns, CanFrame* out) {
     }
     const std::uint32_t hb = n.get(0x1016, 1);
     const std::uint32_t hb_ms = hb & 0xFFFFu;
-    if (hb_ms > 0 && n.last_master_hb_ns > 0 && !n.hb_expired && now_ns - n.last_master_hb_ns > ms_ns(hb_ms)) {
+    if (hb_ms > 0 && n.last_master_hb_ns > 0 && !n.hb_expired &&
+        now_ns - n.last_master_hb_ns > ms_ns(hb_ms)) {
       n.hb_expired = true;
       ++counters_.heartbeat_timeouts;
       abort_connection(i, 0x8130);
