@@ -1,4 +1,4 @@
-// Virtual CiA 402 drives: N CANopen nodes (one per joint of the serial arm) answering on a
+// Virtual CiA 402 drives: up to kMaxVirtualDrives (12) CANopen nodes answering on a
 // CAN bus like servo drives in cyclic synchronous torque mode. Pure engine: frames in,
 // frames out, the wall clock passed in; `aslpd plant --protocol cia402` runs it on a socket
 // and the unit tests drive it in memory. It shares no code with the master (hal/cia402):
@@ -71,9 +71,27 @@
 //    boot slowly: firmware checks, encoder initialisation). Tests the master's boot wait.
 //  - slow-sdo: every SDO reply 20 ms late (held, released by poll()), as drives whose SDO
 //    server runs in a slow background task. Tests the master's SDO timeouts and pacing.
+//  - torque-ignored: in operation enabled statusword bit 12 stays 0 and no torque comes
+//    from 0x6071 (a drive in the wrong internal mode). Tests a master that checks bit 12.
+//  - current-limit: an internal current limit at kCurrentLimitPermille of 0x6076 (below
+//    0x6072) clips the torque, statusword bit 11 set while it does.
+//  - faulted-at-boot: in Fault from its boot-up (0x603F = 0x2310, 0x1001 bit 0, one EMCY
+//    once pre-operational), at every power-on / reset node until a fault reset clears it
+//    (0x603F = 0, EMCY 0x0000, switch on disabled).
+//  - fixed-reactions: 0x605A and 0x605E read-only at 0 (coast), unsafe for an arm in gravity.
+// Every node (standard too): statusword bit 12 = 1 only in operation enabled in CST, bit 11
+// while the applied torque is clipped; 0x605A/B/C/E option codes and 0x1007 synchronous
+// window (a later RPDO is discarded, counters().rpdos_late); a master-owned brake is applied
+// by the drive itself whenever its power stage goes off (docs/cia402.md).
 //
-// Memory: fixed arrays (object dictionary ~90 entries per node), the plant made at
-// construction. Cost of a SYNC: one plant step (RK4 x substeps) + O(nodes x mapped objects).
+// Nodes 1..kArmJoints drive the serial arm (2 joints); every further node drives its own
+// 1-DOF inertia (kIndependentInertia_kgm2, no gravity, no friction, same hold rule).
+// Rooms (src/): object_dictionary (the table and its defaults per personality), sdo_server,
+// pdo_engine, state_machine (power states, NMT, boot, brake latch), physics_coupling (arm
+// and inertias), virtual_drives.cpp (dispatch, SYNC sequence, wall-clock duties).
+// Memory: fixed arrays (object dictionary <= 160 entries per node), the plant and the node
+// array made at construction, no heap afterwards. Cost of a SYNC: one arm step (RK4 x
+// substeps) + O(nodes) inertias + O(nodes x PDOs x mapped objects x dictionary finds).
 #pragma once
 
 #include <cstdint>
@@ -87,7 +105,11 @@ namespace aslpd::sim {
 
 using hal::CanFrame;
 
-inline constexpr int kMaxVirtualDrives = 2;  // the serial arm's joints
+// Nodes one VirtualDrives serves. The first kArmJoints drive the paper's serial arm; every
+// further node drives an independent 1-DOF inertia (kIndependentInertia_kgm2, no gravity).
+inline constexpr int kMaxVirtualDrives = 12;
+inline constexpr int kArmJoints = 2;
+inline constexpr double kIndependentInertia_kgm2 = 0.5;
 
 enum class Personality : std::uint8_t {
   kStandard = 0,
@@ -101,12 +123,17 @@ enum class Personality : std::uint8_t {
   kScaleMismatch,
   kSlowBoot,
   kSlowSdo,
+  kTorqueIgnored,
+  kCurrentLimit,
+  kFaultedAtBoot,
+  kFixedReactions,
 };
 inline constexpr Personality kPersonalities[] = {
     Personality::kStandard,         Personality::kMinimalPdos,      Personality::kRoInterpolation,
     Personality::kNoSpeedLimit,     Personality::kFixedMapping,     Personality::kFixedMappingShort,
     Personality::kRpmVelocity,      Personality::kCyclicStatusOnly, Personality::kScaleMismatch,
-    Personality::kSlowBoot,         Personality::kSlowSdo,
+    Personality::kSlowBoot,         Personality::kSlowSdo,          Personality::kTorqueIgnored,
+    Personality::kCurrentLimit,     Personality::kFaultedAtBoot,    Personality::kFixedReactions,
 };
 // The names of the CLI and the docs ("standard", "minimal-pdos", ...).
 const char* to_string(Personality p);
@@ -118,6 +145,10 @@ bool personality_from_string(const char* name, Personality& p);
 inline constexpr std::uint32_t kSiUnitVelocityRpm = 0x00B44700u;
 inline constexpr std::int64_t kSlowBootNs = 3'000'000'000;  // slow-boot: boot-up delay
 inline constexpr std::int64_t kSlowSdoNs = 20'000'000;      // slow-sdo: reply delay
+// current-limit: the drive's internal (current / i2t) limit, per mille of 0x6076.
+inline constexpr std::int32_t kCurrentLimitPermille = 300;
+// faulted-at-boot: 0x603F / EMCY code of the fault present at power-on (continuous over-current).
+inline constexpr std::uint16_t kBootFaultCode = 0x2310;
 
 struct VirtualDriveParams {
   std::uint8_t node_id = 1;
@@ -178,6 +209,7 @@ struct VirtualDrivesCounters {
   std::uint64_t heartbeat_timeouts = 0;
   std::uint64_t rpdo_timeouts = 0;
   std::uint64_t sdo_delayed = 0;     // replies held back (kSlowSdo)
+  std::uint64_t rpdos_late = 0;      // RPDOs discarded: later than 0x1007 us after the SYNC
 };
 
 // Power states, numbered as this file needs (the master has its own decoding).
@@ -188,7 +220,8 @@ const char* to_string(DriveState s);
 
 class VirtualDrives {
  public:
-  static constexpr int kMaxOut = 32;
+  // Worst case of one call: every node's 4 synchronous TPDOs and 4 event TPDOs at a SYNC.
+  static constexpr int kMaxOut = 8 * kMaxVirtualDrives;
   explicit VirtualDrives(const VirtualDrivesConfig& cfg);
   ~VirtualDrives();
   VirtualDrives(const VirtualDrives&) = delete;
@@ -217,13 +250,27 @@ class VirtualDrives {
   // was not in operation enabled (a real arm would have fallen).
   bool brake_applied(int i) const;
   std::uint32_t brake_drops(int i) const;
-  // The arm's true state (for tests).
+  // now_ns of the last moment node i's brake went from open to applied (the boot's now_ns at
+  // power-on, when it starts applied): "applied within the drive's reaction time" in tests.
+  std::int64_t brake_applied_ns(int i) const;
+  // The arm's true state (for tests): its kArmJoints joints.
   void plant_state(double* q_rad, double* qdot_rad_s) const;
+  // The true state of node i's joint (the arm's joint, or the node's own inertia).
+  void joint_state(int i, double& q_rad, double& qdot_rad_s) const;
 
   struct Node;  // object dictionary + runtime state of one drive (in the .cpp)
 
  private:
+  // virtual_drives.cpp: dispatch and the SYNC sequence.
   void on_sync(std::int64_t now_ns);
+  void inject_planned_fault();
+  // pdo_engine.cpp
+  void send_sync_tpdos();
+  void latch_rpdos();
+  bool receive_rpdo(int i, const CanFrame& in, std::int64_t now_ns);
+  // physics_coupling.cpp
+  void step_physics();
+  void sample_physics();
   void on_nmt(const CanFrame& in, std::int64_t now_ns);
   void on_sdo(int i, const CanFrame& in, std::int64_t now_ns);
   void emit(const CanFrame& f);
@@ -243,8 +290,13 @@ class VirtualDrives {
   VirtualDrivesConfig cfg_;
   std::unique_ptr<SerialArmPlant> plant_;
   std::unique_ptr<Node[]> nodes_;
+  double inertia_q_rad_[kMaxVirtualDrives]{};  // nodes past kArmJoints (physics_coupling)
+  double inertia_qdot_rad_s_[kMaxVirtualDrives]{};
   bool held_ = true;
   bool sample_only_ = true;
+  std::int64_t now_ns_ = 0;       // the wall clock of the call in progress (brake timing)
+  std::int64_t last_sync_ns_ = 0; // 0x1007 synchronous window: the last SYNC's arrival
+  bool sync_seen_ = false;
   CanFrame* out_ = nullptr;
   int out_n_ = 0;
   VirtualDrivesCounters counters_{};
