@@ -98,6 +98,7 @@ struct Options {
   std::string out_dir;
   bool quiet = false;
   bool json = false;
+  bool clear_faults = false;  // reset drives found in Fault at bring-up (a note each)
 };
 
 void print_summary(const std::vector<IterationReport>& reps, double total_s, const Config& c) {
@@ -219,6 +220,7 @@ int run_body(const Options& opt, JsonLines& json) {
   tools::SerialArmGravity serial_gravity;
   tools::ZeroGravity zero_gravity(c.joint_count());
   tools::BackendSpec spec = backend_spec(c);
+  if (opt.clear_faults) spec.cia402.clear_faults = true;  // --clear-faults: as the file's key
   const bool return_move = spec.real_arm;
   if (c.backend.kind == config::BackendKind::kCia402 || return_move) {
     spec.gravity = c.task.gravity_model == config::GravityModelKind::kSerialArmPaper
@@ -553,6 +555,9 @@ void register_run(CLI::App& app, Action& action) {
   cmd->add_option("CONFIG", opt->path, "YAML configuration file (see docs/config.md)")->required();
   cmd->add_option("--out", opt->out_dir, "output directory (default: logging.out_dir)");
   cmd->add_flag("-q,--quiet", opt->quiet, "no progress lines or summary; errors only");
+  cmd->add_flag("--clear-faults", opt->clear_faults,
+                "cia402: reset a drive found in Fault at bring-up (printed as a note) instead "
+                "of refusing (backend.clear_faults: true)");
   cmd->add_flag("--json", opt->json,
                 "JSON lines on stdout: one object per iteration and a final summary "
                 "(docs/config.md); human output off");

@@ -50,6 +50,8 @@ inline tools::BackendSpec backend_spec(const config::Config& c) {
   // Only `aslpd plant --protocol cia402` has the simulation-reset object 0x2F00 (a return
   // move clears it again in BackendHolder::open).
   k.simulation_reset = b.virtual_drives;
+  k.clear_faults = b.clear_faults;
+  k.follows_command_syncs = b.follows_command_syncs;
   for (int i = 0; i < c.joint_count() && i < cia402::kMaxDrives; ++i) {
     const config::JointConfig& j = c.joints[static_cast<std::size_t>(i)];
     cia402::DriveConfig& d = k.drive[i];
@@ -76,6 +78,12 @@ inline tools::BackendSpec backend_spec(const config::Config& c) {
                      : cia402::SafeStopReaction::kDisableVoltage;
     d.quick_stop_option = static_cast<std::int16_t>(j.quick_stop_option);
     d.abort_connection_option = static_cast<std::int16_t>(j.abort_connection_option);
+    d.shutdown_option = static_cast<std::int16_t>(j.shutdown_option);
+    d.disable_operation_option = static_cast<std::int16_t>(j.disable_operation_option);
+    d.fault_reaction_option = static_cast<std::int16_t>(j.fault_reaction_option);
+    d.coast_allowed = j.coast_allowed;
+    d.sync_window_us = static_cast<std::uint32_t>(j.sync_window_us);
+    d.follows_command_bit = j.follows_command_bit;
     d.velocity_from_position = j.velocity_from_position;
     d.scale_from_drive = j.scale_from_drive;
     d.brake_control = j.brake_control;

@@ -1,6 +1,7 @@
 #include "aslpd/cia402/cia402_hal.hpp"
 
 #include "drive_checks.hpp"
+#include "safety_policies.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -75,6 +76,11 @@ const char* to_string(Error e) noexcept {
     case Error::kLoopStalled: return "control loop stalled longer than the drives' RPDO deadline (s)";
     case Error::kMalformedFrames: return "frames of a wrong length on the drive's own ids";
     case Error::kSafeStopUnconfirmed: return "safe state not confirmed";
+    // Safety policies (fault_report.cpp, drive_options.cpp, run_watch.cpp)
+    case Error::kFaultAtBringUp: return "drive in fault at bring-up (not reset without clear_faults)";
+    case Error::kReactionRefused: return "a fault-reaction object holds a value refused for an arm in gravity";
+    case Error::kBrakeNotMappable: return "the drive's RPDO1 cannot carry the brake bit (0x60FE:01)";
+    case Error::kTorqueIgnored: return "drive ignores the target torque (statusword bit 12 = 0)";
   }
   return "unknown error";
 }
@@ -171,6 +177,13 @@ const char* format_fault(const Cia402Fault& f, char* buf, std::size_t size) noex
     case Error::kVelocityUnit:
       detail::format_check_fault(f, p, left);
       break;
+    // Safety policies: their text is in fault_report.cpp.
+    case Error::kFaultAtBringUp:
+    case Error::kReactionRefused:
+    case Error::kBrakeNotMappable:
+    case Error::kTorqueIgnored:
+      detail::format_safety_fault(f, p, left);
+      break;
     case Error::kConfigBusLoad:
       if (f.drive >= 0) {
         detail::format_check_fault(f, p, left);  // bring-up: the drive's PDO plan
@@ -245,6 +258,8 @@ Code Cia402Hal::configure(double period_s) {
       cfg_.tpdo_timeout_s >= cfg_.rpdo_timeout_s) {
     return bad(Error::kConfigTimeout);
   }
+  // Statusword bit 12 policy (run_watch.cpp): a few SYNCs, not a run's worth.
+  if (cfg_.follows_command_syncs < 1 || cfg_.follows_command_syncs > 100) return bad(Error::kConfigLimit);
   if (!pos(cfg_.bitrate_bps) || !pos(cfg_.max_bus_load) || cfg_.max_bus_load > 1.0) {
     return bad(Error::kConfigLimit);
   }
@@ -278,6 +293,8 @@ Code Cia402Hal::configure(double period_s) {
         !(dc.brake_apply_s >= 0.0 && dc.brake_apply_s <= 10.0)) {
       return bad(Error::kConfigTimeout);
     }
+    // Fault-reaction policy (drive_options.cpp): the configured values must be acceptable.
+    if (const Error e = reaction_config_error(d, period_s); e != Error::kNone) return bad(e);
     if (!pos(dc.sdo_timeout_s) || dc.sdo_retries < 0 || dc.sdo_retries > 10 ||
         !pos(dc.boot_timeout_s) || !pos(dc.heartbeat_timeout_s) || !pos(dc.state_timeout_s) ||
         dc.heartbeat_timeout_s <= cfg_.drive_heartbeat_period_s) {
@@ -419,6 +436,8 @@ void Cia402Hal::dispatch(const Frame& f, std::int64_t now_ns) {
         return;
       }
       ++counters_.emcys_received;
+      // Fault-report policy (fault_report.cpp): an EMCY of bring-up is kept, not dropped.
+      if (!active_ && !running_) on_bringup_emcy(d, e.code, e.error_register);
       if (e.code != 0 && (running_ || active_) && record(Error::kEmcy)) {
         fault_.emcy_code = e.code;
         fault_.error_register = e.error_register;
@@ -597,8 +616,8 @@ Error Cia402Hal::configure_drive(int d) {
     if (present) add_note(d, 0x6080, 0, NoteKind::kMaxSpeedFromProfile, static_cast<double>(v));
     else add_note(d, 0x6080, 0, NoteKind::kAbsent);
   }
-  ASLPD_TRY(write_checked(d, 0x605A, 0, static_cast<std::uint16_t>(dc.quick_stop_option), 2, false,
-                          present));
+  // Fault-reaction policy (drive_options.cpp): 0x605A, 0x605B, 0x605C, 0x605E, 0x1007.
+  ASLPD_TRY(configure_reactions(d));
   ASLPD_TRY(write_checked(d, 0x6007, 0, static_cast<std::uint16_t>(dc.abort_connection_option), 2,
                           true, present));
   if (!present) add_note(d, 0x6007, 0, NoteKind::kAbsent);
@@ -701,6 +720,8 @@ Error Cia402Hal::enable_drive(int d) {
   ASLPD_TRY(sdo_read(d, 0x6041, 0, sw));
   PowerState st = decode_statusword(static_cast<std::uint16_t>(sw));
   if (st == PowerState::kFault || st == PowerState::kFaultReactionActive) {
+    // Fault-report policy (fault_report.cpp): no reset at bring-up without clear_faults.
+    ASLPD_TRY(fault_reset_gate(d, static_cast<std::uint16_t>(sw)));
     ASLPD_TRY(sdo_write(d, 0x6040, 0, controlword::kDisableVoltage, 2));
     ASLPD_TRY(sdo_write(d, 0x6040, 0, controlword::kFaultReset, 2));  // rising edge of bit 7
     if (wait_state(d, PowerState::kSwitchOnDisabled) != Error::kNone) {
@@ -745,6 +766,8 @@ Error Cia402Hal::bring_up() {
   // Every drive is checked before any is configured: a drive that refuses (scale, absent
   // object) leaves every drive as it booted, with nothing that carries a torque sent.
   for (int d = 0; d < cfg_.drives; ++d) ASLPD_TRY(check_drive(d));
+  // Fault-report policy (fault_report.cpp): a drive in Fault refuses before any is configured.
+  for (int d = 0; d < cfg_.drives; ++d) ASLPD_TRY(check_boot_fault(d));
   for (int d = 0; d < cfg_.drives; ++d) ASLPD_TRY(configure_drive(d));
   for (int d = 0; d < cfg_.drives; ++d) ASLPD_TRY(send(nmt(NmtCommand::kStart, cfg_.drive[d].node_id)));
   for (int d = 0; d < cfg_.drives; ++d) ASLPD_TRY(enable_drive(d));
@@ -837,6 +860,7 @@ Code Cia402Hal::prepare_iteration(const JointVector& q0_rad, const JointVector& 
   safe_stop_tick_ = -1;
   have_tick_ = -1;
   got_mask_ = 0;
+  reset_statusword_watch();  // statusword bit 11/12 policy (run_watch.cpp): per iteration
   running_ = true;
   // Stamped before the send: a stop (SIGSTOP) taken on the way out of the syscall must
   // still count as a pause.
@@ -889,6 +913,8 @@ Code Cia402Hal::read_state(Tick k, hal::JointState& out) {
       fault_.tick = k;
       return to_code(fault_.error);
     }
+    // Statusword bit 12/11 policy (run_watch.cpp): a drive ignoring the torque is a fault.
+    if (!watch_statusword(k)) return to_code(fault_.error);
     if (fault_.error != Error::kNone) return to_code(fault_.error);
     // Convert once per new sample (a second read of the same tick returns the same values).
     for (int d = 0; d < n; ++d) {

@@ -22,6 +22,7 @@
 // plus one read when the object is read-only. No heap, no exceptions, no locks; no text is
 // built here except by format_note / format_check_fault (snprintf, called by the CLI).
 #include "drive_checks.hpp"
+#include "safety_policies.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -287,6 +288,12 @@ const char* format_note(const Cia402Note& n, char* buf, std::size_t size) noexce
                     "0x60A9 (SI unit velocity) = 0x%08X not decoded: unused, the velocity comes "
                     "from position (velocity_from_position)",
                     static_cast<unsigned>(n.drive_value));
+      break;
+    // Safety policies: their text is in fault_report.cpp.
+    case NoteKind::kEmcyAtBringUp:
+    case NoteKind::kFaultCleared:
+    case NoteKind::kReactionAccepted:
+      detail::format_safety_note(n, p, left);
       break;
   }
   return buf;

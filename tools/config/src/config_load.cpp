@@ -67,7 +67,7 @@ void read_bus(MapReader& parent, BackendKind kind, BusConfig& bus) {
 void read_backend(Context& ctx, const YAML::Node& node, BackendConfig& b) {
   MapReader m(ctx, node, "backend",
               {"kind", "plant", "disturbance_scale", "substeps", "actuation_delay_ticks", "bus",
-               "virtual_drives"});
+               "virtual_drives", "clear_faults", "follows_command_syncs"});
   if (!m.valid()) return;
   int kind = 0;
   if (m.req_choice("kind", {"in-process", "sim-can", "cia402"}, kind)) {
@@ -99,6 +99,15 @@ void read_backend(Context& ctx, const YAML::Node& node, BackendConfig& b) {
               "applies to the cia402 backend only");
   }
   m.opt_bool("virtual_drives", b.virtual_drives);
+  // The drives' safety policies (hal/cia402): a drive in Fault at bring-up is reset only when
+  // the file (or --clear-faults) says so; statusword bit 12 must come within a few SYNCs.
+  for (const char* k : {"clear_faults", "follows_command_syncs"}) {
+    if (b.kind != BackendKind::kCia402 && m.has(k)) {
+      ctx.error(m.get(k).Mark(), m.path(k), "applies to the cia402 backend only");
+    }
+  }
+  m.opt_bool("clear_faults", b.clear_faults);
+  m.opt_int("follows_command_syncs", 1, 100, b.follows_command_syncs);
   if (!can && m.has("bus")) {
     ctx.error(m.get("bus").Mark(), m.path("bus"),
               "applies to the sim-can and cia402 backends only");
@@ -156,6 +165,12 @@ void read_joint(Context& ctx, const YAML::Node& node, const std::string& path, B
                "safe_stop",
                "quick_stop_option",
                "abort_connection_option",
+               "shutdown_option",
+               "disable_operation_option",
+               "fault_reaction_option",
+               "coast_allowed",
+               "sync_window_us",
+               "follows_command_bit",
                "brake",
                "eds"});
   if (!m.valid()) return;
@@ -181,7 +196,9 @@ void read_joint(Context& ctx, const YAML::Node& node, const std::string& path, B
       {"velocity_units_per_rev_s", "velocity_from_position", "scale_from_drive",
        "max_velocity_rad_s", "sdo_timeout_s",
        "sdo_retries", "boot_timeout_s", "heartbeat_timeout_s", "state_timeout_s", "safe_stop",
-       "quick_stop_option", "abort_connection_option", "brake", "eds"},
+       "quick_stop_option", "abort_connection_option", "shutdown_option",
+       "disable_operation_option", "fault_reaction_option", "coast_allowed", "sync_window_us",
+       "follows_command_bit", "brake", "eds"},
       "applies to the cia402 backend only (a drive setting)");
   // 0x606C units per motor rev/s: increments/s = encoder_counts_per_rev, rpm = 60, 0.1 rpm = 600.
   m.opt_int("velocity_units_per_rev_s", std::int64_t{1}, std::int64_t{1} << 40,
@@ -209,6 +226,23 @@ void read_joint(Context& ctx, const YAML::Node& node, const std::string& path, B
     ctx.error(m.get("abort_connection_option").Mark(), m.path("abort_connection_option"),
               "0 (no action) would leave the drive applying its last torque when the master "
               "goes silent; expected 1 (fault), 2 (disable voltage) or 3 (quick stop)");
+  }
+  // Fault reactions (hal/cia402 drive_options.cpp): 0x605B / 0x605C 0 or 1; 0x605E 0..4.
+  // 0 in 0x605A / 0x605E lets the motor coast: an arm in gravity falls, so only with
+  // coast_allowed: true.
+  m.opt_int("shutdown_option", 0, 1, j.shutdown_option);
+  m.opt_int("disable_operation_option", 0, 1, j.disable_operation_option);
+  m.opt_int("fault_reaction_option", 0, 4, j.fault_reaction_option);
+  m.opt_bool("coast_allowed", j.coast_allowed);
+  m.opt_int("sync_window_us", std::int64_t{0}, std::int64_t{4294967295}, j.sync_window_us);
+  m.opt_bool("follows_command_bit", j.follows_command_bit);
+  for (const char* k : {"quick_stop_option", "fault_reaction_option"}) {
+    const int v = k[0] == 'q' ? j.quick_stop_option : j.fault_reaction_option;
+    if (m.has(k) && v == 0 && !j.coast_allowed) {
+      ctx.error(m.get(k).Mark(), m.path(k),
+                "0 (disable drive function, motor free to rotate) lets an arm in gravity fall; "
+                "coast_allowed: true accepts it");
+    }
   }
   if (m.has("brake")) read_brake(m, j);
   // The drive's EDS, relative to this file's directory (as task.reference.file); read and

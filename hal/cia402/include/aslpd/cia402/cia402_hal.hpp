@@ -97,6 +97,10 @@ enum class Error : std::uint16_t {
   kReadOnlyMismatch = 211,   // a read-only object does not hold the value we would have written
   kPdoMappingFixed = 212,    // a fixed (read-only) PDO mapping lacks what the master needs
   kVelocityUnit = 213,       // 0x60A9 holds a velocity unit the master cannot decode
+  // Safety policies (fault_report.cpp, drive_options.cpp, brake_pdo.cpp):
+  kFaultAtBringUp = 214,     // a drive was in Fault at bring-up and clear_faults is off
+  kReactionRefused = 215,    // a fault-reaction object (0x605A/B/C/E, 0x1007) holds a value we refuse
+  kBrakeNotMappable = 216,   // brake_control: the drive's RPDO1 cannot carry 0x60FE:01
   // 3xx run time
   kTpdoTimeout = 300,        // a drive's TPDO for this SYNC did not arrive in time
   kEmcy = 301,               // emergency message (code in the fault)
@@ -117,6 +121,7 @@ enum class Error : std::uint16_t {
   kImplausibleFeedback = 316,  // a position step no arm can make in one period
   kLoopStalled = 317,        // our loop paused longer than the drives' RPDO deadline
   kMalformedFrames = 318,    // frames on a drive's own ids with the wrong length
+  kTorqueIgnored = 319,      // statusword bit 12 = 0 in operation enabled: the target torque is ignored
   // 4xx safe stop
   kSafeStopUnconfirmed = 400,  // a drive did not confirm its safe state in time
 };
@@ -194,6 +199,25 @@ struct DriveConfig {
   // torque, increments per rev and gear ratio (recorded as notes), and everything derived
   // from them is recomputed before anything carrying a torque is sent.
   bool scale_from_drive = false;
+  // Fault-reaction objects (drive_options.cpp; docs/cia402.md "Fault reactions"), written at
+  // bring-up, or verified where read-only (a value outside the accepted set refuses,
+  // kReactionRefused). 0x605B shutdown and 0x605C disable operation: 1 = slow down, then
+  // power stage off (the drive's brake then holds); 0 = power stage off at once (accepted
+  // where read-only). 0x605E fault reaction: 2 = quick-stop ramp; 0 = "motor free to
+  // rotate" (an arm in gravity falls): refused for 0x605E and 0x605A unless coast_allowed.
+  std::int16_t shutdown_option = 1;           // 0x605B
+  std::int16_t disable_operation_option = 1;  // 0x605C
+  std::int16_t fault_reaction_option = 2;     // 0x605E
+  bool coast_allowed = false;                 // accept 0 (coast) for 0x605A / 0x605E
+  // 0x1007 synchronous window (us, 0 = off). Our RPDOs go out late in the cycle (right
+  // before the next SYNC), so a window shorter than the period would make the drive
+  // discard them: 0 by default; a nonzero one must be >= the period (configure refuses
+  // less); a read-only window below the period refuses bring-up.
+  std::uint32_t sync_window_us = 0;
+  // Statusword bit 12 in CST ("drive follows the command value"): true (default) requires
+  // it set within follows_command_syncs of the iteration's SYNC 0 and kept set (else
+  // kTorqueIgnored: safe stop); false for a drive that does not implement the bit.
+  bool follows_command_bit = true;
 };
 
 struct Cia402Config {
@@ -215,6 +239,11 @@ struct Cia402Config {
   // prepare_iteration resets the virtual plant (0x2F00, sim/virtual_drives only): a real
   // drive has no such object, so only the virtual drives' configurations opt in.
   bool simulation_reset = false;
+  // A drive found in Fault at bring-up: false (default) refuses bring-up with 0x603F, 0x1001
+  // and the EMCYs seen (kFaultAtBringUp) before any drive is enabled; true resets it (a note).
+  bool clear_faults = false;
+  // SYNCs after an iteration's SYNC 0 within which statusword bit 12 must be set (1..100).
+  int follows_command_syncs = 5;
 };
 
 // What went wrong, as numbers (formatted after the run, never on the tick path).
@@ -252,6 +281,7 @@ struct Cia402Counters {
   std::uint64_t malformed = 0;           // known id, wrong length
   std::uint64_t unexpected = 0;          // anything else
   std::uint64_t safe_stops = 0;
+  std::uint64_t bringup_emcys = 0;       // EMCYs received during bring-up (each also a note)
 };
 
 // What bring-up found worth saying about a drive that did not stop it: an optional object
@@ -267,6 +297,14 @@ enum class NoteKind : std::uint8_t {
   kStatuswordEverySync = 4,
   kFixedMapping = 5,      // mapping `index` read-only: the drive's own, `drive_value` entries, followed
   kVelocityUnitUnused = 6,  // 0x60A9 = `drive_value` undecodable; velocity_from_position: unused
+  // fault_report.cpp: EMCY `drive_value` (code), register `config_value`, received during
+  // bring-up; and a drive found in Fault (0x603F `drive_value`, 0x1001 `config_value`)
+  // reset because clear_faults said so.
+  kEmcyAtBringUp = 7,
+  kFaultCleared = 8,
+  // drive_options.cpp: a read-only fault-reaction object holds `drive_value` (not the
+  // `config_value` we would have written), a value we accept.
+  kReactionAccepted = 9,
 };
 struct Cia402Note {
   int drive = -1;
@@ -338,6 +376,10 @@ class Cia402Hal final : public hal::Hal {
   const Cia402Note& note(int i) const { return notes_[i]; }
   int notes_dropped() const { return notes_dropped_; }
 
+  // Statusword bit 11 ("internal limit active": the drive clips the torque) per drive: ticks
+  // of the current iteration (since prepare_iteration) with it set (run_watch.cpp).
+  std::int64_t limit_ticks(int drive) const { return limit_ticks_[drive]; }
+
   // Per mille written to 0x6071 just before drive d's last "enable operation".
   std::int16_t preload_pm(int drive) const { return preload_pm_[drive]; }
 
@@ -383,6 +425,23 @@ class Cia402Hal final : public hal::Hal {
   void on_tpdo(int d, int k, const Frame& f);
   void on_malformed(int d, const Frame& f);
   Error enable_drive(int d);
+  // fault_report.cpp. Before any drive is configured: a drive in Fault is reported (0x603F,
+  // 0x1001, the EMCYs seen) and refused (kFaultAtBringUp) unless clear_faults. O(1) SDO reads.
+  Error check_boot_fault(int d);
+  // enable_drive's gate before a fault reset: kNone = reset allowed (a note at bring-up).
+  Error fault_reset_gate(int d, std::uint16_t statusword);
+  // dispatch: an EMCY received before the drives are active (bring-up): kept as a note.
+  void on_bringup_emcy(int d, std::uint16_t code, std::uint8_t error_register);
+  // drive_options.cpp: 0x605A, 0x605B, 0x605C, 0x605E, 0x1007 written or verified.
+  Error configure_reactions(int d);
+  Error write_reaction(int d, std::uint16_t index, std::int16_t value, bool& present);
+  // configure(): drive d's configured reaction values and sync window must be ones bring-up
+  // would accept (fault_ index/value/limit set; the caller records the error).
+  Error reaction_config_error(int d, double period_s);
+  // run_watch.cpp. Tick path: statusword bits 12 and 11 of every drive at tick k; false on
+  // kTorqueIgnored (fault recorded). O(n) bit tests, no allocation. reset: per iteration.
+  bool watch_statusword(Tick k);
+  void reset_statusword_watch();
   Error set_brake(int d, bool applied, double wait_s);
   Error preload_torque(int d);
   std::int16_t hold_pm(int d, const double* q_rad, bool& ok);
@@ -448,6 +507,9 @@ class Cia402Hal final : public hal::Hal {
   int note_count_ = 0;
   int notes_dropped_ = 0;
   std::int16_t last_pm_[kMaxDrives]{};   // last target torque sent by RPDO
+  // Safety policies (fault_report.cpp, run_watch.cpp)
+  std::int64_t limit_ticks_[kMaxDrives]{};   // statusword bit 11 ticks this iteration
+  std::uint32_t follows_seen_ = 0;           // bit d: bit 12 seen set this iteration
   const hal::GravityModel* gravity_ = nullptr;
   JointVector g_q_rad_;                  // gravity model in/out, sized at configure
   JointVector g_torque_Nm_;

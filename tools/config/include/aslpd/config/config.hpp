@@ -73,6 +73,12 @@ struct BackendConfig {
   // cia402 only: the drives are `aslpd plant --protocol cia402` (virtual), which have the
   // simulation-reset object 0x2F00; the opt-in that task.between_iterations.mode: reset needs.
   bool virtual_drives = false;
+  // cia402 only: a drive found in Fault at bring-up is reset (a note) instead of refused
+  // (hal/cia402 Cia402Config::clear_faults; `aslpd run --clear-faults` sets it too).
+  bool clear_faults = false;
+  // cia402 only: SYNCs of an iteration within which every drive's statusword bit 12 ("follows
+  // the command value") must be set (Cia402Config::follows_command_syncs).
+  int follows_command_syncs = 5;
 };
 
 // Per joint: identity, drive calibration and the hardware torque limit.
@@ -102,6 +108,13 @@ struct JointConfig {
   SafeStop safe_stop = SafeStop::kQuickStop;
   int quick_stop_option = 2;        // 0x605A
   int abort_connection_option = 1;  // 0x6007
+  // Fault reactions (hal/cia402 drive_options.cpp, docs/cia402.md "Fault reactions").
+  int shutdown_option = 1;            // 0x605B: slow down, then power stage off
+  int disable_operation_option = 1;   // 0x605C: the same
+  int fault_reaction_option = 2;      // 0x605E: quick-stop ramp
+  bool coast_allowed = false;         // accept 0 (motor free to rotate) in 0x605A / 0x605E
+  std::int64_t sync_window_us = 0;    // 0x1007: 0 = off; else >= the SYNC period
+  bool follows_command_bit = true;    // the drive implements statusword bit 12 (CST)
   // Holding brake under the master's control through 0x60FE (hal/cia402 DriveConfig
   // brake_control, brake_release_s, brake_apply_s); false: the drive's own brake logic.
   bool brake_control = false;
