@@ -4,7 +4,7 @@
 # (ENOBUFS, error-passive, bus-off) through the transport's SocketOps seam. Over a real vcan0:
 # tests/hil/test_hil_cia402.cpp.
 foreach(t test_canopen_frames test_virtual_drives test_virtual_drive_personalities test_cia402_master
-    test_fault_seam test_cia402_preload test_cia402_brake test_cia402_interop)
+    test_fault_seam test_cia402_preload test_cia402_brake test_cia402_interop test_cia402_safety)
   add_executable(${t} ${t}.cpp)
   target_link_libraries(${t} PRIVATE aslpd_studies aslpd_hal_cia402 aslpd_virtual_drives
     GTest::gtest_main aslpd_warnings)

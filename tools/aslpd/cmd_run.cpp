@@ -484,6 +484,17 @@ int run_body(const Options& opt, JsonLines& json) {
       for (int i = 0; i < n; ++i) std::printf(" %12.5g", r.metrics.max_abs_e_rad[i]);
       for (int i = 0; i < n; ++i) std::printf(" %14.5g", r.metrics.max_abs_edot_rad_s[i]);
       std::printf(" %9.1f\n", ms);
+      // Statusword bit 11 (issue 14): ticks in which a drive clipped the torque; a line per
+      // drive only when nonzero, so a run without clipping prints what it always did.
+      if (const cia402::Cia402Hal* cia = backend.cia402_hal(); cia != nullptr) {
+        for (int d = 0; d < cia->joints(); ++d) {
+          if (cia->limit_ticks(d) == 0) continue;
+          std::printf("     drive %d (node %u): internal limit active (statusword bit 11) in %lld "
+                      "ticks of iteration %d\n",
+                      d + 1, static_cast<unsigned>(cia->config().drive[d].node_id),
+                      static_cast<long long>(cia->limit_ticks(d)), j);
+        }
+      }
       std::fflush(stdout);
     }
   }

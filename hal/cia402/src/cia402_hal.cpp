@@ -1031,18 +1031,11 @@ Code Cia402Hal::request_safe_stop(const FaultDetail& why) {
   running_ = false;
   ++counters_.safe_stops;
   const int n = cfg_.drives;
-  // Master-controlled brakes are applied first (one SDO round trip per such drive): the stop
-  // below may take the power stage off, and an open brake then drops the arm.
-  for (int d = 0; d < n; ++d) {
-    if (!cfg_.drive[d].brake_control) continue;
-    const Cia402Fault keep = fault_;
-    (void)sdo_write(d, 0x60FE, 1, kBrakeBit, 4);
-    fault_ = keep;
-  }
   // A refused frame (TX queue full) is retried within safe_stop_confirm_s: the stop must
   // get out if the bus can carry it at all.
   const std::int64_t until = bus_.now_ns() + ns(cfg_.safe_stop_confirm_s);
   for (int d = 0; d < n; ++d) {
+    stop_frame_[d] = Frame{};  // brake policy (brake_pdo.cpp): len 0 = no stop frame sent
     const PowerState st = decode_statusword(statusword_[d]);
     if (st == PowerState::kFault || st == PowerState::kFaultReactionActive) continue;
     const std::uint16_t cw = cfg_.drive[d].reaction == SafeStopReaction::kQuickStop
@@ -1054,7 +1047,8 @@ Code Cia402Hal::request_safe_stop(const FaultDetail& why) {
     bool hold_ok = false;
     std::int16_t pm = have_tick_ >= 0 ? hold_pm(d, q_rad_, hold_ok) : 0;
     if (!hold_ok || gravity_ == nullptr) pm = last_pm_[d];
-    (void)send_until(encode_rpdo(plan_[d], cw, pm), until);
+    stop_frame_[d] = encode_rpdo(plan_[d], cw, pm);
+    (void)send_until(stop_frame_[d], until);
   }
   // The SYNC makes the synchronous RPDO act now, not one period later than needed.
   (void)send_until(sync(), until);
@@ -1062,6 +1056,8 @@ Code Cia402Hal::request_safe_stop(const FaultDetail& why) {
   ++sync_total_;
   safe_stop_sync_ = sync_total_;
   safe_stop_tick_ = sync_sent_;
+  // Brake policy (brake_pdo.cpp): then the brake bit in the RPDO, with its own SYNC.
+  apply_brakes_by_pdo(until);
   // Confirmation from the statusword events (TPDO2), bounded.
   const auto confirmed = [&]() {
     int c = 0;

@@ -86,17 +86,16 @@ namespace detail {
 void format_safety_fault(const Cia402Fault& f, char* buf, std::size_t size) noexcept {
   switch (f.error) {
     case Error::kFaultAtBringUp: {
-      char emcy[160] = "no EMCY received";
+      // Compact: the CLI's line is 256 characters with the "drive ..." prefix.
+      char emcy[64] = "no EMCY seen";
       if (f.value > 0.0) {
-        const auto code = static_cast<std::uint16_t>(f.abort_code >> 8);
-        std::snprintf(emcy, sizeof emcy, "EMCY 0x%04X (%s) register 0x%02X received%s", code,
-                      emcy_text(code), static_cast<unsigned>(f.abort_code & 0xFFu),
-                      f.value > 1.0 ? " (and more, see the notes)" : "");
+        std::snprintf(emcy, sizeof emcy, "EMCY 0x%04X/0x%02X seen%s",
+                      static_cast<unsigned>(f.abort_code >> 8),
+                      static_cast<unsigned>(f.abort_code & 0xFFu), f.value > 1.0 ? " (and more)" : "");
       }
       std::snprintf(buf, size,
-                    "in fault at bring-up (statusword 0x%04X): 0x603F error code 0x%04X (%s), "
-                    "0x1001 error register 0x%02X; %s; not reset (clear_faults: true, or aslpd "
-                    "run --clear-faults, resets it)",
+                    "in fault at bring-up (statusword 0x%04X): 0x603F 0x%04X (%s), 0x1001 0x%02X; "
+                    "%s; not reset (clear_faults: true or --clear-faults resets it)",
                     f.statusword, f.emcy_code, emcy_text(f.emcy_code), f.error_register, emcy);
       break;
     }
@@ -115,10 +114,9 @@ void format_safety_fault(const Cia402Fault& f, char* buf, std::size_t size) noex
       break;
     case Error::kBrakeNotMappable:
       std::snprintf(buf, size,
-                    "brake_control: the drive's RPDO1 cannot carry 0x60FE:01 (digital outputs) "
-                    "as a third entry (%s); the brake bit must travel with the stop frame, so the "
-                    "brake stays the drive's own (brake control: false)",
-                    f.abort_code != 0 ? abort_text(f.abort_code) : "the mapping is fixed without it");
+                    "brake_control: RPDO1 cannot carry 0x60FE:01 (digital outputs) as its third "
+                    "entry (%s); brake control: false leaves the brake to the drive",
+                    f.abort_code != 0 ? abort_text(f.abort_code) : "fixed mapping without it");
       break;
     case Error::kTorqueIgnored:
       std::snprintf(buf, size,

@@ -8,6 +8,7 @@ namespace {
 
 constexpr std::uint16_t kControlword = 0x6040, kTargetTorque = 0x6071;
 constexpr std::uint16_t kPosition = 0x6064, kVelocity = 0x606C, kStatusword = 0x6041;
+constexpr std::uint16_t kDigitalOutputs = 0x60FE;  // sub 1: the brake bit (brake_control)
 
 // CiA 301 dummy entries (0x0001..0x0007: the basic data types) only reserve bits.
 bool dummy(const PdoEntry& e) { return e.index >= 0x0001 && e.index <= 0x0007; }
@@ -90,12 +91,18 @@ PlanCheck plan_locate(PdoPlan& p, bool velocity_needed) noexcept {
   // output, a mode byte) would be sent as zero every SYNC, so only dummies may fill it.
   for (int i = 0; i < p.rpdo.count; ++i) {
     const PdoEntry& e = p.rpdo.entry[i];
-    if (!dummy(e) && !((e.index == kControlword || e.index == kTargetTorque) && e.sub == 0)) {
+    const bool outputs = e.index == kDigitalOutputs && e.sub == 1 && e.bits == 32;  // written: brake bit
+    if (!dummy(e) && !outputs && !((e.index == kControlword || e.index == kTargetTorque) && e.sub == 0)) {
       return {PlanProblem::kForeignRpdoEntry, e.index, e.bits};
     }
   }
   p.controlword = find(p.rpdo, 0, kControlword);
   p.target_torque = find(p.rpdo, 0, kTargetTorque);
+  p.brake = {};
+  for (int i = 0, bit = 0; i < p.rpdo.count; bit += p.rpdo.entry[i].bits, ++i) {
+    const PdoEntry& e = p.rpdo.entry[i];
+    if (e.index == kDigitalOutputs && e.sub == 1) p.brake = {0, static_cast<std::uint8_t>(bit), e.bits};
+  }
   if (wrong(p.controlword, kControlword, 16, c) || wrong(p.target_torque, kTargetTorque, 16, c)) return c;
   // Position and velocity: from TPDO1, the one that arrives every SYNC (read_state waits for it).
   const auto in_tpdo = [&](std::uint16_t index) {

@@ -81,15 +81,24 @@ Error Cia402Hal::setup_pdo(int d, std::uint16_t comm, std::uint16_t map, std::ui
 Error Cia402Hal::plan_pdos(int d) {
   const DriveConfig& dc = cfg_.drive[d];
   const std::uint8_t n = dc.node_id;
-  const std::uint32_t rpdo[] = {map_entry(0x6040, 0, 16), map_entry(0x6071, 0, 16)};
+  // brake_control: 0x60FE:01 (the brake bit) as RPDO1's third entry (brake_pdo.cpp).
+  const std::uint32_t rpdo[] = {map_entry(0x6040, 0, 16), map_entry(0x6071, 0, 16),
+                                map_entry(0x60FE, 1, 32)};
   const std::uint32_t tpdo1[] = {map_entry(0x6064, 0, 32), map_entry(0x606C, 0, 32)};
   const std::uint32_t tpdo2[] = {map_entry(0x6041, 0, 16)};
   PdoPlan p{};
-  ASLPD_TRY(setup_pdo(d, 0x1400, 0x1600, cob::kRpdo1 + n, 1, rpdo, 2, false, p.rpdo));
+  if (const Error e = setup_pdo(d, 0x1400, 0x1600, cob::kRpdo1 + n, 1, rpdo,
+                                dc.brake_control ? 3 : 2, false, p.rpdo);
+      e != Error::kNone) {
+    return brake_mapping_error(d, e);  // brake policy (brake_pdo.cpp): names the brake entry
+  }
   ASLPD_TRY(setup_pdo(d, 0x1800, 0x1A00, cob::kTpdo1 + n, 1, tpdo1, 2, false, p.tpdo[0]));
   ASLPD_TRY(setup_pdo(d, 0x1801, 0x1A01, cob::kTpdo2 + n, cfg_.statusword_cyclic ? 1 : 255, tpdo2, 1,
                       true, p.tpdo[1]));
   const PlanCheck c = plan_locate(p, !dc.velocity_from_position);
+  if (c.problem == PlanProblem::kOk && dc.brake_control && p.brake.pdo < 0) {
+    return brake_mapping_error(d, Error::kBrakeNotMappable);  // a fixed RPDO1 without it
+  }
   if (c.problem != PlanProblem::kOk) {
     fail(Error::kPdoMappingFixed, d);
     fault_.index = c.index;

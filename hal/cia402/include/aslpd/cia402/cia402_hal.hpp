@@ -442,6 +442,13 @@ class Cia402Hal final : public hal::Hal {
   // kTorqueIgnored (fault recorded). O(n) bit tests, no allocation. reset: per iteration.
   bool watch_statusword(Tick k);
   void reset_statusword_watch();
+  // brake_pdo.cpp. plan_pdos: RPDO1's set-up failed with e (or, kBrakeNotMappable, a fixed
+  // RPDO1 lacks 0x60FE:01): with brake_control an abort on the brake entry becomes
+  // kBrakeNotMappable naming it; anything else stays e.
+  Error brake_mapping_error(int d, Error e);
+  // Safe stop: after the stop frames and their SYNC, the same frames with the brake bit set
+  // to every brake_control drive, and a SYNC; refused sends retried until deadline_ns.
+  void apply_brakes_by_pdo(std::int64_t deadline_ns);
   Error set_brake(int d, bool applied, double wait_s);
   Error preload_torque(int d);
   std::int16_t hold_pm(int d, const double* q_rad, bool& ok);
@@ -510,6 +517,7 @@ class Cia402Hal final : public hal::Hal {
   // Safety policies (fault_report.cpp, run_watch.cpp)
   std::int64_t limit_ticks_[kMaxDrives]{};   // statusword bit 11 ticks this iteration
   std::uint32_t follows_seen_ = 0;           // bit d: bit 12 seen set this iteration
+  Frame stop_frame_[kMaxDrives]{};           // the safe stop's RPDO per drive (brake_pdo.cpp)
   const hal::GravityModel* gravity_ = nullptr;
   JointVector g_q_rad_;                  // gravity model in/out, sized at configure
   JointVector g_torque_Nm_;

@@ -46,6 +46,7 @@ struct PdoPlan {
   PdoLayout rpdo{};          // RPDO1
   PdoLayout tpdo[2]{};       // TPDO1 (synchronous), TPDO2
   PdoSlot controlword{}, target_torque{};           // in rpdo
+  PdoSlot brake{};  // 0x60FE:01 digital outputs in rpdo (brake_control: the brake bit, brake_pdo.cpp)
   PdoSlot position{}, velocity{}, statusword{};     // in tpdo[pdo]
   bool statusword_every_sync = false;  // the PDO carrying 0x6041 is synchronous
 };

@@ -1,0 +1,273 @@
+// The master's safety policies (issue 14) against the virtual drives in memory:
+//  - faults are not reset silently: a drive found in Fault at bring-up is reported with
+//    0x603F, 0x1001 and the EMCYs seen, and refused before any drive is enabled, unless
+//    clear_faults (then reset, a note); EMCYs of bring-up are kept as notes;
+//  - the fault-reaction objects 0x605A/B/C/E and 0x1007 are configured, or verified where
+//    read-only (coast refused unless coast_allowed; a sync window our timing cannot meet
+//    refused);
+//  - statusword bit 12 (the drive follows the target torque) is required during the run, bit
+//    11 (internal limit) counted per iteration;
+//  - the master-owned brake bit travels in RPDO1 and is set right after the stop frame.
+#include <gtest/gtest.h>
+
+#include <set>
+#include <string>
+#include <vector>
+
+#include "aslpd/cia402/cia402_hal.hpp"
+#include "rig.hpp"
+
+namespace aslpd::cia402 {
+namespace {
+
+using Rig = testing::Cia402Rig;
+using testing::Loopback;
+using testing::text;
+
+sim::FaultPlan fault(sim::InjectedFault kind, std::uint8_t node) {
+  sim::FaultPlan f{};
+  f.kind = kind;
+  f.node = node;
+  return f;
+}
+
+std::vector<std::string> notes(const Cia402Hal& hal) {
+  std::vector<std::string> out;
+  char buf[256];
+  for (int i = 0; i < hal.note_count(); ++i) out.emplace_back(format_note(hal.note(i), buf, sizeof buf));
+  return out;
+}
+
+bool has(const std::vector<std::string>& v, const std::string& s) {
+  for (const auto& x : v) {
+    if (x == s) return true;
+  }
+  return false;
+}
+
+std::string joined(const std::vector<std::string>& v) {
+  std::string s;
+  for (const auto& x : v) s += x + "\n";
+  return s;
+}
+
+std::uint16_t sdo_index(const socketcan::Frame& f) {
+  return static_cast<std::uint16_t>(f.data[1] | (f.data[2] << 8));
+}
+
+// Makes `index` read-only on `node` (emulated on the Loopback: every SDO download to it is
+// answered 0x06010002, the drive never sees it; uploads reach the drive).
+void make_read_only(Rig& r, std::uint8_t node, std::uint16_t index) {
+  Loopback* bus = r.bus.get();
+  r.bus->drop_to_drives = [bus, node, index](const socketcan::Frame& f) {
+    if (f.id != 0x600u + node || f.len != 8 || sdo_index(f) != index || (f.data[0] & 0xE0) != 0x20) {
+      return false;
+    }
+    socketcan::Frame a{};
+    a.id = 0x580u + node;
+    a.len = 8;
+    const std::uint8_t bytes[8] = {0x80, f.data[1], f.data[2], f.data[3], 0x02, 0x00, 0x01, 0x06};
+    for (int i = 0; i < 8; ++i) a.data[static_cast<std::size_t>(i)] = bytes[i];
+    bus->pending().push_back(a);
+    return true;
+  };
+}
+
+// Frames that could move the arm: any RPDO1 and any controlword write by SDO enabling it.
+int enable_writes(const std::vector<socketcan::Frame>& log) {
+  int n = 0;
+  for (const auto& f : log) {
+    if (f.id >= 0x201 && f.id <= 0x27F) ++n;
+    const bool download = f.id >= 0x601 && f.id <= 0x67F && f.len == 8 && (f.data[0] & 0xE0) == 0x20;
+    if (download && sdo_index(f) == 0x6040 && (f.data[4] & 0x0F) == 0x0F) ++n;
+  }
+  return n;
+}
+
+// Puts drive 1 into Fault (EMCY 0x2310 at step 5 of a first bring-up and run), then gives the
+// rig a fresh bus log: the state a master finds after a power cycle of the PC, not the drives.
+void fault_drive_1(Rig& r) {
+  Cia402Hal first(*r.bus, r.cfg);
+  ASSERT_EQ(first.configure(1e-3), Code::kOk);
+  ASSERT_EQ(first.activate(), Code::kOk) << text(first.fault());
+  JointVector q0 = JointVector::Zero(2), v0 = JointVector::Zero(2);
+  ASSERT_EQ(first.prepare_iteration(q0, v0), Code::kOk);
+  hal::JointState s;
+  for (Tick k = 0; k < 20; ++k) {
+    if (first.read_state(k, s) != Code::kOk) break;
+    if (first.write_torque(k, JointVector::Zero(2)) != Code::kOk) break;
+  }
+  ASSERT_EQ(r.vd->state(0), sim::DriveState::kFault);
+  r.bus->log.clear();
+}
+
+TEST(Cia402Safety, DriveFoundInFaultIsReportedAndRefusedBeforeAnyDriveIsEnabled) {
+  // (The virtual drive's reset communication clears its 0x1001 to 0; 0x603F stays.)
+  sim::FaultPlan f = fault(sim::InjectedFault::kFault, 1);
+  f.at_step = 5;
+  Rig r(f);
+  fault_drive_1(r);
+  Cia402Hal hal(*r.bus, r.cfg);
+  ASSERT_EQ(hal.configure(1e-3), Code::kOk);
+  EXPECT_EQ(hal.activate(), Code::kHalDeviceFault);
+  EXPECT_EQ(hal.fault().error, Error::kFaultAtBringUp);
+  EXPECT_EQ(text(hal.fault()),
+            std::string("drive 1 (node 1, joint 1): in fault at bring-up (statusword 0x0208): 0x603F "
+                        "0x2310 (") +
+                emcy_text(0x2310) +
+                "), 0x1001 0x00; no EMCY seen; not reset (clear_faults: true or --clear-faults "
+                "resets it)");
+  EXPECT_EQ(r.vd->state(0), sim::DriveState::kFault);  // not reset
+  EXPECT_EQ(enable_writes(r.bus->log), 0);              // neither drive enabled
+  for (const auto& fr : r.bus->log) {                    // no fault reset (controlword bit 7)
+    const bool cw = fr.id == 0x601 && fr.len == 8 && sdo_index(fr) == 0x6040;
+    EXPECT_FALSE(cw && (fr.data[4] & 0x80) != 0);
+  }
+}
+
+TEST(Cia402Safety, ClearFaultsResetsTheDriveFoundInFaultWithANote) {
+  sim::FaultPlan f = fault(sim::InjectedFault::kFault, 1);
+  f.at_step = 5;
+  Rig r(f);
+  fault_drive_1(r);
+  r.cfg.clear_faults = true;
+  Cia402Hal hal(*r.bus, r.cfg);
+  ASSERT_EQ(hal.configure(1e-3), Code::kOk);
+  ASSERT_EQ(hal.activate(), Code::kOk) << text(hal.fault());
+  EXPECT_EQ(r.vd->state(0), sim::DriveState::kOperationEnabled);
+  const std::vector<std::string> n = notes(hal);
+  EXPECT_TRUE(has(n, std::string("drive 1 (node 1): in fault at bring-up (0x603F 0x2310 (") +
+                        emcy_text(0x2310) + "), 0x1001 0x00): reset, as clear_faults says"))
+      << joined(n);
+}
+
+// An EMCY that arrives during bring-up (here: as the master reads node 2's device type) is
+// kept and said as a note, not dropped.
+TEST(Cia402Safety, EmcyDuringBringUpIsANote) {
+  Rig r;
+  Loopback* bus = r.bus.get();
+  bool sent = false;
+  r.bus->drop_to_drives = [bus, &sent](const socketcan::Frame& fr) {
+    if (!sent && fr.id == 0x602 && sdo_index(fr) == 0x1000) {
+      socketcan::Frame e{};
+      e.id = 0x082;
+      e.len = 8;
+      e.data[0] = 0x30;  // 0x3130: a supply voltage warning, not a fault
+      e.data[1] = 0x31;
+      e.data[2] = 0x04;
+      bus->pending().push_back(e);
+      sent = true;
+    }
+    return false;
+  };
+  Cia402Hal hal(*r.bus, r.cfg);
+  ASSERT_EQ(hal.configure(1e-3), Code::kOk);
+  ASSERT_EQ(hal.activate(), Code::kOk) << text(hal.fault());
+  ASSERT_TRUE(sent);
+  const std::vector<std::string> n = notes(hal);
+  char want[200];
+  std::snprintf(want, sizeof want, "drive 2 (node 2): EMCY 0x3130 (%s), error register 0x04, during bring-up",
+                emcy_text(0x3130));
+  EXPECT_TRUE(has(n, want)) << joined(n);
+  EXPECT_EQ(hal.counters().bringup_emcys, 1u);
+}
+
+// 0x605A read-only: the value it holds must be one we accept. 0 lets the motor coast: refused
+// naming object, value and why, unless coast_allowed.
+TEST(Cia402Safety, ReadOnlyQuickStopOptionIsVerifiedAndCoastRefused) {
+  for (const std::int16_t held : {std::int16_t{2}, std::int16_t{6}, std::int16_t{0}}) {
+    for (const bool coast : {false, true}) {
+      Rig r;
+      {
+        // Put the value in while the object is still writable, then make it read-only.
+        Cia402Hal pre(*r.bus, r.cfg);
+        ASSERT_EQ(pre.sdo_write(1, 0x605A, 0, static_cast<std::uint16_t>(held), 2), Error::kNone);
+      }
+      make_read_only(r, 2, 0x605A);
+      r.cfg.drive[1].coast_allowed = coast;
+      Cia402Hal hal(*r.bus, r.cfg);
+      ASSERT_EQ(hal.configure(1e-3), Code::kOk);
+      const Code c = hal.activate();
+      if (held == 0 && !coast) {
+        EXPECT_EQ(c, Code::kHalDeviceFault);
+        EXPECT_EQ(hal.fault().error, Error::kReactionRefused);
+        EXPECT_EQ(text(hal.fault()),
+                  "drive 2 (node 2, joint 2): 0x605A is read-only and holds 0: refused, 0 = "
+                  "disable drive function, motor free to rotate on a quick stop: an arm in "
+                  "gravity falls (coast_allowed: true accepts it)");
+        EXPECT_EQ(enable_writes(r.bus->log), 0);
+        continue;
+      }
+      ASSERT_EQ(c, Code::kOk) << held << " " << text(hal.fault());
+      const std::vector<std::string> n = notes(hal);
+      const std::string want =
+          held == 2 ? "drive 2 (node 2): 0x605A:00 (object) is read-only; it holds 2, as required"
+                    : "drive 2 (node 2): 0x605A is read-only; it holds " + std::to_string(held) +
+                          " (configuration 2), accepted";
+      EXPECT_TRUE(has(n, want)) << joined(n);
+    }
+  }
+}
+
+TEST(Cia402Safety, ConfiguredCoastOrShortSyncWindowIsRefusedAtConfigure) {
+  Rig r;
+  Cia402Config c = r.cfg;
+  c.drive[0].quick_stop_option = 0;
+  Cia402Hal a(*r.bus, c);
+  EXPECT_EQ(a.configure(1e-3), Code::kHalDeviceFault);
+  EXPECT_EQ(text(a.fault()),
+            "drive 1 (node 1, joint 1): 0x605A configured as 0: refused, 0 = disable drive "
+            "function, motor free to rotate on a quick stop: an arm in gravity falls "
+            "(coast_allowed: true accepts it)");
+  c.drive[0].coast_allowed = true;
+  EXPECT_EQ(Cia402Hal(*r.bus, c).configure(1e-3), Code::kOk);
+  c = r.cfg;
+  c.drive[1].fault_reaction_option = 0;
+  EXPECT_EQ(Cia402Hal(*r.bus, c).configure(1e-3), Code::kHalDeviceFault);
+  c = r.cfg;
+  c.drive[1].fault_reaction_option = 5;
+  EXPECT_EQ(Cia402Hal(*r.bus, c).configure(1e-3), Code::kHalDeviceFault);
+  c = r.cfg;
+  c.drive[1].shutdown_option = -1;
+  EXPECT_EQ(Cia402Hal(*r.bus, c).configure(1e-3), Code::kHalDeviceFault);
+  c = r.cfg;
+  c.drive[1].sync_window_us = 500;
+  Cia402Hal w(*r.bus, c);
+  EXPECT_EQ(w.configure(1e-3), Code::kHalDeviceFault);
+  EXPECT_EQ(text(w.fault()),
+            "drive 2 (node 2, joint 2): 0x1007 synchronous window configured as 500 us, shorter "
+            "than the SYNC period 1000 us: the drive would discard our RPDOs, which go out late "
+            "in the cycle (sync_window_us: 0 switches it off)");
+  c.drive[1].sync_window_us = 1000;
+  EXPECT_EQ(Cia402Hal(*r.bus, c).configure(1e-3), Code::kOk);
+  c = r.cfg;
+  c.follows_command_syncs = 0;
+  EXPECT_EQ(Cia402Hal(*r.bus, c).configure(1e-3), Code::kConfigLimitInvalid);
+}
+
+// What bring-up writes: 0x605A from quick_stop_option, 0x605B/0x605C 1, 0x605E 2, 0x1007 0.
+TEST(Cia402Safety, FaultReactionObjectsAreWrittenWithTheSafeDefaults) {
+  Rig r;
+  Cia402Hal hal(*r.bus, r.cfg);
+  ASSERT_EQ(hal.configure(1e-3), Code::kOk);
+  ASSERT_EQ(hal.activate(), Code::kOk) << text(hal.fault());
+  for (std::uint32_t node = 1; node <= 2; ++node) {
+    std::set<std::uint16_t> seen;
+    for (const auto& fr : r.bus->log) {
+      if (fr.id != 0x600 + node || fr.len != 8 || (fr.data[0] & 0xE0) != 0x20) continue;
+      const std::uint16_t i = sdo_index(fr);
+      const std::uint32_t v = static_cast<std::uint32_t>(fr.data[4]) | (static_cast<std::uint32_t>(fr.data[5]) << 8);
+      const std::uint32_t want = i == 0x605B || i == 0x605C ? 1u : i == 0x1007 ? 0u : 2u;
+      if (i == 0x605A || i == 0x605B || i == 0x605C || i == 0x605E || i == 0x1007) {
+        EXPECT_EQ(v, want) << "node " << node << " 0x" << std::hex << i;
+      }
+      seen.insert(i);
+    }
+    for (const int i : {0x605A, 0x605B, 0x605C, 0x605E, 0x1007}) {
+      EXPECT_EQ(seen.count(static_cast<std::uint16_t>(i)), 1u) << "node " << node << " 0x" << std::hex << i;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace aslpd::cia402
