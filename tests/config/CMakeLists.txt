@@ -25,6 +25,10 @@ target_compile_definitions(test_run_cli PRIVATE ASLPD_CLI="$<TARGET_FILE:aslpd>"
 add_dependencies(test_run_cli aslpd)
 gtest_discover_tests(test_run_cli PROPERTIES LABELS unit)
 
+# The safety policies' keys (issue 14) -> the CiA 402 master's configuration.
+add_executable(test_config_safety test_config_safety.cpp)
+target_link_libraries(test_config_safety PRIVATE aslpd_config aslpd_studies GTest::gtest_main aslpd_warnings)
+gtest_discover_tests(test_config_safety PROPERTIES LABELS unit)
 # The configuration file -> the CiA 402 master's configuration, in memory.
 add_executable(test_config_backend test_config_backend.cpp)
 target_link_libraries(test_config_backend PRIVATE aslpd_config aslpd_studies GTest::gtest_main aslpd_warnings)
@@ -39,7 +43,7 @@ gtest_discover_tests(test_safety_policy PROPERTIES LABELS unit)
 # GCC 12 false -Wrestrict inside std::string (PR 105651), as in tools/config.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
   foreach(t ${config_unit_tests} test_example_config test_run_cli test_config_backend
-      test_safety_policy)
+      test_safety_policy test_config_safety)
     target_compile_options(${t} PRIVATE -Wno-restrict)
   endforeach()
 endif()
