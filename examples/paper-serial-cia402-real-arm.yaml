@@ -33,7 +33,7 @@ backend:
     interface: vcan0            # real drive: can0 (ip link set can0 up type can bitrate 1000000)
     bitrate_bit_s: 1000000
     max_load: 0.6               # share of the bus the cyclic frames may take
-    pdo_layout: statusword-event  # 515 bits per cycle for two drives: 51.5 % at 1 kHz
+    pdo_layout: statusword-event  # 595 bits per cycle for two drives (the brake bit in RPDO1): 59.7 % at 1 kHz
     master_node_id: 127         # our heartbeat: 0x77F
     master_heartbeat_period_s: 0.1
     master_heartbeat_timeout_s: 3.0  # real drive: 0.3 (3 missed heartbeats)

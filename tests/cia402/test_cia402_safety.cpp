@@ -10,6 +10,7 @@
 //  - the master-owned brake bit travels in RPDO1 and is set right after the stop frame.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <set>
 #include <string>
 #include <vector>
@@ -267,6 +268,69 @@ TEST(Cia402Safety, FaultReactionObjectsAreWrittenWithTheSafeDefaults) {
       EXPECT_EQ(seen.count(static_cast<std::uint16_t>(i)), 1u) << "node " << node << " 0x" << std::hex << i;
     }
   }
+}
+
+// brake_control: RPDO1 carries 0x60FE:01 as its third entry (released, 0, during the run);
+// in the safe stop the stop frames and their SYNC go out first, then the brake bit in the
+// same RPDOs and a SYNC, and no SDO to 0x60FE (or anything) comes before the stop frames.
+TEST(Cia402Safety, MasterBrakeBitTravelsInRpdo1AfterTheStopFrameAndItsSync) {
+  Rig r;
+  for (int d = 0; d < 2; ++d) r.cfg.drive[d].brake_control = true;
+  Cia402Hal hal(*r.bus, r.cfg);
+  ASSERT_EQ(hal.configure(1e-3), Code::kOk);
+  ASSERT_EQ(hal.activate(), Code::kOk) << text(hal.fault());
+  for (int d = 0; d < 2; ++d) {
+    const PdoPlan& p = hal.pdo_plan(d);
+    EXPECT_EQ(p.rpdo.count, 3);
+    EXPECT_EQ(p.rpdo.bytes, 8);
+    EXPECT_EQ(p.brake.pdo, 0);
+    EXPECT_EQ(p.brake.bit, 32);
+  }
+  // Two drives at 1 kHz, statusword event-driven (the rig's layout): the brake entry costs 40
+  // bits per drive and cycle.
+  std::printf("bus with the brake in RPDO1: %d bits per cycle, %.1f %% at 1 kHz\n",
+              hal.bus_load().bits_per_cycle, 100.0 * hal.bus_load().load);
+  JointVector q0(2), v0(2), t(2);
+  q0 << 0.0, 1.0;
+  v0 << 0.0, 0.0;
+  ASSERT_EQ(hal.prepare_iteration(q0, v0), Code::kOk);
+  hal::JointState s{};
+  for (Tick k = 0; k < 10; ++k) {
+    ASSERT_EQ(hal.read_state(k, s), Code::kOk) << text(hal.fault());
+    t << 100.0, 6.0;
+    ASSERT_EQ(hal.write_torque(k, t), Code::kOk);
+  }
+  for (std::size_t i = 0; i < r.bus->log.size(); ++i) {
+    const auto& fr = r.bus->log[i];
+    if (fr.id == 0x201 || fr.id == 0x202) {
+      ASSERT_EQ(fr.len, 8);
+      EXPECT_EQ(fr.data[4] & 1, 0) << "brake bit set during the run";
+    }
+  }
+  const std::size_t before = r.bus->log.size();
+  (void)hal.request_safe_stop(FaultDetail{Code::kErrorBound, 10, 0, 0.0});
+  const auto& log = r.bus->log;
+  // Master frames only, in order, from the stop on.
+  std::vector<std::size_t> mine;
+  for (std::size_t i = before; i < log.size(); ++i) {
+    const auto id = log[i].id;
+    if (id == 0x080 || (id >= 0x201 && id <= 0x202) || (id >= 0x601 && id <= 0x602)) mine.push_back(i);
+  }
+  ASSERT_GE(mine.size(), 6u);
+  for (int j = 0; j < 2; ++j) {
+    const auto& fr = log[mine[static_cast<std::size_t>(j)]];
+    EXPECT_EQ(fr.id, 0x201u + static_cast<unsigned>(j)) << "the stop frames first, no SDO before them";
+    EXPECT_EQ(fr.data[0], 0x02);      // quick stop
+    EXPECT_EQ(fr.data[4] & 1, 0);     // the stop frame itself as during the run
+  }
+  EXPECT_EQ(log[mine[2]].id, 0x080u);  // its SYNC
+  for (int j = 0; j < 2; ++j) {
+    const auto& fr = log[mine[3 + static_cast<std::size_t>(j)]];
+    EXPECT_EQ(fr.id, 0x201u + static_cast<unsigned>(j));
+    EXPECT_EQ(fr.data[0], 0x02);
+    EXPECT_EQ(fr.data[4] & 1, 1) << "then the brake bit";
+  }
+  EXPECT_EQ(log[mine[5]].id, 0x080u);
 }
 
 }  // namespace

@@ -39,6 +39,11 @@ struct Row {
   std::vector<std::string> names;
   // > 0: backend.bus.max_load for this row instead of the example's 0.6.
   double max_bus_load = 0.0;
+  // The brake left to the drive (brake control: false) instead of the example's master
+  // brake: for personalities whose RPDO1 is fixed or whose frames the bus-load rows count,
+  // since a master brake adds 0x60FE:01 to RPDO1 (refused on a fixed RPDO1 without it, test
+  // below; +40 bits per drive and cycle).
+  bool drive_brake = false;
 };
 
 // The real-arm example's drives and task, two iterations.
@@ -86,6 +91,9 @@ TEST_P(Matrix, CompletesEqualToTheTwinOrRefusesBeforeEnableNamingTheObject) {
   tools::SerialStudyConfig c = real_arm_study();
   c.cia402_bus = r.bus.get();
   if (row.max_bus_load > 0.0) c.cia402.max_bus_load = row.max_bus_load;
+  if (row.drive_brake) {
+    for (int i = 0; i < 2; ++i) c.cia402.drive[i].brake_control = false;
+  }
   const cia402::Cia402Config drives = c.cia402;
   tools::SerialStudy over;
   const std::string err = over.configure(c);
@@ -158,7 +166,8 @@ TEST_P(Matrix, CompletesEqualToTheTwinOrRefusesBeforeEnableNamingTheObject) {
 // increment/s on a standard drive. That one sample differs, the return move ends in a
 // slightly different state, and the cells of later iterations agree only within
 // `later_rel` of their value (measured below, printed).
-void expect_completes_like_standard(Personality personality, bool scale_from_drive, double later_rel) {
+void expect_completes_like_standard(Personality personality, bool scale_from_drive, double later_rel,
+                                    bool drive_brake = false) {
   testing::Cia402Rig r;
   for (int i = 0; i < 2; ++i) r.vcfg.drive[i].personality = personality;
   r.rebuild();
@@ -167,13 +176,17 @@ void expect_completes_like_standard(Personality personality, bool scale_from_dri
   for (int i = 0; i < 2; ++i) {
     c.cia402.drive[i].scale_from_drive = scale_from_drive;
     c.cia402.drive[i].velocity_from_position = true;
+    c.cia402.drive[i].brake_control = !drive_brake;
   }
   c.cia402_bus = r.bus.get();
   tools::SerialStudy over;
   ASSERT_EQ(over.configure(c), "") << sim::to_string(personality);
   testing::Cia402Rig s;
   tools::SerialStudyConfig t = real_arm_study();
-  for (int i = 0; i < 2; ++i) t.cia402.drive[i].velocity_from_position = true;
+  for (int i = 0; i < 2; ++i) {
+    t.cia402.drive[i].velocity_from_position = true;
+    t.cia402.drive[i].brake_control = !drive_brake;
+  }
   t.cia402_bus = s.bus.get();
   tools::SerialStudy std_run;
   ASSERT_EQ(std_run.configure(t), "");
@@ -210,6 +223,7 @@ TEST(MatrixWithConfiguration, CyclicStatusOnlyAboveTheBusLoadIsRefusedNamingTheD
   r.rebuild();
   tools::SerialStudyConfig c = real_arm_study();
   c.cia402_bus = r.bus.get();
+  for (int i = 0; i < 2; ++i) c.cia402.drive[i].brake_control = false;  // RPDO1 as before
   tools::SerialStudy over;
   const std::string err = over.configure(c);
   EXPECT_NE(err.find("drive 2 (node 2, joint 2): with this drive's PDO layout the cyclic frames "
@@ -233,7 +247,26 @@ TEST(MatrixWithConfiguration, RpmVelocityWithScaleFromDriveCompletes) {
 // fixed-mapping-short with velocity_from_position: 0x606C is not needed (in no PDO: the
 // first sample's velocity is 0), the velocity comes from position differences.
 TEST(MatrixWithConfiguration, FixedMappingShortWithVelocityFromPositionCompletes) {
-  expect_completes_like_standard(Personality::kFixedMappingShort, false, 5e-3);
+  expect_completes_like_standard(Personality::kFixedMappingShort, false, 5e-3, true);
+}
+
+// fixed-mapping with the example's master brake: its fixed RPDO1 (0x6071, 0x6040) cannot carry
+// the brake bit 0x60FE:01, which must travel with the stop frame: refused naming it, before
+// any drive is enabled (issue 14; before, the brake went by SDO ahead of the stop frames).
+TEST(MatrixWithConfiguration, FixedMappingWithTheMastersBrakeIsRefusedNamingTheBrakeEntry) {
+  testing::Cia402Rig r;
+  for (int i = 0; i < 2; ++i) r.vcfg.drive[i].personality = Personality::kFixedMapping;
+  r.rebuild();
+  tools::SerialStudyConfig c = real_arm_study();
+  c.cia402_bus = r.bus.get();
+  tools::SerialStudy over;
+  const std::string err = over.configure(c);
+  EXPECT_NE(err.find("drive 1 (node 1, joint 1): brake_control: RPDO1 cannot carry 0x60FE:01 "
+                     "(digital outputs) as its third entry (fixed mapping without it)"),
+            std::string::npos)
+      << err;
+  EXPECT_EQ(torque_frames(r.bus->log), 0) << err;
+  for (int i = 0; i < 2; ++i) EXPECT_EQ(r.vd->enables(i), 0u) << err;
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -246,7 +279,7 @@ INSTANTIATE_TEST_SUITE_P(
                       Row{Personality::kSlowSdo, true, {}},
                       Row{Personality::kScaleMismatch, false, {"0x6076", "10000", "200000"}},
                       // The master reads the static mapping (another order) and follows it.
-                      Row{Personality::kFixedMapping, true, {}},
+                      Row{Personality::kFixedMapping, true, {}, 0.0, true},
                       Row{Personality::kFixedMappingShort, false,
                           {"0x606C (velocity actual value) is in none of the drive's TPDOs and "
                            "its mapping is fixed"}},
@@ -254,7 +287,7 @@ INSTANTIATE_TEST_SUITE_P(
                       // 75 bits more per drive and cycle: 66.7 % of the bus at 1 kHz for
                       // two drives, above the example's max_load 0.6 (refused, test below),
                       // so this row allows 0.7.
-                      Row{Personality::kCyclicStatusOnly, true, {}, 0.7},
+                      Row{Personality::kCyclicStatusOnly, true, {}, 0.7, true},
                       Row{Personality::kRpmVelocity, false,
                           {"0x60A9", "0x00B44700", "drive 60,", "configuration 1048576 ",
                            "scale_from_drive: true)"}}),

@@ -121,8 +121,10 @@ TEST_P(Completes, IterationsCsvEqualsTheRunOverStandardDrives) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Personalities, Completes,
-                         ::testing::Values("minimal-pdos", "ro-interpolation", "no-speed-limit",
-                                           "fixed-mapping"),
+                         // fixed-mapping: a Refusal below with the example's master brakes
+                         // (issue 14); it completes with the drive's own brake in memory
+                         // (test_personality_matrix).
+                         ::testing::Values("minimal-pdos", "ro-interpolation", "no-speed-limit"),
                          [](const ::testing::TestParamInfo<const char*>& i) {
                            std::string s = i.param;
                            for (char& c : s) c = c == '-' ? '_' : c;
@@ -155,6 +157,8 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(
         Refusal{"scale-mismatch", "0x6076 rated torque: drive 10000 mN m, configuration 200000 mN m"},
         Refusal{"fixed-mapping-short", "0x606C (velocity actual value) is in none of the drive's TPDOs"},
+        // The master's brake bit must travel in RPDO1 (0x60FE:01), which the fixed RPDO1 lacks.
+        Refusal{"fixed-mapping", "brake_control: RPDO1 cannot carry 0x60FE:01 (digital outputs)"},
         Refusal{"rpm-velocity", "0x60A9 SI unit velocity 0x00B44700: drive 60, configuration 1048576"}),
     [](const ::testing::TestParamInfo<Refusal>& i) {
       std::string s = i.param.personality;

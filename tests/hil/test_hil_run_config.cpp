@@ -234,7 +234,9 @@ TEST(HilRunConfig, RealArmExampleEqualsReproduceSerialReturnMoveWithoutASimulati
   const std::string a = slurp(d / "run" / "iterations.csv");
   EXPECT_EQ(std::count(a.begin(), a.end(), '\n'), 1 + 2 * 2);  // header + 2 iterations x 2 joints
   EXPECT_EQ(a, slurp(d / "rep" / "iterations.csv"));
-  EXPECT_NE(cfg.out.find("cia402: bus load 515 bits per cycle"), std::string::npos) << cfg.out;
+  // The master's brakes put 0x60FE:01 into RPDO1 (issue 14, brake_pdo.cpp): 4 bytes, 40 bits
+  // more per drive and cycle than the 515 of paper-serial-cia402.yaml.
+  EXPECT_NE(cfg.out.find("cia402: bus load 595 bits per cycle"), std::string::npos) << cfg.out;
 
   // On the wire: the monitor saw the whole run (no frame dropped), and no 0x2F00 in it.
   EXPECT_EQ(dropped, 0u);

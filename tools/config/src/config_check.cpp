@@ -79,7 +79,11 @@ double bus_bits_per_cycle(const Config& cfg) {
       const double tpdo = cfg.backend.bus.pdo_layout == PdoLayout::kStatuswordCyclic
                               ? frame_bits(6) + frame_bits(4)
                               : frame_bits(8);
-      return frame_bits(0) + n * (frame_bits(4) + tpdo);
+      // With brake.control the brake bit travels in the RPDO too (0x60FE:01, 4 B more:
+      // hal/cia402 brake_pdo.cpp).
+      double bits = frame_bits(0);
+      for (const JointConfig& j : cfg.joints) bits += frame_bits(j.brake_control ? 8 : 4) + tpdo;
+      return bits;
     }
     case BackendKind::kSimCan:
       // Estimate until the sim protocol (issue 4) fixes its frames: one 8-byte
