@@ -270,6 +270,100 @@ TEST(Cia402Safety, FaultReactionObjectsAreWrittenWithTheSafeDefaults) {
   }
 }
 
+// Rewrites every statusword node sends (TPDO2 and SDO replies of 0x6041): bits in `clear`
+// cleared, bits in `set` set, once `from_sync` SYNCs have gone out (counted on the bus).
+void rewrite_statusword(Rig& r, std::uint8_t node, std::uint16_t clear, std::uint16_t set,
+                        int from_sync = 0) {
+  Loopback* bus = r.bus.get();
+  r.bus->drop_from_drives = [bus, node, clear, set, from_sync](const socketcan::Frame& f) {
+    int syncs = 0;
+    for (const auto& x : bus->log) syncs += x.id == 0x080 ? 1 : 0;
+    if (syncs < from_sync) return false;
+    const bool tpdo2 = f.id == 0x280u + node && f.len == 2;
+    const bool sdo = f.id == 0x580u + node && f.len == 8 && (f.data[0] & 0xE0) == 0x40 &&
+                     f.data[1] == 0x41 && f.data[2] == 0x60;
+    if (!tpdo2 && !sdo) return false;
+    socketcan::Frame g = f;
+    const std::size_t at = tpdo2 ? 0 : 4;
+    auto sw = static_cast<std::uint16_t>(g.data[at] | (g.data[at + 1] << 8));
+    sw = static_cast<std::uint16_t>((sw & ~clear) | set);
+    g.data[at] = static_cast<std::uint8_t>(sw & 0xFFu);
+    g.data[at + 1] = static_cast<std::uint8_t>(sw >> 8);
+    bus->pending().push_back(g);
+    return true;  // the original is dropped, the rewritten one delivered
+  };
+}
+
+// Runs up to `ticks` ticks of one iteration; the tick at which read_state failed (-1: none).
+Tick run_ticks(Cia402Hal& hal, Tick ticks) {
+  JointVector q0 = JointVector::Zero(2), v0 = JointVector::Zero(2);
+  EXPECT_EQ(hal.prepare_iteration(q0, v0), Code::kOk) << text(hal.fault());
+  hal::JointState s;
+  for (Tick k = 0; k < ticks; ++k) {
+    if (hal.read_state(k, s) != Code::kOk) return k;
+    EXPECT_EQ(hal.write_torque(k, JointVector::Zero(2)), Code::kOk) << text(hal.fault());
+  }
+  return -1;
+}
+
+// Statusword bit 12 = 0 in operation enabled: the drive ignores the target torque. A fault at
+// SYNC follows_command_syncs (here 5), named; none with follows_command_bit: false.
+TEST(Cia402Safety, DriveIgnoringTheTargetTorqueIsARunFaultWithinTheBound) {
+  for (const bool implemented : {true, false}) {
+    Rig r;
+    r.cfg.drive[1].follows_command_bit = implemented;
+    rewrite_statusword(r, 2, 0x1000, 0);
+    Cia402Hal hal(*r.bus, r.cfg);
+    ASSERT_EQ(hal.configure(1e-3), Code::kOk);
+    ASSERT_EQ(hal.activate(), Code::kOk) << text(hal.fault());
+    const Tick at = run_ticks(hal, 50);
+    if (!implemented) {
+      EXPECT_EQ(at, -1) << text(hal.fault());
+      continue;
+    }
+    EXPECT_EQ(at, 5);
+    EXPECT_EQ(hal.fault().error, Error::kTorqueIgnored);
+    EXPECT_EQ(text(hal.fault()),
+              "drive 2 (node 2, joint 2): drive 2 ignores the target torque (statusword bit 12 = "
+              "0, statusword 0x0237) at tick 5; follows_command_bit: false if the drive does not "
+              "implement the bit");
+  }
+}
+
+// Set at first, then dropped: a fault at once, not after the bound.
+TEST(Cia402Safety, TargetTorqueBitDroppedMidRunIsAFaultAtOnce) {
+  Rig r;
+  r.cfg.statusword_cyclic = true;  // the statusword every SYNC, so the drop is seen at its tick
+  r.cfg.max_bus_load = 0.8;        // 665 bits per cycle
+  rewrite_statusword(r, 1, 0x1000, 0, 20);
+  Cia402Hal hal(*r.bus, r.cfg);
+  ASSERT_EQ(hal.configure(1e-3), Code::kOk);
+  ASSERT_EQ(hal.activate(), Code::kOk) << text(hal.fault());
+  const Tick at = run_ticks(hal, 50);
+  EXPECT_GE(at, 19);
+  EXPECT_LE(at, 21);
+  EXPECT_EQ(hal.fault().error, Error::kTorqueIgnored);
+  EXPECT_NE(text(hal.fault()).find("after it was set"), std::string::npos) << text(hal.fault());
+}
+
+// Bit 11 (internal limit active) is counted per drive and iteration, not a fault.
+TEST(Cia402Safety, InternalLimitBitIsCountedPerIterationAndDrive) {
+  Rig r;
+  r.cfg.statusword_cyclic = true;
+  r.cfg.max_bus_load = 0.8;
+  rewrite_statusword(r, 2, 0, 0x0800, 11);  // from the 11th SYNC on
+  Cia402Hal hal(*r.bus, r.cfg);
+  ASSERT_EQ(hal.configure(1e-3), Code::kOk);
+  ASSERT_EQ(hal.activate(), Code::kOk) << text(hal.fault());
+  EXPECT_EQ(run_ticks(hal, 40), -1) << text(hal.fault());
+  EXPECT_EQ(hal.limit_ticks(0), 0);
+  // SYNC 11 is tick 10's (the first SYNC is tick 0's): ticks 10..39, one SYNC's delay aside.
+  EXPECT_GE(hal.limit_ticks(1), 29);
+  EXPECT_LE(hal.limit_ticks(1), 30);
+  EXPECT_EQ(run_ticks(hal, 10), -1) << text(hal.fault());
+  EXPECT_EQ(hal.limit_ticks(1), 10);  // per iteration: counted anew
+}
+
 // brake_control: RPDO1 carries 0x60FE:01 as its third entry (released, 0, during the run);
 // in the safe stop the stop frames and their SYNC go out first, then the brake bit in the
 // same RPDOs and a SYNC, and no SDO to 0x60FE (or anything) comes before the stop frames.

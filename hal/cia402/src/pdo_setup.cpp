@@ -99,6 +99,14 @@ Error Cia402Hal::plan_pdos(int d) {
   if (c.problem == PlanProblem::kOk && dc.brake_control && p.brake.pdo < 0) {
     return brake_mapping_error(d, Error::kBrakeNotMappable);  // a fixed RPDO1 without it
   }
+  if (c.problem == PlanProblem::kOk && !dc.brake_control && p.brake.pdo >= 0) {
+    // A fixed RPDO1 with the outputs but the brake not ours: every RPDO would write 0
+    // ("released") to a brake whose mask the drive may hand to the bus. Refused as before.
+    fail(Error::kPdoMappingFixed, d);
+    fault_.index = 0x60FE;
+    fault_.sub = static_cast<std::uint8_t>(PlanProblem::kForeignRpdoEntry);
+    return Error::kPdoMappingFixed;
+  }
   if (c.problem != PlanProblem::kOk) {
     fail(Error::kPdoMappingFixed, d);
     fault_.index = c.index;
