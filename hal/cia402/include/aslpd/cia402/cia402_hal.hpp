@@ -18,11 +18,13 @@
 //    timer = rpdo_timeout), TPDO1 = position + velocity actual (sync, type 1), TPDO2 =
 //    statusword (event-driven, type 255, by default: it changes rarely, and sending it every
 //    SYNC costs 75 bits per drive per cycle), unused PDOs that exist invalidated, 0x1006 /
-//    0x60C2 = the period, 0x6072 / 0x6080 (absent: 0x607F) from the limits, 0x605A, 0x6007,
+//    0x60C2 = the period, 0x6072 / 0x6080 (absent: 0x607F) from the limits, the fault
+//    reactions 0x605A / 0x605B / 0x605C / 0x605E and 0x1007 (drive_options.cpp), 0x6007,
 //    0x1016 (consume our
 //    heartbeat), 0x1017 (produce theirs); optional objects absent are skipped with a note
 //    (notes()), read-only ones must already hold our value; NMT start; then the power state machine over SDO:
-//    fault reset if needed, mode 10, shutdown -> switch on -> (preload) -> enable operation,
+//    fault reset only with clear_faults (a drive in Fault at bring-up is otherwise refused
+//    before any drive is configured, fault_report.cpp), mode 10, shutdown -> switch on -> (preload) -> enable operation,
 //    each step checked through 0x6041 within state_timeout_s, and 0x6061 == 10 at the end.
 //    Preload: before "enable operation" the master reads every drive's position (0x6064),
 //    asks the gravity model (set_gravity_model) for the holding torque there and writes it
