@@ -44,6 +44,8 @@ struct Row {
   // since a master brake adds 0x60FE:01 to RPDO1 (refused on a fixed RPDO1 without it, test
   // below; +40 bits per drive and cycle).
   bool drive_brake = false;
+  // backend.clear_faults: true (a drive found in Fault at bring-up is reset, a note).
+  bool clear_faults = false;
 };
 
 // The real-arm example's drives and task, two iterations.
@@ -94,6 +96,7 @@ TEST_P(Matrix, CompletesEqualToTheTwinOrRefusesBeforeEnableNamingTheObject) {
   if (row.drive_brake) {
     for (int i = 0; i < 2; ++i) c.cia402.drive[i].brake_control = false;
   }
+  c.cia402.clear_faults = row.clear_faults;
   const cia402::Cia402Config drives = c.cia402;
   tools::SerialStudy over;
   const std::string err = over.configure(c);
@@ -269,6 +272,78 @@ TEST(MatrixWithConfiguration, FixedMappingWithTheMastersBrakeIsRefusedNamingTheB
   for (int i = 0; i < 2; ++i) EXPECT_EQ(r.vd->enables(i), 0u) << err;
 }
 
+// torque-ignored: brought up (nothing at bring-up says it ignores 0x6071), then stopped by
+// the bit-12 fault within follows_command_syncs SYNCs of the first iteration's start (here
+// the return move's), through the safe stop; nothing is learned (the store stays zero) and
+// no further iteration runs.
+TEST(MatrixWithConfiguration, TorqueIgnoredIsStoppedWithTheBit12FaultAndNoLearningPastIt) {
+  testing::Cia402Rig r;
+  for (int i = 0; i < 2; ++i) r.vcfg.drive[i].personality = Personality::kTorqueIgnored;
+  r.rebuild();
+  tools::SerialStudyConfig c = real_arm_study();
+  c.cia402_bus = r.bus.get();
+  tools::SerialStudy over;
+  ASSERT_EQ(over.configure(c), "");
+  const IterationReport x = over.run_iteration(0);
+  ASSERT_NE(x.result, Code::kOk);
+  const cia402::Cia402Hal& hal = *over.cia402_hal();
+  EXPECT_EQ(hal.fault().error, cia402::Error::kTorqueIgnored) << text(hal.fault());
+  EXPECT_LE(hal.fault().tick, c.cia402.follows_command_syncs);
+  EXPECT_NE(text(hal.fault()).find("drive 1 ignores the target torque (statusword bit 12 = 0"),
+            std::string::npos)
+      << text(hal.fault());
+  EXPECT_TRUE(hal.safe_stopped());
+  JointVector ff(2);
+  for (Tick k : {0, 1, 100, 1000}) {
+    over.controller().store().read(k, ff);
+    EXPECT_EQ(ff(0), 0.0) << k;
+    EXPECT_EQ(ff(1), 0.0) << k;
+  }
+  std::printf("%-20s stopped: %s\n", "torque-ignored", text(hal.fault()).c_str());
+}
+
+// current-limit: the drives clip at 30 % of 0x6076 and say so with statusword bit
+// 11; the iterations complete, and the clipped ticks are counted per drive and iteration
+// (what `aslpd run` prints after the iteration's row; none over standard drives).
+TEST(MatrixWithConfiguration, CurrentLimitCompletesWithBit11CountsReported) {
+  testing::Cia402Rig r;
+  // At the example's 200 N m rated torque the limit is 60 N m, less than the task needs: the
+  // arm misses its error bound in iteration 0 (kErrorBound, seen). A 300 N m drive (limit
+  // 90 N m) clips in iteration 1 and completes (measured: 633 ticks of drive 1; 340 N m:
+  // 301 ticks; 360 N m and more: no clipping in two iterations).
+  const double rated_mNm = 300000.0;
+  for (int i = 0; i < 2; ++i) {
+    r.vcfg.drive[i].personality = Personality::kCurrentLimit;
+    r.vcfg.drive[i].rated_torque_mNm = static_cast<std::uint32_t>(rated_mNm);
+  }
+  r.rebuild();
+  tools::SerialStudyConfig c = real_arm_study();
+  for (int i = 0; i < 2; ++i) c.cia402.drive[i].scale.rated_torque_mNm = rated_mNm;
+  c.cia402_bus = r.bus.get();
+  tools::SerialStudy over;
+  ASSERT_EQ(over.configure(c), "");
+  std::int64_t clipped = 0;
+  for (int j = 0; j < c.iterations; ++j) {
+    const IterationReport x = over.run_iteration(j);
+    ASSERT_EQ(x.result, Code::kOk) << "iteration " << j << ": " << text(over.cia402_hal()->fault());
+    for (int d = 0; d < 2; ++d) {
+      std::printf("current-limit        iteration %d drive %d: bit 11 in %lld ticks\n", j, d + 1,
+                  static_cast<long long>(over.cia402_hal()->limit_ticks(d)));
+      clipped += over.cia402_hal()->limit_ticks(d);
+    }
+  }
+  EXPECT_GT(clipped, 0);
+  testing::Cia402Rig s;
+  tools::SerialStudyConfig t = real_arm_study();
+  t.cia402_bus = s.bus.get();
+  tools::SerialStudy std_run;
+  ASSERT_EQ(std_run.configure(t), "");
+  for (int j = 0; j < t.iterations; ++j) {
+    ASSERT_EQ(std_run.run_iteration(j).result, Code::kOk);
+    for (int d = 0; d < 2; ++d) EXPECT_EQ(std_run.cia402_hal()->limit_ticks(d), 0) << j << " " << d;
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(
     Personalities, Matrix,
     ::testing::Values(Row{Personality::kStandard, true, {}},
@@ -290,9 +365,21 @@ INSTANTIATE_TEST_SUITE_P(
                       Row{Personality::kCyclicStatusOnly, true, {}, 0.7, true},
                       Row{Personality::kRpmVelocity, false,
                           {"0x60A9", "0x00B44700", "drive 60,", "configuration 1048576 ",
-                           "scale_from_drive: true)"}}),
+                           "scale_from_drive: true)"}},
+                      // Issue 14's safety policies. In Fault at power-on (0x603F 0x2310, an
+                      // EMCY): refused, not reset silently; with clear_faults reset (a note)
+                      // and the run is the standard one.
+                      Row{Personality::kFaultedAtBoot, false,
+                          {"in fault at bring-up", "0x603F 0x2310", "EMCY 0x2310/",
+                           "not reset (clear_faults: true or --clear-faults"}},
+                      Row{Personality::kFaultedAtBoot, true, {}, 0.0, false, true},
+                      // 0x605A and 0x605E read-only at 0 (coast): refused naming the first.
+                      Row{Personality::kFixedReactions, false,
+                          {"0x605A is read-only and holds 0: refused", "motor free to rotate",
+                           "coast_allowed: true"}}),
     [](const ::testing::TestParamInfo<Row>& i) {
       std::string s = sim::to_string(i.param.personality);
+      if (i.param.clear_faults) s += "-clear-faults";
       for (char& ch : s) ch = ch == '-' ? '_' : ch;
       return s;
     });
