@@ -58,12 +58,27 @@ std::uint16_t sdo_index(const socketcan::Frame& f) {
 
 // Makes `index` read-only on `node` (emulated on the Loopback: every SDO download to it is
 // answered 0x06010002, the drive never sees it; uploads reach the drive).
-void make_read_only(Rig& r, std::uint8_t node, std::uint16_t index) {
+// With `held` >= 0 the uploads are answered on the Loopback too, with that value (a value
+// fixed in the drive's firmware, which no reset communication changes).
+void make_read_only(Rig& r, std::uint8_t node, std::uint16_t index, std::int64_t held = -1) {
   Loopback* bus = r.bus.get();
-  r.bus->drop_to_drives = [bus, node, index](const socketcan::Frame& f) {
-    if (f.id != 0x600u + node || f.len != 8 || sdo_index(f) != index || (f.data[0] & 0xE0) != 0x20) {
-      return false;
+  r.bus->drop_to_drives = [bus, node, index, held](const socketcan::Frame& f) {
+    if (f.id != 0x600u + node || f.len != 8 || sdo_index(f) != index) return false;
+    if (held >= 0 && f.data[0] == 0x40) {
+      socketcan::Frame a{};
+      a.id = 0x580u + node;
+      a.len = 8;
+      const auto v = static_cast<std::uint32_t>(held);
+      const std::uint8_t bytes[8] = {0x43, f.data[1], f.data[2], f.data[3],
+                                     static_cast<std::uint8_t>(v & 0xFFu),
+                                     static_cast<std::uint8_t>((v >> 8) & 0xFFu),
+                                     static_cast<std::uint8_t>((v >> 16) & 0xFFu),
+                                     static_cast<std::uint8_t>(v >> 24)};
+      for (int i = 0; i < 8; ++i) a.data[static_cast<std::size_t>(i)] = bytes[i];
+      bus->pending().push_back(a);
+      return true;
     }
+    if ((f.data[0] & 0xE0) != 0x20) return false;
     socketcan::Frame a{};
     a.id = 0x580u + node;
     a.len = 8;
@@ -206,6 +221,31 @@ TEST(Cia402Safety, ReadOnlyQuickStopOptionIsVerifiedAndCoastRefused) {
                     : "drive 2 (node 2): 0x605A is read-only; it holds " + std::to_string(held) +
                           " (configuration 2), accepted";
       EXPECT_TRUE(has(n, want)) << joined(n);
+    }
+  }
+}
+
+// 0x1007 read-only: a window our timing cannot meet (shorter than the period: our RPDOs go
+// out late in the cycle) refuses; one at least the period long is accepted with a note.
+TEST(Cia402Safety, ReadOnlySyncWindowShorterThanThePeriodIsRefused) {
+  for (const std::uint32_t held : {500u, 2000u}) {
+    Rig r;
+    make_read_only(r, 1, 0x1007, held);
+    Cia402Hal hal(*r.bus, r.cfg);
+    ASSERT_EQ(hal.configure(1e-3), Code::kOk);
+    const Code c = hal.activate();
+    if (held < 1000) {
+      EXPECT_EQ(c, Code::kHalDeviceFault);
+      EXPECT_EQ(text(hal.fault()),
+                "drive 1 (node 1, joint 1): 0x1007 synchronous window is read-only and holds 500 "
+                "us, shorter than the SYNC period 1000 us: the drive would discard our RPDOs, "
+                "which go out late in the cycle (sync_window_us: 0 switches it off)");
+      EXPECT_EQ(enable_writes(r.bus->log), 0);
+    } else {
+      ASSERT_EQ(c, Code::kOk) << text(hal.fault());
+      EXPECT_TRUE(has(notes(hal), "drive 1 (node 1): 0x1007 is read-only; it holds 2000 "
+                                  "(configuration 0), accepted"))
+          << joined(notes(hal));
     }
   }
 }
@@ -425,6 +465,35 @@ TEST(Cia402Safety, MasterBrakeBitTravelsInRpdo1AfterTheStopFrameAndItsSync) {
     EXPECT_EQ(fr.data[4] & 1, 1) << "then the brake bit";
   }
   EXPECT_EQ(log[mine[5]].id, 0x080u);
+}
+
+// A killed master (the HAL is simply not called again; only the drives' time runs, 1 ms at
+// a time): each drive's RPDO deadline (0x1400:5, 0.5 s here) or heartbeat consumer (0x1016,
+// 1 s) fires, its abort-connection reaction takes the power stage off, and its brake is
+// applied within the heartbeat-consumer time plus its reaction, whoever owns the brake; the
+// arm was never unheld (brake_drops).
+TEST(Cia402Safety, KilledMasterLeavesTheBrakeAppliedWithinTheHeartbeatConsumerTime) {
+  for (const bool master_brake : {false, true}) {
+    Rig r;
+    for (int d = 0; d < 2; ++d) r.cfg.drive[d].brake_control = master_brake;
+    Cia402Hal hal(*r.bus, r.cfg);
+    ASSERT_EQ(hal.configure(1e-3), Code::kOk);
+    ASSERT_EQ(hal.activate(), Code::kOk) << text(hal.fault());
+    ASSERT_EQ(run_ticks(hal, 20), -1) << text(hal.fault());
+    for (int d = 0; d < 2; ++d) ASSERT_FALSE(r.vd->brake_applied(d)) << d;  // released while running
+    const std::int64_t killed_ns = r.bus->now_ns();
+    const auto bound_ns = static_cast<std::int64_t>((r.cfg.master_heartbeat_timeout_s + 2e-3) * 1e9);
+    for (int ms = 0; ms < 1500; ++ms) r.bus->advance(1'000'000);
+    for (int d = 0; d < 2; ++d) {
+      EXPECT_TRUE(r.vd->brake_applied(d)) << "master brake " << master_brake << " drive " << d;
+      const std::int64_t after_ns = r.vd->brake_applied_ns(d) - killed_ns;
+      EXPECT_GT(after_ns, 0) << master_brake << " " << d;
+      EXPECT_LE(after_ns, bound_ns) << master_brake << " " << d;
+      EXPECT_EQ(r.vd->brake_drops(d), 0u) << master_brake << " " << d;
+      std::printf("master brake %d, drive %d: brake applied %.3f s after the master's last frame\n",
+                  master_brake ? 1 : 0, d + 1, 1e-9 * static_cast<double>(after_ns));
+    }
+  }
 }
 
 }  // namespace
