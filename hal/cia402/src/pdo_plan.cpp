@@ -74,7 +74,7 @@ PdoPlan default_plan(std::uint8_t node, bool statusword_every_sync) noexcept {
   return p;
 }
 
-PlanCheck plan_locate(PdoPlan& p, bool velocity_needed) noexcept {
+PlanCheck plan_locate(PdoPlan& p, bool velocity_needed, bool brake_owned) noexcept {
   const auto wrong = [](const PdoSlot& s, std::uint16_t index, int bits, PlanCheck& c) {
     if (s.pdo < 0) {
       c = {PlanProblem::kMissing, index, 0};
@@ -91,7 +91,7 @@ PlanCheck plan_locate(PdoPlan& p, bool velocity_needed) noexcept {
   // output, a mode byte) would be sent as zero every SYNC, so only dummies may fill it.
   for (int i = 0; i < p.rpdo.count; ++i) {
     const PdoEntry& e = p.rpdo.entry[i];
-    const bool outputs = e.index == kDigitalOutputs && e.sub == 1 && e.bits == 32;  // written: brake bit
+    const bool outputs = brake_owned && e.index == kDigitalOutputs && e.sub == 1 && e.bits == 32;
     if (!dummy(e) && !outputs && !((e.index == kControlword || e.index == kTargetTorque) && e.sub == 0)) {
       return {PlanProblem::kForeignRpdoEntry, e.index, e.bits};
     }

@@ -95,17 +95,9 @@ Error Cia402Hal::plan_pdos(int d) {
   ASLPD_TRY(setup_pdo(d, 0x1800, 0x1A00, cob::kTpdo1 + n, 1, tpdo1, 2, false, p.tpdo[0]));
   ASLPD_TRY(setup_pdo(d, 0x1801, 0x1A01, cob::kTpdo2 + n, cfg_.statusword_cyclic ? 1 : 255, tpdo2, 1,
                       true, p.tpdo[1]));
-  const PlanCheck c = plan_locate(p, !dc.velocity_from_position);
+  const PlanCheck c = plan_locate(p, !dc.velocity_from_position, dc.brake_control);
   if (c.problem == PlanProblem::kOk && dc.brake_control && p.brake.pdo < 0) {
     return brake_mapping_error(d, Error::kBrakeNotMappable);  // a fixed RPDO1 without it
-  }
-  if (c.problem == PlanProblem::kOk && !dc.brake_control && p.brake.pdo >= 0) {
-    // A fixed RPDO1 with the outputs but the brake not ours: every RPDO would write 0
-    // ("released") to a brake whose mask the drive may hand to the bus. Refused as before.
-    fail(Error::kPdoMappingFixed, d);
-    fault_.index = 0x60FE;
-    fault_.sub = static_cast<std::uint8_t>(PlanProblem::kForeignRpdoEntry);
-    return Error::kPdoMappingFixed;
   }
   if (c.problem != PlanProblem::kOk) {
     fail(Error::kPdoMappingFixed, d);

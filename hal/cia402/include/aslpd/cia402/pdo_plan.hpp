@@ -75,7 +75,10 @@ struct PlanCheck {
 // Finds the objects we use in the plan's layouts and sets the slots; the first problem in
 // the order RPDO, position, velocity (skipped with velocity_needed = false: the velocity is
 // derived from position), statusword.
-[[nodiscard]] PlanCheck plan_locate(PdoPlan& plan, bool velocity_needed) noexcept;
+// brake_owned (brake_control): 0x60FE:01 (32 bits) in the RPDO is the master's brake bit
+// (slot `brake`); otherwise it is an object the master would send as 0 ("released") every
+// SYNC: kForeignRpdoEntry.
+[[nodiscard]] PlanCheck plan_locate(PdoPlan& plan, bool velocity_needed, bool brake_owned = false) noexcept;
 // Bits one cycle of this drive puts on the bus: RPDO1 + TPDO1 + TPDO2 when synchronous.
 [[nodiscard]] int plan_bits_per_cycle(const PdoPlan& plan) noexcept;
 // bus_load() (canopen.hpp) from the plans' frames instead of our fixed layout: SYNC + every
