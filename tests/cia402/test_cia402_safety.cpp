@@ -467,6 +467,37 @@ TEST(Cia402Safety, MasterBrakeBitTravelsInRpdo1AfterTheStopFrameAndItsSync) {
   EXPECT_EQ(log[mine[5]].id, 0x080u);
 }
 
+// A drive that refuses 0x60FE:01 as RPDO1's third entry (0x06040041, "object cannot be
+// mapped to the PDO"): with brake_control refused naming the entry and the abort, before any
+// drive is enabled; its brake is never half the master's.
+TEST(Cia402Safety, BrakeEntryTheDriveCannotMapIsRefusedClearly) {
+  Rig r;
+  for (int d = 0; d < 2; ++d) r.cfg.drive[d].brake_control = true;
+  Loopback* bus = r.bus.get();
+  r.bus->drop_to_drives = [bus](const socketcan::Frame& f) {
+    if (f.id != 0x602 || f.len != 8 || sdo_index(f) != 0x1600 || f.data[3] != 3 ||
+        (f.data[0] & 0xE0) != 0x20) {
+      return false;
+    }
+    socketcan::Frame a{};
+    a.id = 0x582;
+    a.len = 8;
+    const std::uint8_t bytes[8] = {0x80, 0x00, 0x16, 0x03, 0x41, 0x00, 0x04, 0x06};
+    for (int i = 0; i < 8; ++i) a.data[static_cast<std::size_t>(i)] = bytes[i];
+    bus->pending().push_back(a);
+    return true;
+  };
+  Cia402Hal hal(*r.bus, r.cfg);
+  ASSERT_EQ(hal.configure(1e-3), Code::kOk);
+  EXPECT_EQ(hal.activate(), Code::kHalDeviceFault);
+  EXPECT_EQ(hal.fault().error, Error::kBrakeNotMappable);
+  EXPECT_EQ(text(hal.fault()),
+            std::string("drive 2 (node 2, joint 2): brake_control: RPDO1 cannot carry 0x60FE:01 "
+                        "(digital outputs) as its third entry (") +
+                abort_text(0x06040041) + "); brake control: false leaves the brake to the drive");
+  EXPECT_EQ(enable_writes(r.bus->log), 0);
+}
+
 // A killed master (the HAL is simply not called again; only the drives' time runs, 1 ms at
 // a time): each drive's RPDO deadline (0x1400:5, 0.5 s here) or heartbeat consumer (0x1016,
 // 1 s) fires, its abort-connection reaction takes the power stage off, and its brake is
