@@ -98,6 +98,7 @@ struct Options {
   std::string out_dir;
   bool quiet = false;
   bool json = false;
+  bool clear_faults = false;  // reset drives found in Fault at bring-up (a note each)
 };
 
 void print_summary(const std::vector<IterationReport>& reps, double total_s, const Config& c) {
@@ -219,6 +220,7 @@ int run_body(const Options& opt, JsonLines& json) {
   tools::SerialArmGravity serial_gravity;
   tools::ZeroGravity zero_gravity(c.joint_count());
   tools::BackendSpec spec = backend_spec(c);
+  if (opt.clear_faults) spec.cia402.clear_faults = true;  // --clear-faults: as the file's key
   const bool return_move = spec.real_arm;
   if (c.backend.kind == config::BackendKind::kCia402 || return_move) {
     spec.gravity = c.task.gravity_model == config::GravityModelKind::kSerialArmPaper
@@ -482,6 +484,17 @@ int run_body(const Options& opt, JsonLines& json) {
       for (int i = 0; i < n; ++i) std::printf(" %12.5g", r.metrics.max_abs_e_rad[i]);
       for (int i = 0; i < n; ++i) std::printf(" %14.5g", r.metrics.max_abs_edot_rad_s[i]);
       std::printf(" %9.1f\n", ms);
+      // Statusword bit 11 (issue 14): ticks in which a drive clipped the torque; a line per
+      // drive only when nonzero, so a run without clipping prints what it always did.
+      if (const cia402::Cia402Hal* cia = backend.cia402_hal(); cia != nullptr) {
+        for (int d = 0; d < cia->joints(); ++d) {
+          if (cia->limit_ticks(d) == 0) continue;
+          std::printf("     drive %d (node %u): internal limit active (statusword bit 11) in %lld "
+                      "ticks of iteration %d\n",
+                      d + 1, static_cast<unsigned>(cia->config().drive[d].node_id),
+                      static_cast<long long>(cia->limit_ticks(d)), j);
+        }
+      }
       std::fflush(stdout);
     }
   }
@@ -553,6 +566,9 @@ void register_run(CLI::App& app, Action& action) {
   cmd->add_option("CONFIG", opt->path, "YAML configuration file (see docs/config.md)")->required();
   cmd->add_option("--out", opt->out_dir, "output directory (default: logging.out_dir)");
   cmd->add_flag("-q,--quiet", opt->quiet, "no progress lines or summary; errors only");
+  cmd->add_flag("--clear-faults", opt->clear_faults,
+                "cia402: reset a drive found in Fault at bring-up (printed as a note) instead "
+                "of refusing (backend.clear_faults: true)");
   cmd->add_flag("--json", opt->json,
                 "JSON lines on stdout: one object per iteration and a final summary "
                 "(docs/config.md); human output off");

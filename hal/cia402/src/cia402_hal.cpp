@@ -26,7 +26,9 @@ std::uint32_t float_bits(double v) {
 
 }  // namespace
 
-Cia402Hal::Cia402Hal(hal::CanBus& bus, const Cia402Config& cfg) noexcept : bus_(bus), cfg_(cfg) {}
+Cia402Hal::Cia402Hal(hal::CanBus& bus, const Cia402Config& cfg) noexcept : bus_(bus), cfg_(cfg) {
+  power_.set_fault_gate(&Cia402Hal::fault_gate_to, this);
+}
 
 void Cia402Hal::dispatch_to(void* self, const Frame& f, std::int64_t now_ns) {
   static_cast<Cia402Hal*>(self)->dispatch(f, now_ns);
@@ -65,6 +67,8 @@ Code Cia402Hal::configure(double period_s) {
       cfg_.tpdo_timeout_s >= cfg_.rpdo_timeout_s) {
     return bad(Error::kConfigTimeout);
   }
+  // Statusword bit 12 policy (run_watch.cpp): a few SYNCs, not a run's worth.
+  if (cfg_.follows_command_syncs < 1 || cfg_.follows_command_syncs > 100) return bad(Error::kConfigLimit);
   if (!pos(cfg_.bitrate_bps) || !pos(cfg_.max_bus_load) || cfg_.max_bus_load > 1.0) {
     return bad(Error::kConfigLimit);
   }
@@ -98,6 +102,8 @@ Code Cia402Hal::configure(double period_s) {
         !(dc.brake_apply_s >= 0.0 && dc.brake_apply_s <= 10.0)) {
       return bad(Error::kConfigTimeout);
     }
+    // Fault-reaction policy (drive_options.cpp): the configured values must be acceptable.
+    if (const Error e = reaction_config_error(d, period_s); e != Error::kNone) return bad(e);
     if (!pos(dc.sdo_timeout_s) || dc.sdo_retries < 0 || dc.sdo_retries > 10 ||
         !pos(dc.boot_timeout_s) || !pos(dc.heartbeat_timeout_s) || !pos(dc.state_timeout_s) ||
         dc.heartbeat_timeout_s <= cfg_.drive_heartbeat_period_s) {
@@ -175,6 +181,8 @@ void Cia402Hal::dispatch(const Frame& f, std::int64_t now_ns) {
         return;
       }
       ++counters_.emcys_received;
+      // Fault-report policy (fault_report.cpp): an EMCY of bring-up is kept, not dropped.
+      if (!active_ && !running_) on_bringup_emcy(d, e.code, e.error_register);
       if (e.code != 0 && (running_ || active_) && record(Error::kEmcy)) {
         fault_.emcy_code = e.code;
         fault_.error_register = e.error_register;
@@ -202,6 +210,8 @@ Error Cia402Hal::bring_up() {
   // Every drive is checked before any is configured: a drive that refuses (scale, absent
   // object) leaves every drive as it booted, with nothing that carries a torque sent.
   for (int d = 0; d < cfg_.drives; ++d) ASLPD_TRY(check_drive(d));
+  // Fault-report policy (fault_report.cpp): a drive in Fault refuses before any is configured.
+  for (int d = 0; d < cfg_.drives; ++d) ASLPD_TRY(check_boot_fault(d));
   for (int d = 0; d < cfg_.drives; ++d) ASLPD_TRY(configure_drive(d));
   ASLPD_TRY(nmt_.start_all());
   for (int d = 0; d < cfg_.drives; ++d) ASLPD_TRY(power_.enable_drive(d));
@@ -288,6 +298,7 @@ Code Cia402Hal::prepare_iteration(const JointVector& q0_rad, const JointVector& 
   safe_stop_.clear();
   have_tick_ = -1;
   got_mask_ = 0;
+  reset_statusword_watch();  // statusword bit 11/12 policy (run_watch.cpp): per iteration
   running_ = true;
   // Stamped before the send: a stop (SIGSTOP) taken on the way out of the syscall must
   // still count as a pause.
@@ -340,6 +351,8 @@ Code Cia402Hal::read_state(Tick k, hal::JointState& out) {
       fault_.tick = k;
       return to_code(fault_.error);
     }
+    // Statusword bit 12/11 policy (run_watch.cpp): a drive ignoring the torque is a fault.
+    if (!watch_statusword(k)) return to_code(fault_.error);
     if (fault_.error != Error::kNone) return to_code(fault_.error);
     // Convert once per new sample (a second read of the same tick returns the same values).
     for (int d = 0; d < n; ++d) {

@@ -122,6 +122,8 @@ Error DrivePower::enable_drive(int d) {
   ASLPD_TRY(sdo_.read(d, 0x6041, 0, sw));
   PowerState st = decode_statusword(static_cast<std::uint16_t>(sw));
   if (st == PowerState::kFault || st == PowerState::kFaultReactionActive) {
+    // Fault-report policy (fault_report.cpp): no reset at bring-up without clear_faults.
+    if (fault_gate_ != nullptr) ASLPD_TRY(fault_gate_(gate_ctx_, d, static_cast<std::uint16_t>(sw)));
     ASLPD_TRY(sdo_.write(d, 0x6040, 0, controlword::kDisableVoltage, 2));
     ASLPD_TRY(sdo_.write(d, 0x6040, 0, controlword::kFaultReset, 2));  // rising edge of bit 7
     if (wait_state(d, PowerState::kSwitchOnDisabled) != Error::kNone) {

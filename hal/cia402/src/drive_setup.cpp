@@ -1,7 +1,7 @@
 // Cia402Hal::configure_drive: the configuration written to a drive that check_drive()
 // (drive_checks.cpp) has confirmed: its PDOs (plan_pdos, pdo_setup.cpp), the unused PDOs
 // invalidated, the timing (0x1006, 0x60C2), the limits (0x6072, 0x6080 or 0x607F), the
-// stop options (0x605A, 0x6007), the brake output (0x60FE, brake_control), the watchdogs
+// stop options (0x6007; the fault reactions 0x605A/B/C/E and 0x1007 in drive_options.cpp), the brake output (0x60FE, brake_control), the watchdogs
 // (0x1016, 0x1017). Optional objects absent are notes; read-only ones must hold our value.
 //
 // Costs: bring-up only, per drive ~25 expedited SDO writes (+ a read back for each
@@ -61,8 +61,8 @@ Error Cia402Hal::configure_drive(int d) {
     if (present) add_note(d, 0x6080, 0, NoteKind::kMaxSpeedFromProfile, static_cast<double>(v));
     else add_note(d, 0x6080, 0, NoteKind::kAbsent);
   }
-  ASLPD_TRY(write_checked(d, 0x605A, 0, static_cast<std::uint16_t>(dc.quick_stop_option), 2, false,
-                          present));
+  // Fault-reaction policy (drive_options.cpp): 0x605A, 0x605B, 0x605C, 0x605E, 0x1007.
+  ASLPD_TRY(configure_reactions(d));
   ASLPD_TRY(write_checked(d, 0x6007, 0, static_cast<std::uint16_t>(dc.abort_connection_option), 2,
                           true, present));
   if (!present) add_note(d, 0x6007, 0, NoteKind::kAbsent);

@@ -7,6 +7,7 @@
 
 #include "aslpd/cia402/cia402_hal.hpp"
 #include "drive_checks.hpp"
+#include "safety_policies.hpp"
 
 namespace aslpd::cia402 {
 
@@ -56,6 +57,11 @@ const char* to_string(Error e) noexcept {
     case Error::kLoopStalled: return "control loop stalled longer than the drives' RPDO deadline (s)";
     case Error::kMalformedFrames: return "frames of a wrong length on the drive's own ids";
     case Error::kSafeStopUnconfirmed: return "safe state not confirmed";
+    // Safety policies (fault_report.cpp, drive_options.cpp, run_watch.cpp)
+    case Error::kFaultAtBringUp: return "drive in fault at bring-up (not reset without clear_faults)";
+    case Error::kReactionRefused: return "a fault-reaction object holds a value refused for an arm in gravity";
+    case Error::kBrakeNotMappable: return "the drive's RPDO1 cannot carry the brake bit (0x60FE:01)";
+    case Error::kTorqueIgnored: return "drive ignores the target torque (statusword bit 12 = 0)";
   }
   return "unknown error";
 }
@@ -151,6 +157,13 @@ const char* format_fault(const Cia402Fault& f, char* buf, std::size_t size) noex
     case Error::kPdoMappingFixed:
     case Error::kVelocityUnit:
       detail::format_check_fault(f, p, left);
+      break;
+    // Safety policies: their text is in fault_report.cpp.
+    case Error::kFaultAtBringUp:
+    case Error::kReactionRefused:
+    case Error::kBrakeNotMappable:
+    case Error::kTorqueIgnored:
+      detail::format_safety_fault(f, p, left);
       break;
     case Error::kConfigBusLoad:
       if (f.drive >= 0) {

@@ -1,5 +1,6 @@
 // DrivePower: the CiA 402 power state machine of each drive, over SDO (bring-up, between
-// iterations, orderly shutdown). enable_drive(): fault reset if needed, 0x6071 = 0, mode 10
+// iterations, orderly shutdown). enable_drive(): fault reset if needed (and the fault gate
+// allows it), 0x6071 = 0, mode 10
 // (CST), shutdown -> switch on -> preload -> enable operation, each step confirmed through
 // 0x6041 within state_timeout_s (wait_state), 0x6061 == 10 at the end, then the brake
 // released. Preload: the holding torque of the gravity model at the measured positions
@@ -34,6 +35,13 @@ class DrivePower {
       : link_(link), sdo_(sdo), nmt_(nmt), info_(info), last_pm_(last_pm) {}
 
   void set_gravity_model(const hal::GravityModel* model) { gravity_ = model; }
+  // Asked before enable_drive resets a fault (the coordinator's fault-report policy:
+  // kNone lets the reset go ahead, anything else is enable_drive's error). Bring-up only.
+  using FaultGate = Error (*)(void* ctx, int d, std::uint16_t statusword);
+  void set_fault_gate(FaultGate gate, void* ctx) {
+    fault_gate_ = gate;
+    gate_ctx_ = ctx;
+  }
   const hal::GravityModel* gravity_model() const { return gravity_; }
   // Sizes the gravity model's in/out vectors (configure: the last allocation).
   void configure(int drives);
@@ -68,6 +76,8 @@ class DrivePower {
   DriveInfo* info_;        // state, mode_display
   std::int16_t* last_pm_;  // Cia402Hal's
   const hal::GravityModel* gravity_ = nullptr;
+  FaultGate fault_gate_ = nullptr;
+  void* gate_ctx_ = nullptr;
   JointVector g_q_rad_;  // gravity model in/out, sized at configure
   JointVector g_torque_Nm_;
   std::uint16_t statusword_[kMaxDrives]{};

@@ -1,16 +1,15 @@
-// SafeStop: the fault path's stop. Master-controlled brakes applied first (one SDO round
-// trip per such drive: the stop may take the power stage off), then RPDO1 with each
-// drive's configured reaction (quick stop or disable voltage, never "zero torque": a
+// SafeStop: the fault path's stop. RPDO1 with each drive's configured reaction (quick stop or disable voltage, never "zero torque": a
 // vertical arm falls; with the holding torque at the last measured position, else the last
-// command) and a SYNC at once, so it acts at the next SYNC; a frame the bus refuses (TX
+// command) and a SYNC at once, so it acts at the next SYNC; then, for master-owned brakes
+// (brake_control), the same frames with the brake bit (0x60FE:01 in RPDO1) and a SYNC; a frame the bus refuses (TX
 // queue full is transient) is retried every 200 us (send_until). Then it waits for every
 // drive's statusword (TPDO2) to confirm a safe state, and falls back to an SDO write of
 // 0x6040 (and a read of 0x6041) for each drive that did not.
 //
-// Costs (fault path only, never per tick): n brake SDO transfers (brake_control drives),
-// n + 1 frames, each retried for at most safe_stop_confirm_s in total; the confirmation
+// Costs (fault path only, never per tick): n + 1 frames (+ b + 1 with b brake drives), each retried for at most safe_stop_confirm_s in total; the confirmation
 // waits at most until the same deadline; the fallback 2 SDO transfers per unconfirmed drive
-// (bounded by sdo_timeout_s and retries). Memory: 80 bytes (x86-64, mostly references).
+// (bounded by sdo_timeout_s and retries). Memory: ~1 KB (x86-64: the kMaxDrives stop
+// frames, 80 bytes each, and references).
 // No heap, no exceptions, no locks, no text.
 #pragma once
 
@@ -47,6 +46,7 @@ class SafeStop {
 
  private:
   int count_confirmed() const;
+  void apply_brakes(std::int64_t& sync_total, std::int64_t deadline_ns);
 
   Link& link_;
   SdoClient& sdo_;
@@ -58,6 +58,7 @@ class SafeStop {
   std::int64_t stop_sync_ = -1;
   std::int64_t stop_tick_ = -1;
   int confirmed_ = 0;
+  Frame stop_frame_[kMaxDrives]{};  // the stop's RPDO per drive (len 0: none sent)
 };
 
 }  // namespace aslpd::cia402
