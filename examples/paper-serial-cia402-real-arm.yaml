@@ -96,11 +96,12 @@ controller:
   schedule:
     kind: paper              # beta(0) = 1, beta(j) = 2 j
     # A real arm's beta is bounded (docs/robust-learning.md, "On hardware"): the loader
-    # refuses the paper's unbounded 2 j here. 16 = beta(8), the last iteration's, so the
-    # nine iterations are the paper's; the gain bound at 1 kHz with the drives' one tick of
-    # delay is about 14.6 at safety 0.5 (stability limit 29). Real drive: cap at the
-    # bound, or use controller.robust (gain_bound: cap) to cap there automatically.
-    cap: 16
+    # refuses the paper's unbounded 2 j here. The gain bound at 1 kHz with the drives' one
+    # tick of delay is 14.6 at safety 0.5 (stability limit 29.3): 14 stays below it, so
+    # iterations 0..7 are the paper's and iteration 8 learns at 14 instead of 16. Real
+    # drive: the bound of your arm, or controller.robust (gain_bound: cap) to cap there
+    # automatically from the inertia model.
+    cap: 14
   # Guards (abort through the safe stop, exit 3); the position bounds are the drives' too.
   # Iteration 0 (PD alone) lags by up to 1.6 rad and reaches q1 = -2.3 rad; later ones
   # stay within [-1.28, 1.0] x [-1.03, 1.0] rad. Real drive: your arm's travel.

@@ -52,7 +52,7 @@ std::string joined(const std::vector<std::string>& v) {
   return s;
 }
 
-std::uint16_t sdo_index(const socketcan::Frame& f) {
+std::uint16_t sdo_index(const hal::CanFrame& f) {
   return static_cast<std::uint16_t>(f.data[1] | (f.data[2] << 8));
 }
 
@@ -62,10 +62,10 @@ std::uint16_t sdo_index(const socketcan::Frame& f) {
 // fixed in the drive's firmware, which no reset communication changes).
 void make_read_only(Rig& r, std::uint8_t node, std::uint16_t index, std::int64_t held = -1) {
   Loopback* bus = r.bus.get();
-  r.bus->drop_to_drives = [bus, node, index, held](const socketcan::Frame& f) {
+  r.bus->drop_to_drives = [bus, node, index, held](const hal::CanFrame& f) {
     if (f.id != 0x600u + node || f.len != 8 || sdo_index(f) != index) return false;
     if (held >= 0 && f.data[0] == 0x40) {
-      socketcan::Frame a{};
+      hal::CanFrame a{};
       a.id = 0x580u + node;
       a.len = 8;
       const auto v = static_cast<std::uint32_t>(held);
@@ -79,7 +79,7 @@ void make_read_only(Rig& r, std::uint8_t node, std::uint16_t index, std::int64_t
       return true;
     }
     if ((f.data[0] & 0xE0) != 0x20) return false;
-    socketcan::Frame a{};
+    hal::CanFrame a{};
     a.id = 0x580u + node;
     a.len = 8;
     const std::uint8_t bytes[8] = {0x80, f.data[1], f.data[2], f.data[3], 0x02, 0x00, 0x01, 0x06};
@@ -90,7 +90,7 @@ void make_read_only(Rig& r, std::uint8_t node, std::uint16_t index, std::int64_t
 }
 
 // Frames that could move the arm: any RPDO1 and any controlword write by SDO enabling it.
-int enable_writes(const std::vector<socketcan::Frame>& log) {
+int enable_writes(const std::vector<hal::CanFrame>& log) {
   int n = 0;
   for (const auto& f : log) {
     if (f.id >= 0x201 && f.id <= 0x27F) ++n;
@@ -163,9 +163,9 @@ TEST(Cia402Safety, EmcyDuringBringUpIsANote) {
   Rig r;
   Loopback* bus = r.bus.get();
   bool sent = false;
-  r.bus->drop_to_drives = [bus, &sent](const socketcan::Frame& fr) {
+  r.bus->drop_to_drives = [bus, &sent](const hal::CanFrame& fr) {
     if (!sent && fr.id == 0x602 && sdo_index(fr) == 0x1000) {
-      socketcan::Frame e{};
+      hal::CanFrame e{};
       e.id = 0x082;
       e.len = 8;
       e.data[0] = 0x30;  // 0x3130: a supply voltage warning, not a fault
@@ -315,7 +315,7 @@ TEST(Cia402Safety, FaultReactionObjectsAreWrittenWithTheSafeDefaults) {
 void rewrite_statusword(Rig& r, std::uint8_t node, std::uint16_t clear, std::uint16_t set,
                         int from_sync = 0) {
   Loopback* bus = r.bus.get();
-  r.bus->drop_from_drives = [bus, node, clear, set, from_sync](const socketcan::Frame& f) {
+  r.bus->drop_from_drives = [bus, node, clear, set, from_sync](const hal::CanFrame& f) {
     int syncs = 0;
     for (const auto& x : bus->log) syncs += x.id == 0x080 ? 1 : 0;
     if (syncs < from_sync) return false;
@@ -323,7 +323,7 @@ void rewrite_statusword(Rig& r, std::uint8_t node, std::uint16_t clear, std::uin
     const bool sdo = f.id == 0x580u + node && f.len == 8 && (f.data[0] & 0xE0) == 0x40 &&
                      f.data[1] == 0x41 && f.data[2] == 0x60;
     if (!tpdo2 && !sdo) return false;
-    socketcan::Frame g = f;
+    hal::CanFrame g = f;
     const std::size_t at = tpdo2 ? 0 : 4;
     auto sw = static_cast<std::uint16_t>(g.data[at] | (g.data[at + 1] << 8));
     sw = static_cast<std::uint16_t>((sw & ~clear) | set);
@@ -474,12 +474,12 @@ TEST(Cia402Safety, BrakeEntryTheDriveCannotMapIsRefusedClearly) {
   Rig r;
   for (int d = 0; d < 2; ++d) r.cfg.drive[d].brake_control = true;
   Loopback* bus = r.bus.get();
-  r.bus->drop_to_drives = [bus](const socketcan::Frame& f) {
+  r.bus->drop_to_drives = [bus](const hal::CanFrame& f) {
     if (f.id != 0x602 || f.len != 8 || sdo_index(f) != 0x1600 || f.data[3] != 3 ||
         (f.data[0] & 0xE0) != 0x20) {
       return false;
     }
-    socketcan::Frame a{};
+    hal::CanFrame a{};
     a.id = 0x582;
     a.len = 8;
     const std::uint8_t bytes[8] = {0x80, 0x00, 0x16, 0x03, 0x41, 0x00, 0x04, 0x06};

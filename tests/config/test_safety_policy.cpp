@@ -15,7 +15,7 @@ using namespace aslpd::cli::safety;
 
 TEST(ResumeOnARealArm, RefusedWhenTheNextBetaExceedsTheCapNamingBoth) {
   aslpd::ScheduleConfig paper{};  // beta(j) = 2 j, no cap
-  // Nine iterations saved (0..8) under the real-arm example's cap 16: beta(9) = 18.
+  // Nine iterations saved (0..8) under a cap of 16: beta(9) = 18.
   const std::string why = resume_refusal(paper, 16.0, 9);
   EXPECT_NE(why.find("iteration 9"), std::string::npos) << why;
   EXPECT_NE(why.find("beta(9) = 18"), std::string::npos) << why;
