@@ -118,7 +118,7 @@ void fault_drive_1(Rig& r) {
 }
 
 TEST(Cia402Safety, DriveFoundInFaultIsReportedAndRefusedBeforeAnyDriveIsEnabled) {
-  // (The virtual drive's reset communication clears its 0x1001 to 0; 0x603F stays.)
+  // (0x1001 survives the master's reset communication: it is the live error register.)
   sim::FaultPlan f = fault(sim::InjectedFault::kFault, 1);
   f.at_step = 5;
   Rig r(f);
@@ -131,7 +131,7 @@ TEST(Cia402Safety, DriveFoundInFaultIsReportedAndRefusedBeforeAnyDriveIsEnabled)
             std::string("drive 1 (node 1, joint 1): in fault at bring-up (statusword 0x0208): 0x603F "
                         "0x2310 (") +
                 emcy_text(0x2310) +
-                "), 0x1001 0x00; no EMCY seen; not reset (clear_faults: true or --clear-faults "
+                "), 0x1001 0x03; no EMCY seen; not reset (clear_faults: true or --clear-faults "
                 "resets it)");
   EXPECT_EQ(r.vd->state(0), sim::DriveState::kFault);  // not reset
   EXPECT_EQ(enable_writes(r.bus->log), 0);              // neither drive enabled
@@ -153,7 +153,7 @@ TEST(Cia402Safety, ClearFaultsResetsTheDriveFoundInFaultWithANote) {
   EXPECT_EQ(r.vd->state(0), sim::DriveState::kOperationEnabled);
   const std::vector<std::string> n = notes(hal);
   EXPECT_TRUE(has(n, std::string("drive 1 (node 1): in fault at bring-up (0x603F 0x2310 (") +
-                        emcy_text(0x2310) + "), 0x1001 0x00): reset, as clear_faults says"))
+                        emcy_text(0x2310) + "), 0x1001 0x03): reset, as clear_faults says"))
       << joined(n);
 }
 

@@ -39,7 +39,7 @@ int validate(const std::string& path, bool quiet) {
               config::to_string(c.task.reference), ticks, c.task.rate_hz, c.task.iterations);
   if (const double bits = config::bus_bits_per_cycle(c);
       bits > 0.0 && c.backend.bus.bitrate_bit_s > 0.0) {
-    std::printf("  bus        %s: %.0f bits per cycle, %.0f %% of %.0f bit/s (max %.0f %%)\n",
+    std::printf("  bus        %s: %.0f bits per cycle, %.1f %% of %.0f bit/s (max %.0f %%)\n",
                 c.backend.bus.interface.c_str(), bits,
                 100.0 * bits * c.task.rate_hz / c.backend.bus.bitrate_bit_s,
                 c.backend.bus.bitrate_bit_s, 100.0 * c.backend.bus.max_load);

@@ -10,6 +10,7 @@
 #include <cstring>
 
 #include "drive_checks.hpp"
+#include "try_error.hpp"
 
 namespace aslpd::cia402 {
 
@@ -198,11 +199,6 @@ void Cia402Hal::dispatch(const Frame& f, std::int64_t now_ns) {
       return;
   }
 }
-
-#define ASLPD_TRY(expr)                                     \
-  do {                                                      \
-    if (const Error e_ = (expr); e_ != Error::kNone) return e_; \
-  } while (0)
 
 Error Cia402Hal::bring_up() {
   nmt_.start_supervision(bus_.now_ns());
@@ -489,6 +485,5 @@ Code Cia402Hal::deactivate() {
   return result;
 }
 
-#undef ASLPD_TRY
 
 }  // namespace aslpd::cia402

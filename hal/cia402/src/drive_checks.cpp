@@ -23,16 +23,12 @@
 // built here except by format_note / format_check_fault (snprintf, called by the CLI).
 #include "drive_checks.hpp"
 #include "safety_policies.hpp"
+#include "try_error.hpp"
 
 #include <cmath>
 #include <cstdio>
 
 namespace aslpd::cia402 {
-
-#define ASLPD_TRY(expr)                                         \
-  do {                                                          \
-    if (const Error e_ = (expr); e_ != Error::kNone) return e_; \
-  } while (0)
 
 namespace {
 
@@ -551,6 +547,5 @@ Error Cia402Hal::check_drive(int d) {
   return Error::kNone;
 }
 
-#undef ASLPD_TRY
 
 }  // namespace aslpd::cia402

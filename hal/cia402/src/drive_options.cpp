@@ -30,13 +30,9 @@
 // each bounded by sdo_timeout_s and retries. reaction_refusal is O(1). No heap, no text.
 #include "aslpd/cia402/cia402_hal.hpp"
 #include "safety_policies.hpp"
+#include "try_error.hpp"
 
 namespace aslpd::cia402 {
-
-#define ASLPD_TRY(expr)                                         \
-  do {                                                          \
-    if (const Error e_ = (expr); e_ != Error::kNone) return e_; \
-  } while (0)
 
 namespace {
 
@@ -178,6 +174,5 @@ Error Cia402Hal::configure_reactions(int d) {
   return Error::kNone;
 }
 
-#undef ASLPD_TRY
 
 }  // namespace aslpd::cia402

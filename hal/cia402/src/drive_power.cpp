@@ -7,17 +7,13 @@
 #include "aslpd/cia402/cia402_hal.hpp"
 #include "aslpd/cia402/master/nmt_supervisor.hpp"
 #include "aslpd/cia402/master/sdo_client.hpp"
+#include "try_error.hpp"
 
 namespace aslpd::cia402 {
 
 namespace {
 constexpr std::uint32_t kBrakeBit = 0x1u;  // 0x60FE:1/2 bit 0, "set brake" (CiA 402)
 }  // namespace
-
-#define ASLPD_TRY(expr)                                         \
-  do {                                                          \
-    if (const Error e_ = (expr); e_ != Error::kNone) return e_; \
-  } while (0)
 
 void DrivePower::configure(int drives) {
   g_q_rad_.setZero(drives);
@@ -185,6 +181,5 @@ bool DrivePower::shut_down(int d) {
   return ok;
 }
 
-#undef ASLPD_TRY
 
 }  // namespace aslpd::cia402

@@ -11,17 +11,13 @@
 #include <numbers>
 
 #include "aslpd/cia402/cia402_hal.hpp"
+#include "try_error.hpp"
 
 namespace aslpd::cia402 {
 
 namespace {
 constexpr std::uint32_t kBrakeBit = 0x1u;  // 0x60FE:1/2 bit 0, "set brake" (CiA 402)
 }  // namespace
-
-#define ASLPD_TRY(expr)                                         \
-  do {                                                          \
-    if (const Error e_ = (expr); e_ != Error::kNone) return e_; \
-  } while (0)
 
 // Writes the configuration to a drive check_drive() has confirmed (identity, scale, PDOs).
 Error Cia402Hal::configure_drive(int d) {
@@ -80,6 +76,5 @@ Error Cia402Hal::configure_drive(int d) {
   return Error::kNone;
 }
 
-#undef ASLPD_TRY
 
 }  // namespace aslpd::cia402

@@ -22,13 +22,9 @@
 
 #include "aslpd/cia402/cia402_hal.hpp"
 #include "safety_policies.hpp"
+#include "try_error.hpp"
 
 namespace aslpd::cia402 {
-
-#define ASLPD_TRY(expr)                                         \
-  do {                                                          \
-    if (const Error e_ = (expr); e_ != Error::kNone) return e_; \
-  } while (0)
 
 namespace {
 
@@ -164,6 +160,5 @@ void format_safety_note(const Cia402Note& n, char* buf, std::size_t size) noexce
 
 }  // namespace detail
 
-#undef ASLPD_TRY
 
 }  // namespace aslpd::cia402

@@ -17,13 +17,9 @@
 #include <cmath>
 
 #include "aslpd/cia402/cia402_hal.hpp"
+#include "try_error.hpp"
 
 namespace aslpd::cia402 {
-
-#define ASLPD_TRY(expr)                                         \
-  do {                                                          \
-    if (const Error e_ = (expr); e_ != Error::kNone) return e_; \
-  } while (0)
 
 Error Cia402Hal::setup_pdo(int d, std::uint16_t comm, std::uint16_t map, std::uint32_t cob_id,
                            std::uint8_t type, const std::uint32_t* entries, int count,
@@ -167,6 +163,5 @@ void Cia402Hal::on_tpdo(int d, int k, const Frame& f) {
   ++counters_.tpdos_received;
 }
 
-#undef ASLPD_TRY
 
 }  // namespace aslpd::cia402

@@ -10,12 +10,19 @@ namespace aslpd::sim {
 
 using namespace vd;
 
+namespace {
+// 0x1001 for an error code (CiA 301: bit 0 generic, bit 1 current, bit 4 communication).
+std::uint8_t error_register(std::uint32_t code) {
+  return (code & 0xF000u) == 0x8000u   ? 0x11
+         : (code & 0xF000u) == 0x2000u ? 0x03
+                                       : 0x01;
+}
+}  // namespace
+
 void VirtualDrives::emcy(int i, std::uint16_t code) {
   Node& n = nodes_[static_cast<std::size_t>(i)];
   n.last_emcy = code;
-  const std::uint8_t reg = (code & 0xF000u) == 0x8000u   ? 0x11
-                           : (code & 0xF000u) == 0x2000u ? 0x03
-                                                         : 0x01;
+  const std::uint8_t reg = code == 0 ? 0 : error_register(code);
   n.set(0x1001, 0, reg);
   n.set(0x603F, 0, code);
   if (n.nmt != 0x05 && n.nmt != 0x7F) return;  // EMCY only in pre-operational / operational
@@ -165,6 +172,9 @@ void VirtualDrives::controlword(int i, std::uint16_t cw) {
 void VirtualDrives::boot_node(int i, bool whole_node, std::int64_t now_ns) {
   Node& n = nodes_[static_cast<std::size_t>(i)];
   n.comm_defaults();
+  // 0x1001 is the live error register, not a stored setting: a reset of the communication
+  // leaves a latched fault (0x603F) in it, as a real drive does.
+  if (!whole_node && n.get(0x603F, 0) != 0) n.set(0x1001, 0, error_register(n.get(0x603F, 0)));
   if (whole_node) {
     n.app_defaults();
     n.state = DriveState::kNotReady;

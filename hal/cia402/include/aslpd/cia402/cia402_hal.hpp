@@ -111,7 +111,7 @@ enum class Error : std::uint16_t {
   kReadOnlyMismatch = 211,   // a read-only object does not hold the value we would have written
   kPdoMappingFixed = 212,    // a fixed (read-only) PDO mapping lacks what the master needs
   kVelocityUnit = 213,       // 0x60A9 holds a velocity unit the master cannot decode
-  // Safety policies (fault_report.cpp, drive_options.cpp, brake_pdo.cpp):
+  // Safety policies (fault_report.cpp, drive_options.cpp, brake_pdo.cpp + safe_stop.cpp):
   kFaultAtBringUp = 214,     // a drive was in Fault at bring-up and clear_faults is off
   kReactionRefused = 215,    // a fault-reaction object (0x605A/B/C/E, 0x1007) holds a value we refuse
   kBrakeNotMappable = 216,   // brake_control: the drive's RPDO1 cannot carry 0x60FE:01
