@@ -9,10 +9,14 @@
 //    then not one RPDO and no torque write (0x6071) has been sent: nothing at a scale, PDO
 //    layout or unit that was not confirmed.
 // The standard row itself is compared with the in-process twin (same delay, same
-// resolutions): with return moves between iterations it is not equal to the last bit (as the
-// paper example with simulation resets is, test_cia402_master): measured 36 LSB = 0.06 % at
-// worst, asserted within 0.1 % (each return move ends once the arm is within its settling
-// tolerance, and the two arms reach it in slightly different states).
+// resolutions): on this path (preload, brakes, no simulation reset) it is not equal to the
+// last bit (as the paper example with simulation resets is, test_cia402_master): measured
+// 36 LSB = 0.06 % at worst, asserted within 0.1 %, not the issue's 2 LSB. The cause, traced per
+// tick: the drives' sample at k = 0 equals the twin's sample at k = 1 bit for bit (q and q-dot,
+// both joints): the virtual drives step the arm one period under the holding torque at the
+// priming SYNC of prepare_iteration, before the first sample, and the twin does not (iteration
+// 0 already differs by 22 LSB in max|e2'|). To be closed with the master's continuous SYNC
+// grid (issue 20), then tightened to 2 LSB.
 // What each row could catch on hardware: the drive that behaves so (docs/cia402.md,
 // "Virtual drive personalities"). The same rows over vcan: tests/hil/test_hil_personalities.cpp.
 #include <gtest/gtest.h>
