@@ -14,30 +14,16 @@
 #include <vector>
 
 #include "aslpd/sim/virtual_drives.hpp"
+#include "vd_bench.hpp"
 
 namespace aslpd::sim {
 namespace {
 
-CanFrame raw(std::uint32_t id, std::initializer_list<int> bytes) {
-  CanFrame f{};
-  f.id = id;
-  f.len = static_cast<std::uint8_t>(bytes.size());
-  std::size_t i = 0;
-  for (int b : bytes) f.data[i++] = static_cast<std::uint8_t>(b);
-  return f;
-}
-int byte(std::uint32_t v, int b) {
-  return static_cast<int>((v >> (8 * b)) & 0xFFu);
-}
-CanFrame upload(int node, int index, int sub) {
-  return raw(static_cast<std::uint32_t>(0x600 + node),
-             {0x40, index & 0xFF, index >> 8, sub, 0, 0, 0, 0});
-}
-CanFrame download(int node, int index, int sub, int bytes, std::uint32_t v) {
-  const int cmd = bytes == 1 ? 0x2F : bytes == 2 ? 0x2B : 0x23;
-  return raw(static_cast<std::uint32_t>(0x600 + node),
-             {cmd, index & 0xFF, index >> 8, sub, byte(v, 0), byte(v, 1), byte(v, 2), byte(v, 3)});
-}
+using testing::byte;
+using testing::download;
+using testing::raw;
+using testing::upload;
+
 // RPDO1 of node: controlword, target torque (per mille) and, with `brake`, 0x60FE:1.
 CanFrame rpdo1(int node, int cw, int torque_pm) {
   const auto t = static_cast<std::uint32_t>(static_cast<std::uint16_t>(torque_pm));
@@ -55,31 +41,9 @@ constexpr std::uint32_t kReadOnly = 0x06010002u;
 constexpr std::uint32_t kRange = 0x06090030u;
 constexpr std::int64_t kMs = 1'000'000;
 
-struct Bench {
-  VirtualDrivesConfig cfg{};
-  std::unique_ptr<VirtualDrives> vd;
-  std::int64_t now = 1'000'000'000;
-  CanFrame out[VirtualDrives::kMaxOut];
-  std::vector<CanFrame> got;
-  Bench(Personality p1, Personality p2) {
-    cfg.drive[0].node_id = 1;
-    cfg.drive[1].node_id = 2;
-    cfg.drive[0].personality = p1;
-    cfg.drive[1].personality = p2;
-    vd = std::make_unique<VirtualDrives>(cfg);
-    take(vd->boot(now, out));
-  }
+struct Bench : testing::VdBench {
+  Bench(Personality p1, Personality p2) : VdBench(p1, p2) {}
   explicit Bench(Personality p) : Bench(p, p) {}
-  void take(int n) { got.assign(out, out + n); }
-  const std::vector<CanFrame>& send(const CanFrame& f) {
-    take(vd->handle(f, now, out));
-    return got;
-  }
-  const std::vector<CanFrame>& poll(std::int64_t advance_ns) {
-    now += advance_ns;
-    take(vd->poll(now, out));
-    return got;
-  }
   // The reply to an SDO request: its first byte and its 32-bit data field.
   std::uint32_t reply(const CanFrame& req, int& cmd) {
     send(req);

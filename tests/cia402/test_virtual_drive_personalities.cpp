@@ -14,62 +14,24 @@
 
 #include "aslpd/sim/serial_arm.hpp"
 #include "aslpd/sim/virtual_drives.hpp"
+#include "vd_bench.hpp"
 
 namespace aslpd::sim {
 namespace {
 
-CanFrame raw(std::uint32_t id, std::initializer_list<int> bytes) {
-  CanFrame f{};
-  f.id = id;
-  f.len = static_cast<std::uint8_t>(bytes.size());
-  std::size_t i = 0;
-  for (int b : bytes) f.data[i++] = static_cast<std::uint8_t>(b);
-  return f;
-}
+using testing::download;
+using testing::raw;
+using testing::upload;
 
-int lo(int index) { return index & 0xFF; }
-int hi(int index) { return (index >> 8) & 0xFF; }
-std::uint32_t sdo_id(int node) { return static_cast<std::uint32_t>(0x600 + node); }
-CanFrame upload(int node, int index, int sub) {
-  return raw(sdo_id(node), {0x40, lo(index), hi(index), sub, 0, 0, 0, 0});
-}
-// Expedited download of `bytes` (1, 2 or 4) bytes of v.
-CanFrame download(int node, int index, int sub, int bytes, std::uint32_t v) {
-  const int cmd = bytes == 1 ? 0x2F : bytes == 2 ? 0x2B : 0x23;
-  return raw(sdo_id(node), {cmd, lo(index), hi(index), sub, static_cast<int>(v & 0xFF), static_cast<int>((v >> 8) & 0xFF),
-                            static_cast<int>((v >> 16) & 0xFF), static_cast<int>((v >> 24) & 0xFF)});
-}
 std::uint32_t real32(float x) {
   std::uint32_t v = 0;
   std::memcpy(&v, &x, 4);
   return v;
 }
 
-struct Bench {
-  VirtualDrivesConfig cfg{};
-  std::unique_ptr<VirtualDrives> vd;
-  std::int64_t now = 1'000'000'000;
-  CanFrame out[VirtualDrives::kMaxOut];
-  std::vector<CanFrame> got;
-  Bench(Personality p1, Personality p2) {
-    cfg.drive[0].node_id = 1;
-    cfg.drive[1].node_id = 2;
-    cfg.drive[0].personality = p1;
-    cfg.drive[1].personality = p2;
-    vd = std::make_unique<VirtualDrives>(cfg);
-    take(vd->boot(now, out));
-  }
+struct Bench : testing::VdBench {
+  Bench(Personality p1, Personality p2) : VdBench(p1, p2) {}
   explicit Bench(Personality p) : Bench(p, p) {}
-  void take(int n) { got.assign(out, out + n); }
-  const std::vector<CanFrame>& send(const CanFrame& f) {
-    take(vd->handle(f, now, out));
-    return got;
-  }
-  const std::vector<CanFrame>& poll(std::int64_t advance_ns) {
-    now += advance_ns;
-    take(vd->poll(now, out));
-    return got;
-  }
   // The single reply to req is exactly these bytes.
   void expect_reply(const CanFrame& req, std::initializer_list<int> bytes) {
     send(req);
