@@ -33,7 +33,7 @@ add_subdirectory(sim)
 add_subdirectory(hal/inprocess)
 add_subdirectory(hal/posix)
 # Rooms added by later work register themselves here when present.
-foreach(room sim/fivebar sim/protocol sim/plant_server sim/virtual_drives hal/socketcan hal/sim hal/cia402)
+foreach(room sim/fivebar sim/protocol sim/plant_server sim/virtual_drives sim/bus_emulator hal/socketcan hal/sim hal/cia402)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${room}/CMakeLists.txt AND NOT room IN_LIST ASLPD_SKIP_ROOMS)
     add_subdirectory(${room})
   endif()
