@@ -34,7 +34,7 @@ add_executable(aslpd aslpd/main.cpp ${aslpd_cmd_sources})
 target_link_libraries(aslpd PRIVATE aslpd_studies CLI11::CLI11 aslpd_warnings)
 target_compile_definitions(aslpd PRIVATE ASLPD_VERSION="${PROJECT_VERSION}")
 # Libraries of the optional rooms, when present.
-foreach(lib aslpd_config aslpd_profile aslpd_fivebar aslpd_canlog_decode)
+foreach(lib aslpd_config aslpd_profile aslpd_fivebar aslpd_canlog_decode aslpd_bus_emulator)
   if(TARGET ${lib})
     target_link_libraries(aslpd PRIVATE ${lib})
   endif()

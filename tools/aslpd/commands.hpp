@@ -22,5 +22,7 @@ void register_reproduce_parallel(CLI::App& reproduce, Action& action);
 void register_report(CLI::App& app, Action& action);
 // `decode LOG`: a candump -L log as CANopen / CiA 402 and sim-protocol text (docs/decode.md).
 void register_decode(CLI::App& app, Action& action);
+// `bus-emulator A B`: a classic CAN bus with frame time and arbitration between two interfaces.
+void register_bus_emulator(CLI::App& app, Action& action);
 
 }  // namespace aslpd::cli

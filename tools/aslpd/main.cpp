@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   aslpd::cli::register_validate(app, action);
   aslpd::cli::register_run(app, action);
   aslpd::cli::register_decode(app, action);
+  aslpd::cli::register_bus_emulator(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -59,6 +59,11 @@ try_native() {
     } || return 1
   fi
   "${sudo[@]:-}" ip link set vcan0 up >/dev/null 2>&1 || return 1
+  # A second interface for the tests that need two (aslpd bus-emulator vcan0 vcan1);
+  # best effort: the tests of one interface never notice it, those of two say it is missing.
+  if [ ! -d /sys/class/net/vcan1 ]; then
+    "${sudo[@]:-}" ip link add dev vcan1 type vcan >/dev/null 2>&1 && "${sudo[@]:-}" ip link set vcan1 up >/dev/null 2>&1
+  fi
   vcan_up
 }
 
@@ -271,6 +276,9 @@ esac
     echo "export $name=$(q "${!name}")"
   done
   echo "export ASLPD_VCAN_PATH=vm"
+  # vcan1 next to vcan0 (init.sh made vcan0), with the initramfs's static busybox: the
+  # host's own ip may not be on PATH in the chroot. Harmless for the one-interface tests.
+  echo "/proc/1/root/bin/busybox ip link add dev vcan1 type vcan 2>/dev/null && /proc/1/root/bin/busybox ip link set vcan1 up"
   echo "export ASLPD_VCAN_IFACE=vcan0"
   echo "cd $(q "$cwd") || { echo 'with-vcan (vm): cannot cd to $cwd' >&2; exit 125; }"
   printf 'exec'
