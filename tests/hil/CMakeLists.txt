@@ -98,5 +98,7 @@ target_link_libraries(test_hil_bus_emulator PRIVATE aslpd_socketcan aslpd_bus_em
 target_compile_definitions(test_hil_bus_emulator PRIVATE ASLPD_CLI="$<TARGET_FILE:aslpd>")
 add_dependencies(test_hil_bus_emulator aslpd)
 add_test(NAME hil.bus_emulator COMMAND ${ASLPD_WITH_VCAN} -- $<TARGET_FILE:test_hil_bus_emulator>)
+# One vCPU (as tools/hil.sh): with two, every hand-off between the emulator and the test's
+# sockets waits for the guest's 4 ms timer tick (docs/timing.md).
 set_tests_properties(hil.bus_emulator PROPERTIES LABELS hil TIMEOUT 600 RUN_SERIAL TRUE
-  ENVIRONMENT "ASLPD_VM_TIMEOUT=500")
+  ENVIRONMENT "ASLPD_VM_TIMEOUT=500;ASLPD_VM_CPUS=1")

@@ -70,6 +70,26 @@ void sleep_until(std::int64_t deadline_ns) {
   }
 }
 
+// CLOCK_REALTIME - CLOCK_MONOTONIC, to turn the kernel's receive stamps (realtime) into the
+// bus model's monotonic time. Read as mono, real, mono and kept from the tightest of `tries`
+// triples: a stall between two clock reads (milliseconds in a software-emulated VM) would
+// otherwise shift every arrival by that much (seen: frames delivered 200-300 us before the
+// bus could have carried them).
+std::int64_t realtime_offset_ns(int tries) {
+  std::int64_t best_width = sim::BusModel::kIdle;
+  std::int64_t best = 0;
+  for (int i = 0; i < tries; ++i) {
+    const std::int64_t m0 = clock_ns(CLOCK_MONOTONIC);
+    const std::int64_t r = clock_ns(CLOCK_REALTIME);
+    const std::int64_t m1 = clock_ns(CLOCK_MONOTONIC);
+    if (m1 - m0 < best_width) {
+      best_width = m1 - m0;
+      best = r - (m0 + (m1 - m0) / 2);
+    }
+  }
+  return best;
+}
+
 double us(std::int64_t ns) { return static_cast<double>(ns) / 1000.0; }
 
 // Sends every completed frame to the other side, measuring how late it went.
@@ -86,9 +106,9 @@ void deliver(sim::BusModel& bus, socketcan::Socket* sock, HostCounters& host) {
 }
 
 // Reads what both sockets hold, oldest kernel stamp first, into the bus model.
-void take_arrivals(sim::BusModel& bus, socketcan::Socket* sock, HostCounters& host) {
+void take_arrivals(sim::BusModel& bus, socketcan::Socket* sock, HostCounters& host,
+                   std::int64_t real_minus_mono) {
   const std::int64_t mono = clock_ns(CLOCK_MONOTONIC);
-  const std::int64_t real_minus_mono = clock_ns(CLOCK_REALTIME) - mono;
   hal::CanFrame pending[2];
   bool have[2] = {false, false};
   std::int64_t at[2] = {0, 0};
@@ -238,8 +258,15 @@ int run_bus_emulator(const EmulatorArgs& a) {
   // frames arriving meanwhile wait in the kernel with their stamps and are taken first.
   constexpr std::int64_t kFinalSleepNs = 200'000;
   pollfd fds[2] = {{sock[0].fd(), POLLIN, 0}, {sock[1].fd(), POLLIN, 0}};
+  // The offset only moves when the realtime clock is stepped or slewed: resampled each second.
+  std::int64_t real_minus_mono = realtime_offset_ns(32);
+  std::int64_t offset_due_ns = host->started_ns + 1'000'000'000;
   while (g_stop == 0) {
-    take_arrivals(*bus, sock, *host);
+    if (clock_ns(CLOCK_MONOTONIC) > offset_due_ns) {
+      real_minus_mono = realtime_offset_ns(8);
+      offset_due_ns += 1'000'000'000;
+    }
+    take_arrivals(*bus, sock, *host, real_minus_mono);
     std::int64_t now = clock_ns(CLOCK_MONOTONIC);
     bus->advance(now);
     deliver(*bus, sock, *host);
