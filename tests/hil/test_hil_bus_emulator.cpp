@@ -207,7 +207,7 @@ TEST(HilBusEmulator, FrameTimeArbitrationQueueingAndLateness) {
       ratio.push_back(gap_us / t_us);
     }
     const double span_us = static_cast<double>(got.back().rx_time_ns - got.front().rx_time_ns) / 1e3;
-    const double send_span_us = static_cast<double>(sent.back().rx_time_ns - sent.front().rx_time_ns) / 1e3;
+    const double send_span_us = static_cast<double>(sent.back().rx_time_ns - sent[1].rx_time_ns) / 1e3;
     std::sort(gaps.begin(), gaps.end());
     std::sort(ratio.begin(), ratio.end());
     std::printf("burst of %d x 8 bytes at 1 Mbit/s: sent within %.0f us; on vcan1 over %.0f us "
@@ -269,7 +269,12 @@ TEST(HilBusEmulator, FrameTimeArbitrationQueueingAndLateness) {
     ASSERT_TRUE(emu.ready()) << emu.log();
     flush(rx_a);
     flush(rx_b);
-    for (std::uint32_t id : ids) ASSERT_EQ(tx_a.send(frame8(id, 0), tx_a.ops().monotonic_ns() + 1'000'000'000), socketcan::Status::kOk);
+    for (std::uint32_t id : ids) {
+      ASSERT_EQ(tx_a.send(frame8(id, 0), tx_a.ops().monotonic_ns() + 1'000'000'000), socketcan::Status::kOk);
+      // The blocker alone first: a frame sent within its SOF bit (200 us here) would join
+      // its arbitration and win.
+      if (id == ids.front()) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
     const auto sent = collect(rx_a, ids.size(), 10.0);
     const auto got = collect(rx_b, ids.size(), 20.0);
     ASSERT_EQ(got.size(), ids.size());
@@ -278,15 +283,15 @@ TEST(HilBusEmulator, FrameTimeArbitrationQueueingAndLateness) {
     for (const auto& f : got) seen.push_back(f.id);
     EXPECT_EQ(seen, model_order(sent, kSlowBps, fifo ? sim::TxOrder::kFifo : sim::TxOrder::kPriority))
         << "tx order " << order;
-    const double send_span_us = static_cast<double>(sent.back().rx_time_ns - sent.front().rx_time_ns) / 1e3;
+    const double send_span_us = static_cast<double>(sent.back().rx_time_ns - sent[1].rx_time_ns) / 1e3;
     const double blocker_us = bits_us(frame8(0x7FF, 0), static_cast<double>(kSlowBps));
-    if (send_span_us < blocker_us) {
+    if (static_cast<double>(sent.back().rx_time_ns - sent.front().rx_time_ns) / 1e3 < blocker_us) {
       std::vector<std::uint32_t> want(ids);
       if (!fifo) std::sort(want.begin() + 1, want.end());
       EXPECT_EQ(seen, want) << "tx order " << order;
     }
     expect_never_early(sent, got, static_cast<double>(kSlowBps), order);
-    std::printf("tx order %s: burst sent within %.0f us behind a %.0f us frame, came out as:", order,
+    std::printf("tx order %s: burst of 8 sent within %.0f us behind a %.0f us frame, came out as:", order,
                 send_span_us, blocker_us);
     for (std::uint32_t id : seen) std::printf(" 0x%03X", static_cast<unsigned>(id));
     std::printf("\n");

@@ -266,8 +266,11 @@ int run_bus_emulator(const EmulatorArgs& a) {
       real_minus_mono = realtime_offset_ns(8);
       offset_due_ns += 1'000'000'000;
     }
-    take_arrivals(*bus, sock, *host, real_minus_mono);
+    // The bus is advanced to a time taken before the sockets were read: a frame that lands
+    // while they are read is stamped after it, so the next round takes it at its own stamp
+    // instead of clamping it to a later model time.
     std::int64_t now = clock_ns(CLOCK_MONOTONIC);
+    take_arrivals(*bus, sock, *host, real_minus_mono);
     bus->advance(now);
     deliver(*bus, sock, *host);
     if (now >= end_ns) break;
