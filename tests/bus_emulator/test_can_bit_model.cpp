@@ -145,6 +145,14 @@ const Worked kWorked[] = {
      "0 001100000[1]01 000 0100 00110111 00000[1]010 0000[1]0000 0[1]0010000 "
      "10101100000[1]1011",
      84, 0x560B},
+    // The rule that a stuff bit counts toward the next run: id 0x555 (alternating, no
+    // stuffing) DLC 2 data 07 C1, CRC 0x53AB = 101001110101011. RTR IDE r0 000 and the
+    // DLC's 00 are five 0s -> [1]; the DLC's last 0 and 07's 0000 -> [1]; 07's 111 and C1's
+    // 11 -> [0]; and that [0] with C1's next four 0s is a run of five -> [1] after only
+    // four data bits (a model that restarts the count after a stuff bit puts it one later).
+    // 4 stuff bits; 34 + 16 + 4 + 13 = 67.
+    {"id 0x555 DLC 2 07 C1", frame(0x555, {0x07, 0xC1}),
+     "0 10101010101 000 00[1]10 0000[1]0111 11[0]0000[1]01 101001110101011", 67, 0x53AB},
     // Extended 0x18FF1234 (base 0x63F = 11000111111, ext 0x31234 = 110001001000110100)
     // DLC 1 data 55, CRC 0x07D0 = 000011111010000. Stuff: base id's 11111 1; its last 1
     // with SRR IDE (both recessive) and the ext id's leading 11: 1; RTR r1 r0 000 after
