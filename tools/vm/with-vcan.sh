@@ -59,16 +59,25 @@ try_native() {
     } || return 1
   fi
   "${sudo[@]:-}" ip link set vcan0 up >/dev/null 2>&1 || return 1
-  # A second interface for the tests that need two (aslpd bus-emulator vcan0 vcan1);
-  # best effort: the tests of one interface never notice it, those of two say it is missing.
-  if [ ! -d /sys/class/net/vcan1 ]; then
-    "${sudo[@]:-}" ip link add dev vcan1 type vcan >/dev/null 2>&1 && "${sudo[@]:-}" ip link set vcan1 up >/dev/null 2>&1
-  fi
   vcan_up
+}
+
+# A second interface for the tests that need two (aslpd bus-emulator vcan0 vcan1); best
+# effort: the tests of one interface never notice it, those of two say it is missing.
+add_vcan1() {
+  [ -d /sys/class/net/vcan1 ] && return 0
+  local sudo=()
+  if [ "$(id -u)" -ne 0 ]; then
+    if command -v sudo >/dev/null 2>&1 && sudo -n true 2>/dev/null; then sudo=(sudo -n); else return 0; fi
+  fi
+  ${sudo[@]+"${sudo[@]}"} ip link add dev vcan1 type vcan >/dev/null 2>&1 &&
+    ${sudo[@]+"${sudo[@]}"} ip link set vcan1 up >/dev/null 2>&1
+  return 0
 }
 
 if [ "$mode" != vm ]; then
   if try_native; then
+    add_vcan1
     say "native vcan0 on $(uname -r)"
     export ASLPD_VCAN_PATH=native
     exec "$@"
