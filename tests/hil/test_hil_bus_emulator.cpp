@@ -164,7 +164,10 @@ TEST(HilBusEmulator, FrameTimeArbitrationQueueingAndLateness) {
 
   // ---- 1 Mbit/s: one frame each way, then back-to-back bursts.
   {
-    Emulator emu({"--bitrate", "1000000"}, "1m");
+    // ASLPD_BUS_EMULATOR_SPIN_US (carried into the VM): try `--spin-us` on this host.
+    std::vector<std::string> opts = {"--bitrate", "1000000"};
+    if (const char* spin = std::getenv("ASLPD_BUS_EMULATOR_SPIN_US")) opts.insert(opts.end(), {"--spin-us", spin});
+    Emulator emu(opts, "1m");
     ASSERT_TRUE(emu.ready()) << emu.log();
     const hal::CanFrame one = frame8(0x7FF, 0xF0);
     ASSERT_EQ(tx_a.send(one, tx_a.ops().monotonic_ns() + 1'000'000'000), socketcan::Status::kOk);

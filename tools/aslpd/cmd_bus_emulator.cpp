@@ -43,6 +43,7 @@ struct EmulatorArgs {
   double duration_s = 0.0;
   std::size_t queue_frames = 256;
   std::string order[2] = {"priority", "priority"};
+  double spin_us = 0.0;
   bool quiet = false;
 };
 
@@ -226,6 +227,8 @@ int run_bus_emulator(const EmulatorArgs& a) {
   for (int s = 0; s < 2; ++s) {
     socketcan::Options o{};
     o.receive_buffer_bytes = 1 << 20;  // a burst waits in the kernel, stamped, until read
+    // Loopback on (the other sockets on the far interface are the receivers of what we
+    // send), our own frames off (receive_own false): what we deliver never comes back in.
     socketcan::OpenText text{};
     if (sock[s].open(a.iface[s].c_str(), o, &text) != socketcan::Status::kOk) {
       std::fprintf(stderr, "aslpd bus-emulator: error: %s\n", text.c_str());
@@ -257,6 +260,7 @@ int run_bus_emulator(const EmulatorArgs& a) {
   // Within this much of a delivery the loop stops polling and sleeps to the exact deadline;
   // frames arriving meanwhile wait in the kernel with their stamps and are taken first.
   constexpr std::int64_t kFinalSleepNs = 200'000;
+  const std::int64_t spin_ns = static_cast<std::int64_t>(a.spin_us * 1000.0);
   pollfd fds[2] = {{sock[0].fd(), POLLIN, 0}, {sock[1].fd(), POLLIN, 0}};
   // The offset only moves when the realtime clock is stepped or slewed: resampled each second.
   std::int64_t real_minus_mono = realtime_offset_ns(32);
@@ -277,7 +281,11 @@ int run_bus_emulator(const EmulatorArgs& a) {
     const std::int64_t next = bus->next_end_ns();
     now = clock_ns(CLOCK_MONOTONIC);
     if (next != sim::BusModel::kIdle && next - now <= kFinalSleepNs) {
-      sleep_until(next);
+      // --spin-us: the last stretch spins on the clock instead (a host whose timer wake-ups
+      // are late, e.g. a software-emulated VM, at the price of a busy CPU).
+      if (next - now > spin_ns) sleep_until(next - spin_ns);
+      while (spin_ns > 0 && clock_ns(CLOCK_MONOTONIC) < next && g_stop == 0) {
+      }
       continue;
     }
     std::int64_t wait_ns = next == sim::BusModel::kIdle ? 100'000'000 : next - kFinalSleepNs - now;
@@ -315,6 +323,9 @@ void register_bus_emulator(CLI::App& app, Action& action) {
   cmd->add_option("--tx-order-a", a->order[0], "priority (default: lowest id of the side goes first) or fifo (oldest first)")
       ->check(CLI::IsMember({"priority", "fifo"}));
   cmd->add_option("--tx-order-b", a->order[1], "the same for the second side")->check(CLI::IsMember({"priority", "fifo"}));
+  cmd->add_option("--spin-us", a->spin_us,
+                  "busy-wait the last N us before each delivery instead of sleeping (default 0: sleep)")
+      ->check(CLI::Range(0.0, 200.0));
   cmd->add_flag("--quiet", a->quiet, "print only the final counters");
   cmd->callback([&action, a] { action = [a] { return run_bus_emulator(*a); }; });
 }
