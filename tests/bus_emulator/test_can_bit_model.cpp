@@ -153,6 +153,10 @@ const Worked kWorked[] = {
     // 4 stuff bits; 34 + 16 + 4 + 13 = 67.
     {"id 0x555 DLC 2 07 C1", frame(0x555, {0x07, 0xC1}),
      "0 10101010101 000 00[1]10 0000[1]0111 11[0]0000[1]01 101001110101011", 67, 0x53AB},
+    // Stuffing reaches to the last CRC bit: id 0x104 DLC 0, CRC 0x75DF = 111010111011111
+    // ends in five 1s, so a stuff bit (0) follows the CRC, before the recessive delimiter.
+    // Stuff: id's 00000 [1]; its 00 with RTR IDE r0 [1]; after the CRC [0]: 3; 34 + 3 + 13 = 50.
+    {"id 0x104 DLC 0", frame(0x104, {}), "0 00100000[1]100 000[1] 0000 111010111011111[0]", 50, 0x75DF},
     // Extended 0x18FF1234 (base 0x63F = 11000111111, ext 0x31234 = 110001001000110100)
     // DLC 1 data 55, CRC 0x07D0 = 000011111010000. Stuff: base id's 11111 1; its last 1
     // with SRR IDE (both recessive) and the ext id's leading 11: 1; RTR r1 r0 000 after
