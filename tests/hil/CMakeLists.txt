@@ -91,8 +91,8 @@ set_tests_properties(hil.personalities PROPERTIES LABELS hil TIMEOUT 1800 RUN_SE
   ENVIRONMENT "ASLPD_VM_TIMEOUT=1500")
 
 # The bus itself (issue 20): `aslpd bus-emulator` between vcan0 and vcan1 (with-vcan.sh makes
-# both): frame time, arbitration and queueing that plain vcan has not. 10-35 s in the VM, most
-# of it boot.
+# both): frame time, arbitration and queueing that plain vcan has not. 25-45 s in the VM, 7-30 s
+# of it boot; the CiA 402 run through the emulator is ~10 s of it.
 if(TARGET aslpd_bus_emulator)
   add_executable(test_hil_bus_emulator test_hil_bus_emulator.cpp)
   target_link_libraries(test_hil_bus_emulator PRIVATE aslpd_socketcan aslpd_bus_emulator GTest::gtest_main

@@ -303,6 +303,72 @@ TEST(HilBusEmulator, FrameTimeArbitrationQueueingAndLateness) {
   }
 }
 
+// The CiA 402 master on vcan0 and two virtual drives on vcan1, through the emulator at
+// 1 Mbit/s: the run works on a bus with frame time, and every cycle's TPDOs reach the master
+// no sooner than the bus can carry SYNC and both TPDO1s (over plain vcan they come ~100 us
+// after SYNC in the VM, whatever the bitrate). Printed: SYNC -> last TPDO1 per cycle against
+// the 4 ms period; a cycle that does not fit the bus shows here as TPDOs after the period.
+TEST(HilBusEmulator, Cia402MasterThroughTheBus) {
+  hil::Monitor mon;  // on vcan0: the master's own frames at send time, the drives' as delivered
+  ASSERT_TRUE(mon.ok());
+  Emulator emu({"--bitrate", "1000000"}, "cia402");
+  ASSERT_TRUE(emu.ready()) << emu.log();
+  const std::string plant_log = "/tmp/aslpd_hil_bus_emulator_plant.log";
+  const pid_t plant = spawn({ASLPD_CLI, "plant", "--protocol", "cia402", "--iface", kB, "--nodes", "1,2"}, {}, plant_log);
+  ASSERT_GT(plant, 0);
+  ASSERT_TRUE(wait_for_line(plant_log, {"virtual CiA 402 drive(s) on"}, 30.0, plant)) << slurp(plant_log);
+  const std::string log = "/tmp/aslpd_hil_bus_emulator_master.log";
+  const int rc = wait_exit(spawn({ASLPD_CLI, "reproduce", "serial", "--backend", "cia402", "--iface", kA,
+                                  "--rate-hz", "250", "--iterations", "1", "--out", "/tmp/aslpd_hil_bus_emulator_out"},
+                                 log, log),
+                           300.0);
+  kill(plant, SIGTERM);
+  (void)wait_exit(plant, 30.0);
+  ASSERT_EQ(rc, 0) << slurp(log) << slurp(plant_log);
+  ASSERT_TRUE(mon.drain());
+  ASSERT_EQ(emu.stop(), 0);
+  const auto recs = mon.snapshot();
+  // Per SYNC (0x080), the last TPDO1 (0x181, 0x182) before the next SYNC.
+  const auto t_us = [](std::uint32_t id) {
+    hal::CanFrame f{};
+    f.id = id;
+    f.len = id == 0x080 ? 0 : 8;
+    return sim::canbits::frame_bits(f).total_bits * 1.0;  // bits at 1 Mbit/s = us (all-zero data)
+  };
+  std::vector<double> sync_to_tpdo_us;
+  int too_early = 0;
+  for (std::size_t i = 0; i < recs.size(); ++i) {
+    if (recs[i].f.id != 0x080) continue;
+    std::int64_t last = 0;
+    int tpdos = 0;
+    for (std::size_t k = i + 1; k < recs.size() && recs[k].f.id != 0x080; ++k) {
+      if (recs[k].f.id == 0x181 || recs[k].f.id == 0x182) {
+        last = recs[k].f.rx_time_ns;
+        ++tpdos;
+      }
+    }
+    if (tpdos != 2) continue;
+    const double d_us = static_cast<double>(last - recs[i].f.rx_time_ns) / 1e3;
+    sync_to_tpdo_us.push_back(d_us);
+    // Stuffing varies with the data; the all-zero frames' bits are a lower bound minus the
+    // few stuff bits data can remove (at most 2 per frame here): 6 us of slack, +10 us clock.
+    if (d_us < t_us(0x080) + t_us(0x181) + t_us(0x182) - 16.0) ++too_early;
+  }
+  ASSERT_GT(sync_to_tpdo_us.size(), 200u) << "cycles with both TPDO1s seen";
+  std::sort(sync_to_tpdo_us.begin(), sync_to_tpdo_us.end());
+  const auto q = [&](double p) { return sync_to_tpdo_us[static_cast<std::size_t>(p * static_cast<double>(sync_to_tpdo_us.size() - 1))]; };
+  const auto over = std::count_if(sync_to_tpdo_us.begin(), sync_to_tpdo_us.end(), [](double d) { return d > 4000.0; });
+  std::printf("cia402 through the bus: %zu cycles, SYNC -> last TPDO1 min %.0f p50 %.0f p99 %.0f max %.0f us "
+              "(bus floor %.0f us; %ld cycles over the 4000 us period)\n",
+              sync_to_tpdo_us.size(), sync_to_tpdo_us.front(), q(0.5), q(0.99), sync_to_tpdo_us.back(),
+              t_us(0x080) + t_us(0x181) + t_us(0x182), static_cast<long>(over));
+  EXPECT_EQ(too_early, 0) << "TPDOs sooner than SYNC + two TPDO1 frame times";
+  const std::string j = emu.json();
+  std::printf("emulator: %.0f frames, %.0f bits, %.0f frames waited\n", json_number(j, "frames"),
+              json_number(j, "bits"), json_number(j, "frames_waited"));
+  EXPECT_GT(json_number(j, "frames_waited"), 0.0);
+}
+
 TEST(HilBusEmulator, ClearErrorsForBadArguments) {
   struct Case {
     std::vector<std::string> args;
