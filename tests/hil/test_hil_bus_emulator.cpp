@@ -328,40 +328,38 @@ TEST(HilBusEmulator, Cia402MasterThroughTheBus) {
   ASSERT_TRUE(mon.drain());
   ASSERT_EQ(emu.stop(), 0);
   const auto recs = mon.snapshot();
-  // Per SYNC (0x080), the last TPDO1 (0x181, 0x182) before the next SYNC.
-  const auto t_us = [](std::uint32_t id) {
-    hal::CanFrame f{};
-    f.id = id;
-    f.len = id == 0x080 ? 0 : 8;
-    return sim::canbits::frame_bits(f).total_bits * 1.0;  // bits at 1 Mbit/s = us (all-zero data)
-  };
+  // Per SYNC (0x080), the last TPDO1 (0x181, 0x182) before the next SYNC; the floor is the
+  // bit times of those very frames (their data decides the stuffing), 1 bit = 1 us.
+  const auto bits_of = [](const hal::CanFrame& f) { return sim::canbits::frame_bits(f).total_bits * 1.0; };
   std::vector<double> sync_to_tpdo_us;
+  double floor_us = 0.0;
   int too_early = 0;
   for (std::size_t i = 0; i < recs.size(); ++i) {
     if (recs[i].f.id != 0x080) continue;
     std::int64_t last = 0;
     int tpdos = 0;
+    double cycle_floor_us = bits_of(recs[i].f);
     for (std::size_t k = i + 1; k < recs.size() && recs[k].f.id != 0x080; ++k) {
       if (recs[k].f.id == 0x181 || recs[k].f.id == 0x182) {
         last = recs[k].f.rx_time_ns;
+        cycle_floor_us += bits_of(recs[k].f);
         ++tpdos;
       }
     }
     if (tpdos != 2) continue;
     const double d_us = static_cast<double>(last - recs[i].f.rx_time_ns) / 1e3;
     sync_to_tpdo_us.push_back(d_us);
-    // Stuffing varies with the data; the all-zero frames' bits are a lower bound minus the
-    // few stuff bits data can remove (at most 2 per frame here): 6 us of slack, +10 us clock.
-    if (d_us < t_us(0x080) + t_us(0x181) + t_us(0x182) - 16.0) ++too_early;
+    floor_us = cycle_floor_us;
+    if (d_us < cycle_floor_us - 10.0) ++too_early;  // 10 us: the emulator's clock offset
   }
   ASSERT_GT(sync_to_tpdo_us.size(), 200u) << "cycles with both TPDO1s seen";
   std::sort(sync_to_tpdo_us.begin(), sync_to_tpdo_us.end());
   const auto q = [&](double p) { return sync_to_tpdo_us[static_cast<std::size_t>(p * static_cast<double>(sync_to_tpdo_us.size() - 1))]; };
   const auto over = std::count_if(sync_to_tpdo_us.begin(), sync_to_tpdo_us.end(), [](double d) { return d > 4000.0; });
   std::printf("cia402 through the bus: %zu cycles, SYNC -> last TPDO1 min %.0f p50 %.0f p99 %.0f max %.0f us "
-              "(bus floor %.0f us; %ld cycles over the 4000 us period)\n",
+              "(bus floor of the last cycle %.0f us; %ld cycles over the 4000 us period)\n",
               sync_to_tpdo_us.size(), sync_to_tpdo_us.front(), q(0.5), q(0.99), sync_to_tpdo_us.back(),
-              t_us(0x080) + t_us(0x181) + t_us(0x182), static_cast<long>(over));
+              floor_us, static_cast<long>(over));
   EXPECT_EQ(too_early, 0) << "TPDOs sooner than SYNC + two TPDO1 frame times";
   const std::string j = emu.json();
   std::printf("emulator: %.0f frames, %.0f bits, %.0f frames waited\n", json_number(j, "frames"),
