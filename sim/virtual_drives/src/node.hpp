@@ -57,12 +57,29 @@ struct VirtualDrives::Node : vd::ObjectDictionary {
   bool booting = false;  // slow-boot: reset done, boot-up not yet sent
   std::int64_t boot_due_ns = 0;
   std::int32_t position_jump = 0;  // kAbsurdTpdo: added to the next TPDO's 0x6064
+  // Wall mode (wall_clock.cpp, fault_reaction.cpp). The brake grips brake_engage_s after it
+  // was commanded (brake_grip_ns; at power-on it is gripped already).
+  std::int64_t brake_grip_ns = 0;
+  // A ramped fault / quick-stop reaction: the power stage is still on, its torque ramps to
+  // zero with 0x6087; ramp_final is the state it ends in (fault, switch on disabled, QSA).
+  bool ramping = false;
+  double ramp_torque_pm = 0.0;
+  DriveState ramp_final = DriveState::kFault;
+  // The stop monitor of this node's joint: from leaving operation enabled to re-entering it.
+  bool stop_active = false;
+  bool stop_still = false;           // standstill reached
+  double stop_q_rad = 0.0;           // the joint's position when the stop began
+  std::int64_t stop_start_ns = 0;
+  std::int64_t still_since_ns = -1;  // |qdot| below the threshold since (-1: not)
 
   bool master_brake() { return (get(0x60FE, 2) & 1u) != 0; }
   // Applied: the master's output bit when it owns the brake, else the drive's own logic
   // (applied whenever the power stage is not in operation enabled).
   // Whatever the owner, the drive's own latch (power stage went off) applies it too.
+  // Wall mode: during a ramped reaction the power stage is still on, so the drive's own
+  // logic does not apply the brake before the ramp's end (never true in SYNC-locked mode).
   bool brake_applied() {
+    if (ramping && !master_brake()) return false;
     return master_brake() ? brake_forced || (get(0x60FE, 1) & 1u) != 0
                           : state != DriveState::kOperationEnabled;
   }
@@ -101,7 +118,8 @@ struct VirtualDrives::Node : vd::ObjectDictionary {
       case DriveState::kQuickStopActive:
         return 0x0217;
       case DriveState::kFault:
-        return 0x0208;
+        // Wall mode: "fault reaction active" while the reaction ramps the torque.
+        return ramping ? 0x021F : 0x0208;
     }
     return 0;
   }

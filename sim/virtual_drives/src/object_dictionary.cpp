@@ -90,6 +90,9 @@ void ObjectDictionary::app_defaults() {
   add(0x6072, 0, 2, kRW, true, 1000);
   add(0x6076, 0, 4, kRO, false, p.rated_torque_mNm);
   add(0x6077, 0, 2, kRO, true, 0);
+  // Torque slope (per mille of 0x6076 per second): the ramp of a fault / quick-stop
+  // reaction in wall-clock mode (fault_reaction.cpp); 10000: rated torque to zero in 0.1 s.
+  add(0x6087, 0, 4, kRW, false, 10000);
   if (!no_speed_limit) add(0x6080, 0, 4, kRW, false, 3000);
   // no-speed-limit: 0x607F max profile velocity in 0x606C units, 50 motor rev/s (the
   // 3000 rpm of 0x6080 above).

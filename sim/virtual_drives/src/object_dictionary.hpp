@@ -35,7 +35,7 @@ constexpr bool restricted_can_id(std::uint32_t id) {
 }
 
 inline constexpr int kMaxEntries =
-    160;  // 10 + 4 x 26 communication + 36 application objects (at most)
+    160;  // 10 + 4 x 26 communication + 37 application objects (at most)
 inline constexpr int kPdos = 4;
 
 struct Entry {

@@ -4,6 +4,7 @@
 // friction), so a bus of up to kMaxVirtualDrives nodes is served without a 12-joint arm
 // model. The hold rule covers all of them: while any node is not in operation enabled in
 // CST, or has its brake applied, every joint is held (position frozen, velocity zero).
+// That is SYNC-locked mode; in wall-clock mode (wall_clock.cpp) nothing is frozen here.
 // Cost of a step: one arm step (RK4 x substeps) + O(nodes) for the inertias; no heap.
 #include <cmath>
 #include <span>
@@ -62,7 +63,10 @@ void VirtualDrives::sample_physics() {
     n.set(0x606C, 0,
           static_cast<std::uint32_t>(
               static_cast<std::int32_t>(std::llround(v / n.velocity_lsb_rad_s()))));
-    n.set(0x6077, 0, static_cast<std::uint16_t>(n.active_torque_pm));
+    // Wall mode: the torque the power stage applies now (a reaction's ramp included).
+    const auto torque_pm =
+        wall() ? static_cast<std::int16_t>(std::lround(applied_torque_pm(i))) : n.active_torque_pm;
+    n.set(0x6077, 0, static_cast<std::uint16_t>(torque_pm));
   }
 }
 
@@ -73,7 +77,8 @@ void VirtualDrives::update_hold() {
     run = run && n.state == DriveState::kOperationEnabled && n.get(0x6061, 0) == 10 &&
           !n.brake_applied();
   }
-  if (!run && !held_) {
+  // Wall mode: nothing is frozen; only brakes that have gripped hold (wall_clock.cpp).
+  if (!run && !held_ && !wall()) {
     // Modelled brakes: every joint stops where it is.
     double q[kArmJoints], v[kArmJoints];
     plant_->state(std::span<double>(q, kArmJoints), std::span<double>(v, kArmJoints));

@@ -40,8 +40,17 @@ void VirtualDrives::set_state(int i, DriveState s) {
   const auto powered = [](DriveState x) {
     return x == DriveState::kOperationEnabled || x == DriveState::kQuickStopActive;
   };
-  if (powered(n.state) && !powered(s)) n.brake_forced = true;  // power stage off: brake on
+  // Wall mode: a fault / quick stop with a ramp option keeps the power stage on until the
+  // torque has ramped to zero (fault_reaction.cpp); any other change ends a ramp.
+  const bool ramp = wall() && begin_ramp(i, s);
+  if (!ramp) {
+    // Power stage off: brake on (a ramp still running counts as powered).
+    if ((powered(n.state) || n.ramping) && !powered(s)) n.brake_forced = true;
+    n.ramping = false;
+  }
   if (entering) n.brake_forced = false;
+  if (wall() && n.state == DriveState::kOperationEnabled && s != n.state) begin_stop(i);
+  if (entering) n.stop_active = false;
   n.state = s;
   if (s != DriveState::kOperationEnabled) {
     n.active_torque_pm = 0;
@@ -70,7 +79,10 @@ void VirtualDrives::check_brake(int i) {
   if (drop && !n.dropping) ++n.brake_drops;
   n.dropping = drop;
   const bool applied = n.brake_applied();
-  if (applied && !n.brake_was_applied) n.brake_applied_ns = now_ns_;
+  if (applied && !n.brake_was_applied) {
+    n.brake_applied_ns = now_ns_;
+    n.brake_grip_ns = now_ns_ + static_cast<std::int64_t>(n.p.brake_engage_s * 1e9);
+  }
   n.brake_was_applied = applied;
 }
 
@@ -102,7 +114,7 @@ void VirtualDrives::controlword(int i, std::uint16_t cw) {
   n.set(0x6040, 0, cw);
   const DriveState s = n.state;
   if (s == DriveState::kFault) {
-    if (reset_edge) {
+    if (reset_edge && !n.ramping) {  // no fault reset while the fault reaction runs
       n.set(0x603F, 0, 0);
       n.set(0x1001, 0, 0);
       if (n.is(Personality::kFaultedAtBoot)) {
@@ -147,13 +159,9 @@ void VirtualDrives::controlword(int i, std::uint16_t cw) {
     case DriveState::kOperationEnabled:
       if (disable_voltage)
         set_state(i, DriveState::kSwitchOnDisabled);
-      else if (quick_stop) {
-        // The stop itself is instantaneous here (the held arm); the option decides where
-        // the drive ends: 0..4 switch on disabled, 5..8 stay in quick stop active.
-        const auto option = static_cast<std::int16_t>(n.get(0x605A, 0));
-        set_state(i, option >= 5 && option <= 8 ? DriveState::kQuickStopActive
-                                                : DriveState::kSwitchOnDisabled);
-      } else if (shutdown)
+      else if (quick_stop)
+        begin_quick_stop(i);  // fault_reaction.cpp
+      else if (shutdown)
         set_state(i, DriveState::kReady);
       else if (switch_on)
         set_state(i, DriveState::kSwitchedOn);
@@ -183,6 +191,9 @@ void VirtualDrives::boot_node(int i, bool whole_node, std::int64_t now_ns) {
     n.brake_forced = true;
     n.brake_was_applied = true;
     n.brake_applied_ns = now_ns;
+    n.brake_grip_ns = now_ns;  // applied before power-on: gripped already
+    n.ramping = false;
+    n.stop_active = false;
     // faulted-at-boot: the over-current fault is there at every power-on / reset node
     // until a fault reset has cleared it.
     n.boot_fault_pending = n.is(Personality::kFaultedAtBoot) && !n.boot_fault_cleared;

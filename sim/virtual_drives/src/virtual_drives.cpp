@@ -81,6 +81,9 @@ bool personality_from_string(const char* name, Personality& p) {
 VirtualDrives::VirtualDrives(const VirtualDrivesConfig& cfg) : cfg_(cfg) {
   if (cfg_.count < 1) cfg_.count = 1;
   if (cfg_.count > kMaxVirtualDrives) cfg_.count = kMaxVirtualDrives;
+  if (cfg_.wall_step_ns < kMinWallStepNs) cfg_.wall_step_ns = kMinWallStepNs;
+  if (cfg_.wall_step_ns > kMaxWallStepNs) cfg_.wall_step_ns = kMaxWallStepNs;
+  if (cfg_.wall_max_steps_per_call < 1) cfg_.wall_max_steps_per_call = 1;
   SerialArmParams p{};
   p.disturbance_scale = cfg.disturbance;
   plant_ = std::make_unique<SerialArmPlant>(p, cfg.substeps < 1 ? 1 : cfg.substeps);
@@ -132,6 +135,7 @@ int VirtualDrives::boot(std::int64_t now_ns, CanFrame* out) {
   now_ns_ = now_ns;
   out_ = out;
   out_n_ = 0;
+  advance_wall(now_ns);  // wall mode: the arm's clock starts here
   for (int i = 0; i < cfg_.count; ++i) boot_node(i, true, now_ns);
   out_ = nullptr;
   return out_n_;
@@ -144,7 +148,17 @@ void VirtualDrives::on_sync(std::int64_t now_ns) {
   last_sync_ns_ = now_ns;
   sync_seen_ = true;
   ++counters_.syncs;
-  if (!sample_only_ && !held_) {
+  if (wall()) {
+    // The arm is at now already (handle() caught up); a period is counted for FaultPlan's
+    // steps as in SYNC-locked mode. What the catch-up bound left over makes the sample stale.
+    if (!sample_only_ && !held_) {
+      ++counters_.steps;
+      inject_planned_fault();
+    }
+    const std::int64_t lag_ns = now_ns - wall_t_ns_;
+    if (lag_ns >= cfg_.wall_step_ns && lag_ns > counters_.wall_sync_lag_max_ns)
+      counters_.wall_sync_lag_max_ns = lag_ns;
+  } else if (!sample_only_ && !held_) {
     step_physics();
     inject_planned_fault();
   }
@@ -173,6 +187,7 @@ int VirtualDrives::handle(const CanFrame& in, std::int64_t now_ns, CanFrame* out
   now_ns_ = now_ns;
   out_ = out;
   out_n_ = 0;
+  advance_wall(now_ns);  // wall mode: the arm up to the frame's arrival first
   if (in.is_error() || in.is_fd() || in.is_extended()) {
     ++counters_.foreign;
   } else if (in.id == 0x000) {
@@ -217,6 +232,7 @@ int VirtualDrives::poll(std::int64_t now_ns, CanFrame* out) {
   now_ns_ = now_ns;
   out_ = out;
   out_n_ = 0;
+  advance_wall(now_ns);  // wall mode: the arm up to now, then the watchdogs
   for (int i = 0; i < cfg_.count; ++i) {
     Node& n = nodes_[static_cast<std::size_t>(i)];
     if (n.booting && now_ns >= n.boot_due_ns) finish_boot(i, now_ns);

@@ -29,6 +29,39 @@
 // in "operation enabled" in mode 10 the arm is held (modelled brakes: position frozen,
 // velocity zero) - the simulation's rendering of every drive's safe stop. A node entering
 // "operation enabled" applies its 0x6071 at once (recorded: enable_torque_pm, 0x2F01).
+//
+// Wall-clock mode (VirtualDrivesConfig::clock = PlantClock::kWall, `aslpd plant --clock
+// wall`; issue 20): the drives live in real time instead. The arm integrates in wall time with
+// a fixed internal step (wall_step_ns, default 100 us = 10 kHz; RK4 per step), independent
+// of SYNC: every boot/handle/poll first integrates as many whole steps as wall time has
+// passed since the last one (catch-up, at most wall_max_steps_per_call per call; the rest is
+// carried to the next call and counted in wall_overruns, never dropped). The torque is
+// latched at each SYNC as a CST drive does (the RPDO received before SYNC k is applied from
+// SYNC k on) and held when SYNCs stop; the TPDOs carry the state at the SYNC. Nothing is
+// frozen: a late cycle, a dead master or a falling arm shows. The drives' reactions:
+//  - fault (0x605E), quick stop (0x605A), abort connection (0x6007 -> fault / quick stop):
+//    option 0 switches the power stage off at once; every other option ramps the torque to
+//    zero with the torque slope 0x6087 (per mille of 0x6076 per second) while the power stage
+//    stays on (statusword "fault reaction active" 0x021F / "quick stop active"), then the
+//    power stage goes off. Modelling choice: in CST a drive has no velocity loop to
+//    decelerate with, so "slow down on the (quick stop) ramp" ramps the torque (current
+//    limit / voltage limit options too); 0x6087 = 0 means no ramp. The arm moves under the
+//    actual torque throughout (piecewise constant per internal step);
+//  - with the power stage off the torque is zero and the arm falls under gravity until the
+//    holding brake grips. The brake's command is today's logic (brake_applied(): 0x60FE
+//    when the master owns it, the drive's latch at power-off, else "not operation enabled";
+//    brake_applied_ns the command's instant); it grips brake_engage_s after being commanded
+//    (VirtualDriveParams). An ideal brake: once gripped the joint is held (velocity set to
+//    zero, no slip); the other joint moves on with the gripped one fixed. Release is instant.
+//    At power-on the brake is already gripped.
+//  - counters: per node (joint), stops (the power stage left operation enabled),
+//    stop_fall_max_rad (max |q - q_at_stop| while the stop lasts, the largest of all stops)
+//    and stop_standstill_max_s (stop to standstill: |qdot| < kStandstill_rad_s held
+//    kStandstillHold_s (the time counts from the hold's start), or the brake gripped);
+//    stop_moving: the last stop has not reached standstill (a joint nothing holds).
+// The statusword, EMCYs and state changes are those of SYNC-locked mode except that the final
+// state of a ramped reaction comes at the ramp's end. SYNC-locked mode (the default) is
+// unchanged by all this, byte for byte.
 // Resolutions: torque 0.1 % of 0x6076 (round to nearest), position 1 increment of 0x608F,
 // velocity 1 unit of 0x606C (velocity_units_per_rev_s per motor rev/s), all configurable.
 //
@@ -92,6 +125,9 @@
 // Memory: fixed arrays (object dictionary <= 160 entries per node), the plant and the node
 // array made at construction, no heap afterwards. Cost of a SYNC: one arm step (RK4 x
 // substeps) + O(nodes) inertias + O(nodes x PDOs x mapped objects x dictionary finds).
+// Wall mode: per internal step one RK4 arm step (4 evaluations of the 2x2 model) + O(nodes)
+// (brake, ramp, stop monitor; a few dictionary finds per node), so a call costs
+// O(steps due x nodes), at most wall_max_steps_per_call steps (2000: 200 ms of arm time).
 #pragma once
 
 #include <cstdint>
@@ -158,6 +194,9 @@ struct VirtualDriveParams {
   std::uint32_t gear_motor_revs = 1;           // 0x6091:1 : 0x6091:2
   std::uint32_t gear_shaft_revs = 1;
   double velocity_units_per_rev_s = 1048576.0; // 0x606C units per motor rev/s
+  // Wall mode: the holding brake grips this long after it is commanded (datasheets: 20-200
+  // ms). Not used in SYNC-locked mode (the arm is frozen there).
+  double brake_engage_s = 0.05;
   // {} (= kStandard, 0): "= Personality::kStandard" breaks `VirtualDrivesConfig c = {}` default
   // arguments inside a class under GCC 12 (the existing test Bench has one).
   Personality personality{};
@@ -184,12 +223,25 @@ struct FaultPlan {
   std::int32_t position_jump = 1 << 19;  // kAbsurdTpdo: half a motor revolution
 };
 
+// What advances the arm: SYNC (one period per SYNC, frozen on any stop; bit-equal HIL runs)
+// or the wall clock (now_ns; see "Wall-clock mode" above).
+enum class PlantClock : std::uint8_t { kSync = 0, kWall = 1 };
+const char* to_string(PlantClock c);  // "sync", "wall"
+// Wall mode: the internal step's bounds (>= 10 kHz; >= 1 us) and the stop monitor's standstill.
+inline constexpr std::int64_t kMinWallStepNs = 1'000;
+inline constexpr std::int64_t kMaxWallStepNs = 100'000;
+inline constexpr double kStandstill_rad_s = 0.005;
+inline constexpr double kStandstillHold_s = 0.05;
+
 struct VirtualDrivesConfig {
   int count = 2;
   VirtualDriveParams drive[kMaxVirtualDrives]{};
   double disturbance = 1.0;
   int substeps = 1;
   FaultPlan fault{};
+  PlantClock clock{};                       // {} = kSync (see VirtualDriveParams::personality)
+  std::int64_t wall_step_ns = 100'000;      // clamped to [kMinWallStepNs, kMaxWallStepNs]
+  int wall_max_steps_per_call = 2000;       // catch-up bound per call (>= 1)
 };
 
 struct VirtualDrivesCounters {
@@ -210,6 +262,16 @@ struct VirtualDrivesCounters {
   std::uint64_t rpdo_timeouts = 0;
   std::uint64_t sdo_delayed = 0;     // replies held back (kSlowSdo)
   std::uint64_t rpdos_late = 0;      // RPDOs discarded: later than 0x1007 us after the SYNC
+  // Wall mode only (zero in SYNC-locked mode).
+  std::uint64_t wall_steps = 0;          // internal steps integrated
+  std::uint64_t wall_overruns = 0;       // calls that hit wall_max_steps_per_call (rest carried)
+  std::int64_t wall_lag_max_ns = 0;      // largest wall time not yet integrated at a call's start
+  std::int64_t wall_sync_lag_max_ns = 0; // the same left over at a SYNC's sample (stale TPDO)
+  std::uint64_t torque_ramps = 0;        // reactions that ramped the torque with 0x6087
+  std::uint32_t stops[kMaxVirtualDrives]{};           // node i left operation enabled
+  double stop_fall_max_rad[kMaxVirtualDrives]{};      // max |q - q_at_stop| over all stops
+  double stop_standstill_max_s[kMaxVirtualDrives]{};  // longest stop -> standstill
+  bool stop_moving[kMaxVirtualDrives]{};              // last stop: no standstill (yet)
 };
 
 // Power states, numbered as this file needs (the master has its own decoding).
@@ -255,6 +317,11 @@ class VirtualDrives {
   std::int64_t brake_applied_ns(int i) const;
   // The arm's true state (for tests): its kArmJoints joints.
   void plant_state(double* q_rad, double* qdot_rad_s) const;
+  PlantClock clock() const { return cfg_.clock; }
+  // Wall mode: node i's brake has gripped (the joint is held), and the torque (per mille of
+  // 0x6076) its power stage applies now (the ramp's value during a ramped reaction).
+  bool brake_gripped(int i) const;
+  double applied_torque_pm(int i) const;
   // The true state of node i's joint (the arm's joint, or the node's own inertia).
   void joint_state(int i, double& q_rad, double& qdot_rad_s) const;
 
@@ -286,6 +353,16 @@ class VirtualDrives {
   void boot_node(int i, bool whole_node, std::int64_t now_ns);
   void hold_sdo_reply(int i, std::uint16_t index, int first, std::int64_t now_ns);
   void finish_boot(int i, std::int64_t now_ns);
+  // wall_clock.cpp
+  bool wall() const { return cfg_.clock == PlantClock::kWall; }
+  void advance_wall(std::int64_t now_ns);
+  void wall_step(double h_s);
+  void watch_stop(int i, std::int64_t t_ns);
+  void begin_stop(int i);
+  // fault_reaction.cpp
+  void begin_quick_stop(int i);
+  bool begin_ramp(int i, DriveState to);
+  void end_ramp(int i);
 
   VirtualDrivesConfig cfg_;
   std::unique_ptr<SerialArmPlant> plant_;
@@ -297,6 +374,8 @@ class VirtualDrives {
   std::int64_t now_ns_ = 0;       // the wall clock of the call in progress (brake timing)
   std::int64_t last_sync_ns_ = 0; // 0x1007 synchronous window: the last SYNC's arrival
   bool sync_seen_ = false;
+  std::int64_t wall_t_ns_ = 0;    // wall mode: the instant the arm has been integrated to
+  bool wall_started_ = false;
   CanFrame* out_ = nullptr;
   int out_n_ = 0;
   VirtualDrivesCounters counters_{};
