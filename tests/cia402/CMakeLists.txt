@@ -4,7 +4,7 @@
 # (ENOBUFS, error-passive, bus-off) through the transport's SocketOps seam. Over a real vcan0:
 # tests/hil/test_hil_cia402.cpp.
 foreach(t test_canopen_frames test_virtual_drives test_virtual_drive_personalities test_virtual_drive_behaviours
-    test_virtual_drive_twelve_nodes
+    test_virtual_drive_twelve_nodes test_virtual_drives_wall_clock
     test_cia402_master
     test_fault_seam test_cia402_preload test_cia402_brake test_cia402_interop test_cia402_safety)
   add_executable(${t} ${t}.cpp)
