@@ -89,3 +89,16 @@ add_dependencies(test_hil_personalities aslpd)
 add_test(NAME hil.personalities COMMAND ${ASLPD_WITH_VCAN} -- $<TARGET_FILE:test_hil_personalities>)
 set_tests_properties(hil.personalities PROPERTIES LABELS hil TIMEOUT 1800 RUN_SERIAL TRUE
   ENVIRONMENT "ASLPD_VM_TIMEOUT=1500")
+
+# Issue 20: the real master against virtual drives that live in real time (`aslpd plant
+# --clock wall`): a SIGKILLed master (the drives stop the arm; its fall printed and bounded)
+# and a master stalled 200 ms (the drives' watchdogs act, the master stops, nothing learned).
+add_executable(test_hil_wall_clock test_hil_wall_clock.cpp)
+target_link_libraries(test_hil_wall_clock PRIVATE aslpd_socketcan GTest::gtest_main
+  Threads::Threads aslpd_warnings)
+target_compile_definitions(test_hil_wall_clock PRIVATE ASLPD_CLI="$<TARGET_FILE:aslpd>"
+  ASLPD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(test_hil_wall_clock aslpd)
+add_test(NAME hil.wall_clock COMMAND ${ASLPD_WITH_VCAN} -- $<TARGET_FILE:test_hil_wall_clock>)
+set_tests_properties(hil.wall_clock PROPERTIES LABELS hil TIMEOUT 1800 RUN_SERIAL TRUE
+  ENVIRONMENT "ASLPD_VM_TIMEOUT=1500")

@@ -2,7 +2,9 @@
 // (docs/sim-protocol.md), or with `--protocol cia402` emulates CiA 402 drives
 // (docs/cia402.md), on a CAN interface until SIGINT/SIGTERM, stepping the
 // selected sim/ model exactly one period per torque command (lockstep), and
-// logs what it rejected. Exit: 0 after a signal, 4 when the interface cannot
+// logs what it rejected. With `--clock wall` the virtual drives' arm lives in real time
+// instead (sim/virtual_drives, "Wall-clock mode"): a late cycle, a dead master or a falling
+// arm shows, and the falls are printed at exit. Exit: 0 after a signal, 4 when the interface cannot
 // be opened, 1 on an I/O error (sim protocol). The virtual drives outlive their bus
 // going away (`ip link set vcan0 down`), as real drives do: frames they cannot send
 // are dropped and counted, and their wall-clock watchdogs keep running.
@@ -50,6 +52,9 @@ struct PlantArgs {
   std::int32_t fault_jump_increments = 1 << 19;
   std::string personality = "standard";
   int personality_node = 0;  // 0: every node
+  std::string clock = "sync";   // cia402: what advances the arm (sync: one period per SYNC)
+  double wall_step_us = 100.0;  // cia402 --clock wall: the internal step
+  double brake_engage_s = 0.05; // cia402 --clock wall: the brake grips this long after its command
 };
 
 // "standard, minimal-pdos, ..." for the CLI's messages.
@@ -62,8 +67,27 @@ std::string personality_names() {
   return s;
 }
 
-// Virtual CiA 402 drives on `iface` (classic frames). Physics slaved to SYNC; watchdogs
-// on CLOCK_MONOTONIC. Wakes at least every 2 ms to run them.
+// --clock wall: the instant a frame reached the bus side (its kernel receive stamp,
+// CLOCK_REALTIME, moved onto CLOCK_MONOTONIC), not when this process got round to reading it:
+// a real drive latches a SYNC in hardware, so a plant process the scheduler left waiting must
+// not sample the arm later than the SYNC (the TPDO still leaves late, as it would).
+// Clamped to [now - 1 s, now]; no stamp: now.
+std::int64_t g_max_arrival_age_ns = 0;  // reported at exit: how late frames were read
+std::int64_t arrival_ns(const hal::CanFrame& f, std::int64_t now_mono_ns) {
+  if (f.rx_time_ns <= 0) return now_mono_ns;
+  struct timespec rt {};
+  clock_gettime(CLOCK_REALTIME, &rt);
+  const std::int64_t now_real_ns = static_cast<std::int64_t>(rt.tv_sec) * 1'000'000'000 + rt.tv_nsec;
+  std::int64_t age_ns = now_real_ns - f.rx_time_ns;
+  if (age_ns < 0) age_ns = 0;
+  if (age_ns > 1'000'000'000) age_ns = 1'000'000'000;
+  if (age_ns > g_max_arrival_age_ns) g_max_arrival_age_ns = age_ns;
+  return now_mono_ns - age_ns;
+}
+
+// Virtual CiA 402 drives on `iface` (classic frames). Physics slaved to SYNC (or, --clock
+// wall, integrated on CLOCK_MONOTONIC, caught up at every frame and wake-up); watchdogs on
+// CLOCK_MONOTONIC. Wakes at least every 2 ms to run them.
 int run_cia402(const PlantArgs& a) {
   sim::Personality personality = sim::Personality::kStandard;
   if (!sim::personality_from_string(a.personality.c_str(), personality)) {
@@ -97,6 +121,7 @@ int run_cia402(const PlantArgs& a) {
     vc.drive[i].rated_torque_mNm = a.rated_torque_mNm;
     vc.drive[i].encoder_increments = a.encoder_increments;
     vc.drive[i].velocity_units_per_rev_s = a.velocity_units_per_rev_s;
+    vc.drive[i].brake_engage_s = a.brake_engage_s;
     if (a.personality_node == 0 || a.personality_node == id) {
       vc.drive[i].personality = personality;
       personality_node_found = true;
@@ -107,6 +132,8 @@ int run_cia402(const PlantArgs& a) {
     return 2;
   }
   vc.disturbance = a.pin_disturbance ? a.disturbance : 1.0;
+  vc.clock = a.clock == "wall" ? sim::PlantClock::kWall : sim::PlantClock::kSync;
+  vc.wall_step_ns = static_cast<std::int64_t>(a.wall_step_us * 1e3);
   const std::map<std::string, sim::InjectedFault> kinds{
       {"none", sim::InjectedFault::kNone},           {"fault", sim::InjectedFault::kFault},
       {"silent-tpdo", sim::InjectedFault::kSilentTpdo}, {"silent-heartbeat", sim::InjectedFault::kSilentHeartbeat},
@@ -125,8 +152,9 @@ int run_cia402(const PlantArgs& a) {
   if (!a.quiet) {
     char who[32] = "all nodes";
     if (a.personality_node != 0) std::snprintf(who, sizeof who, "node %d", a.personality_node);
-    std::fprintf(stderr, "aslpd plant: %d virtual CiA 402 drive(s) on %s (fault: %s; personality: %s, %s)\n",
-                 vc.count, a.iface.c_str(), a.fault.c_str(), sim::to_string(personality), who);
+    std::fprintf(stderr, "aslpd plant: %d virtual CiA 402 drive(s) on %s (fault: %s; personality: %s, %s; clock: %s)\n",
+                 vc.count, a.iface.c_str(), a.fault.c_str(), sim::to_string(personality), who,
+                 sim::to_string(vc.clock));
   }
   hal::CanFrame in{};
   sim::CanFrame out[sim::VirtualDrives::kMaxOut];
@@ -159,8 +187,12 @@ int run_cia402(const PlantArgs& a) {
   for (int i = 0; i < vc.count; ++i) last[i] = drives.state(i);
   while (g_stop == 0) {
     const socketcan::Status r = sock.receive(in, sock.ops().monotonic_ns() + 2'000'000);
-    const std::int64_t now = sock.ops().monotonic_ns();
+    std::int64_t now = sock.ops().monotonic_ns();
     if (r == socketcan::Status::kOk && !in.is_error()) {
+      // --clock wall: the frame at its arrival, and the watchdogs polled at that instant too,
+      // not at the (later) read: after a scheduling gap the frames queued meanwhile (the
+      // master's heartbeats, RPDOs) are taken in order before a timer may call them missing.
+      if (vc.clock == sim::PlantClock::kWall) now = arrival_ns(in, now);
       send_all(drives.handle(in, now, out));
     } else if (r != socketcan::Status::kOk && r != socketcan::Status::kTimeout) {
       // Interface down (ENETDOWN) or another receive error: the watchdogs keep running.
@@ -197,6 +229,27 @@ int run_cia402(const PlantArgs& a) {
                static_cast<unsigned long long>(c.heartbeat_timeouts),
                static_cast<unsigned long long>(c.rpdo_timeouts), static_cast<unsigned long long>(c.malformed),
                static_cast<unsigned long long>(c.sdo_delayed), static_cast<unsigned long long>(dropped));
+  if (vc.clock == sim::PlantClock::kWall) {
+    // What the arm did (sim/virtual_drives counters; tests/hil/test_hil_wall_clock.cpp reads
+    // these lines), and whether the plant kept up with the wall clock.
+    std::fprintf(stderr,
+                 "aslpd plant: wall clock: %llu steps of %lld us, %llu catch-up overruns, max lag "
+                 "%.3f ms (%.3f ms at a SYNC), %llu torque ramps; frames read up to %.3f ms after "
+                 "their arrival\n",
+                 static_cast<unsigned long long>(c.wall_steps),
+                 static_cast<long long>(vc.wall_step_ns / 1000),
+                 static_cast<unsigned long long>(c.wall_overruns), static_cast<double>(c.wall_lag_max_ns) * 1e-6,
+                 static_cast<double>(c.wall_sync_lag_max_ns) * 1e-6,
+                 static_cast<unsigned long long>(c.torque_ramps),
+                 static_cast<double>(g_max_arrival_age_ns) * 1e-6);
+    for (int i = 0; i < vc.count; ++i) {
+      std::fprintf(stderr,
+                   "aslpd plant: node %d: %u stops, largest fall %.6f rad, stop to standstill %.4f s%s\n",
+                   a.nodes[static_cast<std::size_t>(i)], static_cast<unsigned>(c.stops[i]),
+                   c.stop_fall_max_rad[i], c.stop_standstill_max_s[i],
+                   c.stop_moving[i] ? " (last stop: still moving)" : "");
+    }
+  }
   return 0;
 }
 
@@ -301,6 +354,15 @@ void register_plant(CLI::App& app, Action& action) {
                     "cia402: behaviour of a real drive (docs/cia402.md): " + personality_names());
   plant->add_option("--personality-node", a->personality_node,
                     "cia402: only this node gets --personality, the others standard (default: all)");
+  plant->add_option("--clock", a->clock,
+                    "cia402: sync (default: the arm advances one period per SYNC, frozen on a stop) "
+                    "or wall (the arm lives in real time: falls, late cycles, dead masters show)")
+      ->check(CLI::IsMember({"sync", "wall"}));
+  plant->add_option("--wall-step-us", a->wall_step_us, "cia402 --clock wall: internal integration step (default 100)")
+      ->check(CLI::Range(1.0, 100.0));
+  plant->add_option("--brake-engage-s", a->brake_engage_s,
+                    "cia402 --clock wall: holding brake engage time after its command (default 0.05)")
+      ->check(CLI::Range(0.0, 2.0));
   plant->callback([&action, a, dist] {
     a->pin_disturbance = dist->count() > 0;
     action = [a] { return run_plant(*a); };
