@@ -12,13 +12,14 @@
 //  3. the master stalled 200 ms (SIGSTOP, SIGCONT): the drives' watchdogs act (their counters
 //     show it); resumed, the master sees it and stops (non-zero exit); nothing is learned
 //     from that iteration (no profile saved for it, no row for it).
-// Both are injected ~0.5 s into iteration 0 (kInjectAtSync).
+// Both are injected ~0.2 s into iteration 0 (kInjectAtSync).
 // Figures (VM timing, falls) go to stdout; the plant prints its counters at exit.
 #include <signal.h>
 
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -39,6 +40,20 @@ using aslpd::hil::wait_exit;
 using aslpd::hil::write_real_arm_example;
 
 constexpr double kBrakeEngage_s = 0.04;  // = brake.apply_s below
+
+// The watchdog time (drives: RPDO event timer and the master's heartbeat; master: the drives'
+// heartbeats; its TPDO wait is 0.9 of it): 0.1 s as on hardware at 1 kHz, or
+// $ASLPD_HIL_WATCHDOG_S (0.05..0.19: below the 200 ms stall) on a host too loaded for that.
+double watchdog_s() {
+  const char* e = std::getenv("ASLPD_HIL_WATCHDOG_S");
+  const double w = e != nullptr ? std::atof(e) : 0.1;
+  return w >= 0.05 && w <= 0.19 ? w : 0.1;
+}
+std::string num(double x) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3f", x);
+  return b;
+}
 // Where the fault is injected: this many SYNCs into the run, i.e. ~0.2 s into iteration 0's
 // run-up from rest (iteration 0 starts a few SYNCs after bring-up). Not later: in the
 // software-emulated VM the master's SYNC comes late now and then (measured: up to ~5 ms),
@@ -78,10 +93,10 @@ std::string write_config(const fs::path& path, const fs::path& profile, bool bra
   std::string s = slurp(path.string());
   const std::vector<std::pair<std::string, std::string>> reps = {
       {"    master_heartbeat_period_s: 0.1\n", "    master_heartbeat_period_s: 0.02\n"},
-      {"    master_heartbeat_timeout_s: 3.0", "    master_heartbeat_timeout_s: 0.1"},
+      {"    master_heartbeat_timeout_s: 3.0", "    master_heartbeat_timeout_s: " + num(watchdog_s())},
       {"    drive_heartbeat_period_s: 0.1\n", "    drive_heartbeat_period_s: 0.02\n"},
-      {"    rpdo_timeout_s: 2.0\n", "    rpdo_timeout_s: 0.1\n"},
-      {"    tpdo_timeout_s: 1.0 ", "    tpdo_timeout_s: 0.09 "},
+      {"    rpdo_timeout_s: 2.0\n", "    rpdo_timeout_s: " + num(watchdog_s()) + "\n"},
+      {"    tpdo_timeout_s: 1.0 ", "    tpdo_timeout_s: " + num(0.9 * watchdog_s()) + " "},
       {"    max_load: 0.6 ", "    max_load: 0.65 "},
       {"# profile:\n#   path: out/paper-serial-cia402-real-arm/serial.profile\n#   ramp_in_s: 0.5",
        "profile:\n  path: " + profile.string() + "\n"}};
@@ -91,7 +106,7 @@ std::string write_config(const fs::path& path, const fs::path& profile, bool bra
     s.replace(at, from.size(), to);
   }
   for (std::string::size_type at = 0; (at = s.find("heartbeat_timeout_s: 3.0", at)) != std::string::npos;)
-    s.replace(at, 24, "heartbeat_timeout_s: 0.1");
+    s.replace(at, 24, "heartbeat_timeout_s: " + num(watchdog_s()));
   const std::string from = "brake: { control: true, release_s: 0.08, apply_s: 0.04 }";
   const std::string to = brake_control ? "brake: { control: true, release_s: 0.04, apply_s: 0.04 }"
                                        : "brake: { control: false }";
