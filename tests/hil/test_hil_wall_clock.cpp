@@ -4,7 +4,9 @@
 // in real time (`aslpd plant --protocol cia402 --clock wall`): the arm integrates on the wall
 // clock, so a dead or stalled master shows as what a real arm would do. SYNC-locked drives
 // (the default, and all of main before issue 20) freeze the arm on any stop: there a dead
-// master costs nothing and these scenarios cannot be expressed.
+// master costs nothing and these scenarios cannot be expressed. Run against `--clock sync`
+// (tried): scenario 1 fails (no stop, no fall: the arm froze where it was); scenario 3 passes
+// (the watchdogs and the master's stall detection are the same in both modes).
 //  1. the master SIGKILLed mid-iteration: the drives stop the arm on their own (watchdog ->
 //     0x6007 fault -> 0x605E torque ramp at 0x6087 -> power off -> brake grips after its
 //     engage time); the arm's fall is printed and bounded, for a master-owned brake
@@ -56,10 +58,10 @@ std::string num(double x) {
 }
 // Where the fault is injected: this many SYNCs into the run, i.e. ~0.2 s into iteration 0's
 // run-up from rest (iteration 0 starts a few SYNCs after bring-up). Not later: in the
-// software-emulated VM the master's SYNC comes late now and then (measured: up to ~5 ms),
-// and once the arm moves fast (the sinusoid, ~3 rad/s) the master's implausible-feedback
-// check (one period's motion, 0.012 rad) trips on the honest wall-clock position before the
-// scenario's own fault.
+// software-emulated VM on a loaded host the master's SYNC comes late now and then (measured:
+// gaps of 22-149 ms between SYNCs), the arm honestly moves meanwhile, and the master's
+// implausible-feedback check (one period's motion, 0.012 rad) trips before the scenario's own
+// fault; the longer the run, the likelier (at 0.5 s in, 2 of 3 attempts did).
 constexpr int kInjectAtSync = 200;
 
 // Waits until the bus has carried `n` SYNCs (or the run ended, or 60 s passed).
