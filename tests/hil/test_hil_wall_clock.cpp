@@ -287,6 +287,12 @@ TEST(HilWallClock, StalledMasterTheDrivesActTheMasterStopsNothingLearned) {
               plant_lines(log).c_str(), bus_gaps(mon).c_str());
   EXPECT_NE(rc, 0) << "the master carried on after the stall";
   EXPECT_NE(rc, -1) << "the master did not end";
+  // ... and says why: its own stall check (longer than the drives' RPDO deadline), or what
+  // the drives did about it (heartbeat / RPDO-timeout EMCY), or the TPDOs that stopped.
+  bool reported = false;
+  for (const char* why : {"stalled", "0x8130", "0x8250", "TPDO of this SYNC missing"})
+    reported = reported || err.find(why) != std::string::npos;
+  EXPECT_TRUE(reported) << err;
   // The drives acted: their watchdogs fired (heartbeat and/or RPDO timeouts in "stopped:").
   unsigned long long hb = 0, rpdo = 0;
   const auto p = log.find("EMCY, ");
