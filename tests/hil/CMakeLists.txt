@@ -93,8 +93,7 @@ set_tests_properties(hil.personalities PROPERTIES LABELS hil TIMEOUT 1800 RUN_SE
 # The bus itself (issue 20): `aslpd bus-emulator` between vcan0 and vcan1 (with-vcan.sh makes
 # both): frame time, arbitration and queueing that plain vcan has not. 25-45 s in the VM, 7-30 s
 # of it boot; the CiA 402 run through the emulator is ~10 s of it.
-if(TARGET aslpd_bus_emulator)
-  add_executable(test_hil_bus_emulator test_hil_bus_emulator.cpp)
+add_executable(test_hil_bus_emulator test_hil_bus_emulator.cpp)
   target_link_libraries(test_hil_bus_emulator PRIVATE aslpd_socketcan aslpd_bus_emulator GTest::gtest_main
     Threads::Threads aslpd_warnings)
   target_compile_definitions(test_hil_bus_emulator PRIVATE ASLPD_CLI="$<TARGET_FILE:aslpd>")
@@ -104,4 +103,16 @@ if(TARGET aslpd_bus_emulator)
   # sockets waits for the guest's 4 ms timer tick (docs/timing.md).
   set_tests_properties(hil.bus_emulator PROPERTIES LABELS hil TIMEOUT 600 RUN_SERIAL TRUE
     ENVIRONMENT "ASLPD_VM_TIMEOUT=500;ASLPD_VM_CPUS=1")
-endif()
+
+# Issue 20: the real master against virtual drives that live in real time (`aslpd plant
+# --clock wall`): a SIGKILLed master (the drives stop the arm; its fall printed and bounded)
+# and a master stalled 200 ms (the drives' watchdogs act, the master stops, nothing learned).
+add_executable(test_hil_wall_clock test_hil_wall_clock.cpp)
+target_link_libraries(test_hil_wall_clock PRIVATE aslpd_socketcan GTest::gtest_main
+  Threads::Threads aslpd_warnings)
+target_compile_definitions(test_hil_wall_clock PRIVATE ASLPD_CLI="$<TARGET_FILE:aslpd>"
+  ASLPD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(test_hil_wall_clock aslpd)
+add_test(NAME hil.wall_clock COMMAND ${ASLPD_WITH_VCAN} -- $<TARGET_FILE:test_hil_wall_clock>)
+set_tests_properties(hil.wall_clock PROPERTIES LABELS hil TIMEOUT 1800 RUN_SERIAL TRUE
+  ENVIRONMENT "ASLPD_VM_TIMEOUT=1500")
