@@ -94,15 +94,15 @@ set_tests_properties(hil.personalities PROPERTIES LABELS hil TIMEOUT 1800 RUN_SE
 # both): frame time, arbitration and queueing that plain vcan has not. 25-45 s in the VM, 7-30 s
 # of it boot; the CiA 402 run through the emulator is ~10 s of it.
 add_executable(test_hil_bus_emulator test_hil_bus_emulator.cpp)
-  target_link_libraries(test_hil_bus_emulator PRIVATE aslpd_socketcan aslpd_bus_emulator GTest::gtest_main
-    Threads::Threads aslpd_warnings)
-  target_compile_definitions(test_hil_bus_emulator PRIVATE ASLPD_CLI="$<TARGET_FILE:aslpd>")
-  add_dependencies(test_hil_bus_emulator aslpd)
-  add_test(NAME hil.bus_emulator COMMAND ${ASLPD_WITH_VCAN} -- $<TARGET_FILE:test_hil_bus_emulator>)
-  # One vCPU (as tools/hil.sh): with two, every hand-off between the emulator and the test's
-  # sockets waits for the guest's 4 ms timer tick (docs/timing.md).
-  set_tests_properties(hil.bus_emulator PROPERTIES LABELS hil TIMEOUT 600 RUN_SERIAL TRUE
-    ENVIRONMENT "ASLPD_VM_TIMEOUT=500;ASLPD_VM_CPUS=1")
+target_link_libraries(test_hil_bus_emulator PRIVATE aslpd_socketcan aslpd_bus_emulator GTest::gtest_main
+  Threads::Threads aslpd_warnings)
+target_compile_definitions(test_hil_bus_emulator PRIVATE ASLPD_CLI="$<TARGET_FILE:aslpd>")
+add_dependencies(test_hil_bus_emulator aslpd)
+add_test(NAME hil.bus_emulator COMMAND ${ASLPD_WITH_VCAN} -- $<TARGET_FILE:test_hil_bus_emulator>)
+# One vCPU (as tools/hil.sh): with two, every hand-off between the emulator and the test's
+# sockets waits for the guest's 4 ms timer tick (docs/timing.md).
+set_tests_properties(hil.bus_emulator PROPERTIES LABELS hil TIMEOUT 600 RUN_SERIAL TRUE
+  ENVIRONMENT "ASLPD_VM_TIMEOUT=500;ASLPD_VM_CPUS=1")
 
 # Issue 20: the real master against virtual drives that live in real time (`aslpd plant
 # --clock wall`): a SIGKILLed master (the drives stop the arm; its fall printed and bounded)
