@@ -132,6 +132,20 @@ Code AslPdController::step(Tick k, const ReferenceSample& ref, const hal::JointS
   return Code::kOk;
 }
 
+Code AslPdController::hold_tick(Tick k, StepOutput& out) {
+  if (!in_iteration_) return fail(Code::kConfigState, k, -1, 0.0);
+  if (!have_prev_cmd_) return fail(Code::kStaleFeedback, k, -1, 0.0);
+  out.torque_Nm = prev_cmd_Nm_;
+  if (cfg_.feedforward_enabled) {
+    // Last iteration's value, not the ramped one: a hold must not change the profile.
+    store_.read(k, out.feedforward_Nm);
+    if (const Code c = store_.write(k, out.feedforward_Nm); !ok(c)) return fail(c, k, -1, 0.0);
+  } else {
+    out.feedforward_Nm.setZero(n_);
+  }
+  return Code::kOk;
+}
+
 void AslPdController::set_learning_frozen(int joint, bool frozen) {
   if (joint < 0 || joint >= n_) return;
   frozen_[joint] = frozen;

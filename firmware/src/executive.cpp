@@ -9,6 +9,7 @@ Code TickExecutive::configure(AslPdController& controller, const Reference& refe
   controller_ = nullptr;
   if (!(cfg.rate_hz > 0.0) || !std::isfinite(cfg.rate_hz)) return Code::kConfigRate;
   if (cfg.pacing == Pacing::kPaced && clock == nullptr) return Code::kConfigRate;
+  if (cfg.max_overruns < -1 || cfg.stale_hold_max_ticks < 0) return Code::kConfigLimitInvalid;
   const int n = controller.joints();
   if (n == 0) return Code::kConfigNotConfigured;
   if (reference.joints() != n || hal.joints() != n) return Code::kConfigReference;
@@ -60,6 +61,14 @@ Code TickExecutive::set_return_move(ReturnMove* move) {
   return Code::kOk;
 }
 
+std::int64_t TickExecutive::first_deadline_ns() {
+  const std::int64_t now_ns = clock_->now_ns();
+  // On the backend's own SYNC grid when it has one (the drives' cycle must not drift
+  // against ours); else one period out, so the set-up before it does not eat tick 0.
+  const std::int64_t slot_ns = hal_->next_cycle_ns(now_ns);
+  return slot_ns != 0 ? slot_ns : now_ns + period_ns_;
+}
+
 std::int64_t TickExecutive::pace(Tick k, std::int64_t t0_ns, IterationReport& rep) {
   const std::int64_t deadline_ns = t0_ns + k * period_ns_;
   clock_->sleep_until_ns(deadline_ns);
@@ -80,7 +89,7 @@ Code TickExecutive::return_to_start(IterationReport& rep, FaultDetail& fault) {
   // first commit), which holds the arm at the start when the task starts at rest.
   controller_->store().read(0, hold_Nm_);
   const bool paced = cfg_.pacing == Pacing::kPaced;
-  const std::int64_t t0_ns = paced ? clock_->now_ns() + period_ns_ : 0;
+  const std::int64_t t0_ns = paced ? first_deadline_ns() : 0;
   for (Tick k = 0;; ++k) {
     if (paced) {
       const std::int64_t deadline_ns = pace(k, t0_ns, rep);
@@ -116,6 +125,10 @@ Code TickExecutive::return_to_start(IterationReport& rep, FaultDetail& fault) {
   }
   rep.return_move.saturated_ticks = return_move_->saturated_ticks();
   have_move_torque_ = true;
+  if (const Code c = hal_->hold(); !ok(c)) {
+    fault = FaultDetail{c, rep.return_move.ticks, -1, 0.0};
+    return c;
+  }
   return Code::kOk;
 }
 
@@ -155,8 +168,9 @@ IterationReport TickExecutive::run_iteration(int iteration, TickObserver* observ
   rep.beta = controller_->beta();
 
   const bool paced = cfg_.pacing == Pacing::kPaced;
-  // First deadline one period out: the set-up above must not eat tick 0.
-  const std::int64_t t0_ns = paced ? clock_->now_ns() + period_ns_ : 0;
+  const std::int64_t t0_ns = paced ? first_deadline_ns() : 0;
+  const bool hold_stale = cfg_.stale_policy == StalePolicy::kHold;
+  std::int64_t stale_run = 0;  // consecutive stale ticks
 
   for (Tick k = 0; k < ticks_; ++k) {
     std::int64_t deadline_ns = 0;
@@ -181,10 +195,28 @@ IterationReport TickExecutive::run_iteration(int iteration, TickObserver* observ
             std::fmax(rep.return_move.start_velocity_rad_s, std::fabs(state_.qdot_rad_s(i)));
       }
     }
-    if (const Code c = controller_->step(k, ref_, state_, out_); !ok(c)) {
-      return fail(rep, controller_->last_fault());
+    const bool stale = state_.sample_tick != k;
+    if (stale) {
+      // kStop (or too many in a row): the controller's guard refuses it below, as before.
+      ++stale_run;
+      if (hold_stale && stale_run > cfg_.stale_hold_max_ticks) {
+        return fail(rep, FaultDetail{Code::kStaleFeedback, k, -1,
+                                     static_cast<double>(state_.sample_tick)});
+      }
+    } else {
+      stale_run = 0;
     }
-    rep.metrics.accumulate(out_.e_rad, out_.edot_rad_s, out_.torque_Nm);
+    if (stale && hold_stale) {
+      // No feedback for tick k: the previous command again, and nothing learned from k.
+      if (const Code c = controller_->hold_tick(k, out_); !ok(c)) {
+        return fail(rep, controller_->last_fault());
+      }
+      ++rep.stale_ticks;
+    } else if (const Code c = controller_->step(k, ref_, state_, out_); !ok(c)) {
+      return fail(rep, controller_->last_fault());
+    } else {
+      rep.metrics.accumulate(out_.e_rad, out_.edot_rad_s, out_.torque_Nm);
+    }
     if (const Code c = hal_->write_torque(k, out_.torque_Nm); !ok(c)) {
       return fail(rep, FaultDetail{c, k, -1, 0.0});
     }
@@ -202,10 +234,21 @@ IterationReport TickExecutive::run_iteration(int iteration, TickObserver* observ
     }
   }
 
+  // The backend holds the arm from here on (between iterations), before the commit and the
+  // supervisor's work take their time.
+  if (const Code c = hal_->hold(); !ok(c)) return fail(rep, FaultDetail{c, ticks_, -1, 0.0});
+  if (cfg_.max_overruns >= 0 && rep.overruns > cfg_.max_overruns) {
+    // Complete, but disturbed: not learned from. The store keeps iteration j-1's profile.
+    controller_->abort_iteration();
+    rep.result = Code::kOk;
+    rep.committed = false;
+    return rep;
+  }
   if (const Code c = controller_->end_iteration(); !ok(c)) {
     return fail(rep, FaultDetail{c, ticks_, -1, 0.0});
   }
   rep.result = Code::kOk;
+  rep.committed = true;
   if (supervisor_ != nullptr) rep.learning = supervisor_->after_iteration(iteration, rep.metrics, *controller_);
   return rep;
 }

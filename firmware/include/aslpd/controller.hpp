@@ -62,6 +62,15 @@ class AslPdController {
   // the caller requests a safe stop and calls abort_iteration().
   Code step(Tick k, const ReferenceSample& ref, const hal::JointState& state, StepOutput& out);
 
+  // A tick without fresh feedback (the executive's stale-hold policy): the previous command
+  // is held (out.torque_Nm = the last command sent: tick k-1's, or the initial torque at
+  // tick 0) and tick k is not learned from: the store receives the previous iteration's
+  // feedforward for k (unramped), so the profile keeps its value there. e and e' in `out`
+  // are left as they were (no feedback to compute them from). kStaleFeedback when there is
+  // no previous command to hold (tick 0 without an initial torque). Cost O(n), no
+  // allocation.
+  Code hold_tick(Tick k, StepOutput& out);
+
   // Scales the feedforward of the next iteration by min(1, k / ramp_ticks)
   // (a profile loaded from disk is ramped in, not applied at full scale at
   // t = 0). Applies to one iteration; 0 turns it off.

@@ -6,6 +6,11 @@
 //    by tick) and never shift the grid, so the loop does not drift.
 // Per tick: sample reference, read state, controller step, metrics, write
 // torque, optional observer. Any fault: request_safe_stop(), abort (no swap).
+// A stale sample: fault, or held (ExecutiveConfig::stale_policy). After the last tick
+// and after a return move: Hal::hold() (the backend keeps its cycle between iterations);
+// then commit, unless the iteration overran more than ExecutiveConfig::max_overruns.
+// Paced: the first deadline is the backend's next SYNC slot (Hal::next_cycle_ns) when it
+// has a grid, else one period from now.
 // With a return move (set_return_move; for a real arm, whose backend does not reset the
 // plant): before every iteration the arm is driven back to the task's start and must
 // settle there (ReturnMove), through the same read_state/write_torque ticks at the loop
@@ -27,9 +32,23 @@ namespace aslpd {
 
 enum class Pacing : std::uint8_t { kFreeRunning, kPaced };
 
+// What a sample whose sample_tick != k (no fresh feedback for tick k) does:
+//  - kStop: fault kStaleFeedback, safe stop (the default; as before).
+//  - kHold: the previous tick's command is re-sent, tick k is not learned from (the store
+//    keeps last iteration's feedforward there, AslPdController::hold_tick) and counted in
+//    IterationReport::stale_ticks; more than stale_hold_max_ticks in a row is the fault.
+enum class StalePolicy : std::uint8_t { kStop, kHold };
+
 struct ExecutiveConfig {
   double rate_hz = 0.0;
   Pacing pacing = Pacing::kFreeRunning;
+  // Paced: an iteration with more overruns than this is completed but not committed (the
+  // controller's abort path: the store keeps the previous profile), because learning from
+  // a disturbed iteration corrupts the profile. -1: no limit (every complete iteration
+  // commits, as before).
+  std::int64_t max_overruns = -1;
+  StalePolicy stale_policy = StalePolicy::kStop;
+  std::int64_t stale_hold_max_ticks = 3;  // kHold: consecutive stale ticks tolerated
 };
 
 struct IterationReport {
@@ -41,6 +60,10 @@ struct IterationReport {
   IterationMetrics metrics{};
   std::int64_t overruns = 0;     // paced only
   std::int64_t max_wake_late_ns = 0;  // paced only
+  // The profile of this iteration became the feedforward of the next. False after a fault,
+  // and for a complete iteration with overruns > ExecutiveConfig::max_overruns (result kOk).
+  bool committed = false;
+  std::int64_t stale_ticks = 0;  // ticks held without fresh feedback (StalePolicy::kHold)
   LearningEvent learning{};           // what the supervisor did after commit
   // The return move before this iteration (ran = false without one).
   struct {
@@ -127,6 +150,8 @@ class TickExecutive {
   // Drives the arm to q0 and waits until it settles; kOk or the fault (in `fault`).
   Code return_to_start(IterationReport& rep, FaultDetail& fault);
   std::int64_t pace(Tick k, std::int64_t t0_ns, IterationReport& rep);
+  // The deadline of tick 0 of a paced run (a return move or the task).
+  std::int64_t first_deadline_ns();
 
   AslPdController* controller_ = nullptr;
   const Reference* reference_ = nullptr;

@@ -47,6 +47,12 @@ class Hal {
   // configured quick stop and brake on drives. Idempotent.
   virtual Code request_safe_stop(const FaultDetail& why) = 0;
   virtual Code deactivate() = 0;
+  // Between iterations (after an iteration's last tick, after a return move): the backend
+  // keeps its cycle with a holding torque off the loop thread. Default: nothing to keep.
+  virtual Code hold() { return Code::kOk; }
+  // The next slot of the backend's own SYNC grid at/after now_ns (the executive's clock),
+  // so a paced iteration starts on it; 0: the backend has no grid of its own.
+  virtual std::int64_t next_cycle_ns(std::int64_t now_ns) { (void)now_ns; return 0; }
 };
 
 }  // namespace aslpd::hal
