@@ -32,3 +32,14 @@ gtest_discover_tests(test_robust_learning PROPERTIES LABELS closedloop)
 add_executable(test_return_move test_return_move.cpp)
 target_link_libraries(test_return_move PRIVATE aslpd_studies GTest::gtest_main aslpd_warnings)
 gtest_discover_tests(test_return_move PROPERTIES LABELS closedloop)
+
+# The production loop's policies in the executive (issue 20): overruns and max_overruns (not
+# committed), the stale-sample hold, Hal::hold() / next_cycle_ns(), no allocation.
+add_executable(test_production_loop test_production_loop.cpp)
+target_link_libraries(test_production_loop PRIVATE aslpd_firmware aslpd_hal_inprocess aslpd_sim
+  GTest::gtest_main aslpd_warnings)
+if(TARGET aslpd_test_alloc_counter)
+  target_link_libraries(test_production_loop PRIVATE aslpd_test_alloc_counter)
+  target_compile_definitions(test_production_loop PRIVATE ASLPD_COUNT_ALLOCATIONS=1)
+endif()
+gtest_discover_tests(test_production_loop PROPERTIES LABELS closedloop)
