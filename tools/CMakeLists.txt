@@ -25,6 +25,15 @@ foreach(room eds config profile canlog)
   endif()
 endforeach()
 
+# The production loop's set-up (real drives, real-time steps, loop policies), for `run` and
+# `reproduce` and their tests.
+if(TARGET aslpd_config)
+  add_library(aslpd_production_loop STATIC aslpd/production_loop.cpp)
+  target_include_directories(aslpd_production_loop PUBLIC aslpd)
+  target_link_libraries(aslpd_production_loop PUBLIC aslpd_config aslpd_firmware aslpd_hal_posix
+    PRIVATE aslpd_warnings)
+endif()
+
 # One program; every subcommand lives in its own aslpd/cmd_*.cpp.
 file(GLOB aslpd_cmd_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/aslpd/cmd_*.cpp)
 if(ASLPD_SKIP_SOURCES)
@@ -34,7 +43,7 @@ add_executable(aslpd aslpd/main.cpp ${aslpd_cmd_sources})
 target_link_libraries(aslpd PRIVATE aslpd_studies CLI11::CLI11 aslpd_warnings)
 target_compile_definitions(aslpd PRIVATE ASLPD_VERSION="${PROJECT_VERSION}")
 # Libraries of the optional rooms, when present.
-foreach(lib aslpd_config aslpd_profile aslpd_fivebar aslpd_canlog_decode)
+foreach(lib aslpd_config aslpd_profile aslpd_fivebar aslpd_canlog_decode aslpd_production_loop)
   if(TARGET ${lib})
     target_link_libraries(aslpd PRIVATE ${lib})
   endif()

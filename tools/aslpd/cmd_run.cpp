@@ -3,6 +3,7 @@
 // `reproduce serial` builds them). Exit codes in docs/config.md: 0 ok, 1 I/O,
 // 2 config, 3 fault, 4 bus, drives or virtual plant not available,
 // 5 a safe stop on cia402 that not every drive confirmed (before 3 and 128 + n),
+// 6 real drives and a real-time step denied under realtime.strict (production_loop.hpp),
 // 128 + signal number after SIGINT/SIGTERM (iteration ended by the safe stop,
 // last complete profile saved).
 #include <CLI/CLI.hpp>
@@ -26,6 +27,7 @@
 #include "commands.hpp"
 #include "config_backend.hpp"
 #include "json_lines.hpp"
+#include "production_loop.hpp"
 #include "run_support.hpp"
 #include "safety_policy.hpp"
 #include "serial_arm_gravity.hpp"
@@ -227,6 +229,17 @@ int run_body(const Options& opt, JsonLines& json) {
                        ? static_cast<const hal::GravityModel*>(&serial_gravity)
                        : &zero_gravity;
   }
+  // Real drives (production_loop.hpp): paced only, strict real-time, max_overruns 0.
+  const production::InterfaceClass iface =
+      c.backend.kind == config::BackendKind::kCia402
+          ? production::classify_can_interface(c.backend.bus.interface)
+          : production::InterfaceClass{};
+  const bool real_drives = production::real_drives(c.backend.kind, iface);
+  if (const std::string why = production::pacing_refusal(
+          c.task.pacing, real_drives, iface, c.backend.bus.interface, "task.pacing: paced");
+      !why.empty()) {
+    return fail(json, 2, opt.path + ": " + why);
+  }
   tools::BackendHolder backend;
   if (const std::string err = backend.open(spec, plant.get()); !err.empty()) {
     return fail(json, backend.bus_unavailable() ? 4 : 2, err);
@@ -307,9 +320,7 @@ int run_body(const Options& opt, JsonLines& json) {
   std::vector<double> storage(FeedforwardStore::required_doubles(ticks, n, 2), 0.0);
   AslPdController controller;
   TickExecutive executive;
-  ExecutiveConfig ec{};
-  ec.rate_hz = c.task.rate_hz;
-  ec.pacing = c.task.pacing;
+  const ExecutiveConfig ec = production::executive_config(c.task, real_drives);
   if (const Code k = controller.configure(cc, storage, ticks, 2); !ok(k)) {
     return fail(json, 2, opt.path + ": refused by the controller: " + to_string(k));
   }
@@ -372,6 +383,18 @@ int run_body(const Options& opt, JsonLines& json) {
   profile::ProfileWriter writer;
   if (persist) writer.start(c.profile.path, ticks * static_cast<std::size_t>(n));
 
+  // The loop thread's real-time set-up, last (mlockall locks what is allocated by now; the
+  // profile writer's thread, started above, keeps the normal policy and CPU set).
+  hal::RtSetup rt;
+  if (c.realtime.given) {
+    if (const std::string refused = production::apply_realtime(
+            rt, production::rt_request(c.realtime, real_drives), quiet ? stderr : stdout);
+        !refused.empty()) {
+      hal.deactivate();
+      return fail(json, production::kExitRealtimeRefused, opt.path + ": " + refused);
+    }
+  }
+
   struct sigaction sa {};
   sa.sa_handler = on_stop_signal;
   sigemptyset(&sa.sa_mask);
@@ -410,14 +433,19 @@ int run_body(const Options& opt, JsonLines& json) {
     std::printf("%4s %6s", "iter", "beta");
     for (int i = 1; i <= n; ++i) std::printf("  max|e%d| rad", i);
     for (int i = 1; i <= n; ++i) std::printf(" max|e%d'| rad/s", i);
-    std::printf(" %9s\n", "time ms");
+    std::printf(" %9s", "time ms");
+    production::print_timing_header(ec, stdout);
+    std::printf("\n");
   }
   std::vector<IterationReport> reports;
   reports.reserve(static_cast<std::size_t>(c.task.iterations));
   int rc = 0;
   std::string end_cause;  // what ended the run early (fault or signal), for exit 5's cause
   const std::int64_t run_t0 = clock.now_ns();
-  for (int j = first; j < first + c.task.iterations; ++j) {
+  // An iteration not committed (overruns > max_overruns) is run again under its number: the
+  // same beta on the same profile j - 1 (the law's T^j = beta(j) PD + T^(j-1)); the run
+  // still ends after task.iterations iterations run.
+  for (int run = 0, j = first; run < c.task.iterations; ++run) {
     trace.begin(j);
     hal.begin_iteration();
     const std::int64_t t0 = clock.now_ns();
@@ -465,6 +493,7 @@ int run_body(const Options& opt, JsonLines& json) {
     }
     reports.push_back(r);
     json.iteration(r, 1e-3 * ms);
+
     if (!quiet && r.return_move.ran) {
       // As `reproduce serial --return-move` prints it (before the iteration's row).
       std::printf(
@@ -475,7 +504,7 @@ int run_body(const Options& opt, JsonLines& json) {
           r.return_move.start_error_rad, r.return_move.start_velocity_rad_s,
           r.return_move.saturated_ticks > 0 ? " (torque saturated)" : "");
     }
-    if (persist) {
+    if (persist && r.committed) {  // nothing is saved as learned from an uncommitted one
       header.iteration = j;
       writer.submit(header, controller.store().previous_profile());  // copy; never waits on disk
     }
@@ -483,7 +512,9 @@ int run_body(const Options& opt, JsonLines& json) {
       std::printf("%4d %6.1f", j, r.beta);
       for (int i = 0; i < n; ++i) std::printf(" %12.5g", r.metrics.max_abs_e_rad[i]);
       for (int i = 0; i < n; ++i) std::printf(" %14.5g", r.metrics.max_abs_edot_rad_s[i]);
-      std::printf(" %9.1f\n", ms);
+      std::printf(" %9.1f", ms);
+      production::print_timing_row(ec, r, stdout);
+      std::printf("\n");
       // Statusword bit 11 (issue 14): ticks in which a drive clipped the torque; a line per
       // drive only when nonzero, so a run without clipping prints what it always did.
       if (const cia402::Cia402Hal* cia = backend.cia402_hal(); cia != nullptr) {
@@ -497,6 +528,12 @@ int run_body(const Options& opt, JsonLines& json) {
       }
       std::fflush(stdout);
     }
+    if (!r.committed) {
+      const std::string why = production::uncommitted_message(r, ec.max_overruns);
+      if (quiet) std::fprintf(stderr, "aslpd: %s\n", why.c_str());
+      else std::printf("     %s\n", why.c_str());
+    }
+    if (r.committed) ++j;
   }
   const double total_s = 1e-9 * static_cast<double>(clock.now_ns() - run_t0);
   // The safe stop's result, read before deactivate() moves the drives on: which drives
@@ -520,9 +557,11 @@ int run_body(const Options& opt, JsonLines& json) {
   if (persist) {
     writer.stop();  // waits for the disk: the loop is over
     profile::WriterStats st = writer.stats();
-    // A hand-over skipped because the writer was busy: save the last one now.
-    if (!reports.empty() && st.last_saved_iteration != reports.back().iteration) {
-      header.iteration = reports.back().iteration;
+    // A hand-over skipped because the writer was busy: save the last one now (the last
+    // committed: the store holds its profile; an uncommitted one after it changed nothing).
+    const int last_committed = production::last_committed_iteration(reports);
+    if (last_committed >= 0 && st.last_saved_iteration != last_committed) {
+      header.iteration = last_committed;
       std::vector<unsigned char> scratch;
       std::string err;
       if (!profile::save_profile(c.profile.path, header, controller.store().previous_profile(),
@@ -545,6 +584,7 @@ int run_body(const Options& opt, JsonLines& json) {
     }
   }
   if (!quiet) print_summary(reports, total_s, c);
+  if (!quiet) production::print_timing_summary(ec, reports, stdout);
   if (!quiet && !stop_text.empty()) std::printf("%s\n", stop_text.c_str());
   if (!write_iterations_csv(out_dir / "iterations.csv", reports) || !trace.write(out_dir)) {
     const int code = fail(json, 1, "writing results into " + out_dir.string() + " failed");

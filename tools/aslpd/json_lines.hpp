@@ -70,6 +70,12 @@ class JsonLines {
     list("max_abs_e_rad", n, [&](int i) { return r.metrics.max_abs_e_rad[i]; });
     list("max_abs_edot_rad_s", n, [&](int i) { return r.metrics.max_abs_edot_rad_s[i]; });
     list("rms_e_rad", n, [&](int i) { return r.metrics.rms_e_rad(i); });
+    // The production loop (issue 20): overruns and the latest wake (paced; 0 otherwise),
+    // held stale ticks, and whether the iteration was committed to the feedforward store.
+    std::fprintf(out_, ",\"overruns\":%lld,\"max_wake_late_ns\":%lld,\"stale_ticks\":%lld,"
+                 "\"committed\":%s",
+                 static_cast<long long>(r.overruns), static_cast<long long>(r.max_wake_late_ns),
+                 static_cast<long long>(r.stale_ticks), r.committed ? "true" : "false");
     std::fprintf(out_, ",\"wall_s\":");
     number(wall_s);
     std::fprintf(out_, "}\n");
@@ -103,6 +109,8 @@ class JsonLines {
         return "bus-unavailable";
       case 5:
         return "safe-stop-unconfirmed";
+      case 6:
+        return "realtime-refused";
       default:
         return exit_code > 128 ? "signal" : "error";
     }

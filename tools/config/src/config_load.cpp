@@ -397,20 +397,43 @@ void read_between_iterations(MapReader& parent, BetweenIterationsConfig& b) {
   }
 }
 
+// The production loop's policies (ExecutiveConfig): overruns counted only when paced, so
+// max_overruns with free-running would do nothing and is refused; likewise the hold limit
+// without stale_policy: hold.
+void read_loop_policy(MapReader& m, TaskConfig& t) {
+  Context& ctx = m.ctx();
+  int pacing = 0;
+  if (m.opt_choice("pacing", {"free-running", "paced"}, pacing))
+    t.pacing = static_cast<Pacing>(pacing);
+  t.max_overruns_given = m.has("max_overruns");
+  m.opt_int("max_overruns", std::int64_t{-1}, std::int64_t{1'000'000'000}, t.max_overruns);
+  if (t.max_overruns_given && t.pacing != Pacing::kPaced) {
+    ctx.error(m.get("max_overruns").Mark(), m.path("max_overruns"),
+              "applies to task.pacing: paced only (a free-running loop has no deadlines)");
+  }
+  int stale = 0;
+  if (m.opt_choice("stale_policy", {"stop", "hold"}, stale))
+    t.stale_policy = static_cast<StalePolicy>(stale);
+  m.opt_int("stale_hold_max_ticks", std::int64_t{1}, std::int64_t{1000}, t.stale_hold_max_ticks);
+  if (m.has("stale_hold_max_ticks") && t.stale_policy != StalePolicy::kHold) {
+    ctx.error(m.get("stale_hold_max_ticks").Mark(), m.path("stale_hold_max_ticks"),
+              "applies to task.stale_policy: hold only");
+  }
+}
+
 void read_task(Context& ctx, const YAML::Node& node, const std::string& base_dir, TaskConfig& t) {
   MapReader m(ctx, node, "task",
               {"reference", "rate_hz", "iterations", "pacing", "run_up_s", "run_out_s",
-               "between_iterations", "gravity_model"});
+               "between_iterations", "gravity_model", "max_overruns", "stale_policy",
+               "stale_hold_max_ticks"});
   if (!m.valid()) return;
+  read_loop_policy(m, t);
   m.req_number("rate_hz", Range{1.0, 100000.0}, t.rate_hz);
   t.gravity_model_given = m.has("gravity_model");
   int gravity = 0;
   if (m.opt_choice("gravity_model", {"serial-arm-paper", "none"}, gravity))
     t.gravity_model = static_cast<GravityModelKind>(gravity);
   m.req_int("iterations", 1, 100000, t.iterations);
-  int pacing = 0;
-  if (m.opt_choice("pacing", {"free-running", "paced"}, pacing))
-    t.pacing = static_cast<Pacing>(pacing);
   // As `reproduce serial --run-up/--run-out`: up to a minute each.
   m.opt_number("run_up_s", Range{0.0, 60.0}, t.run_up_s);
   m.opt_number("run_out_s", Range{0.0, 60.0}, t.run_out_s);
@@ -456,6 +479,18 @@ void read_logging(Context& ctx, const YAML::Node& node, LoggingConfig& l) {
   }
 }
 
+void read_realtime(Context& ctx, const YAML::Node& node, RealtimeConfig& r) {
+  MapReader m(ctx, node, "realtime", {"priority", "cpu", "lock_memory", "dma_latency_us", "strict"});
+  if (!m.valid()) return;
+  r.given = true;
+  // hal::RtSetup's ranges: SCHED_FIFO 1..99 (0 leaves the policy), CPUs 0..63.
+  m.opt_int("priority", 0, 99, r.priority);
+  m.opt_int("cpu", -1, 63, r.cpu);
+  m.opt_bool("lock_memory", r.lock_memory);
+  m.opt_int("dma_latency_us", -1, 1'000'000, r.dma_latency_us);
+  m.opt_bool("strict", r.strict);
+}
+
 void read_profile(Context& ctx, const YAML::Node& node, const std::string& base_dir,
                   ProfileConfig& p) {
   MapReader m(ctx, node, "profile", {"path", "load", "ramp_in_s", "allow_other_backend"});
@@ -496,7 +531,8 @@ LoadResult load_config_text(const std::string& text, const std::string& name,
   try {
     MapReader top(
         ctx, root, "",
-        {"format_version", "backend", "joints", "controller", "task", "logging", "profile"});
+        {"format_version", "backend", "joints", "controller", "task", "logging", "profile",
+         "realtime"});
     if (!top.valid()) {
       if (!root.IsDefined() || root.IsNull())
         ctx.error_at(1, 1, "(top level)", "the file is empty");
@@ -526,6 +562,7 @@ LoadResult load_config_text(const std::string& text, const std::string& name,
     read_task(ctx, top.require("task"), base_dir, cfg.task);
     if (top.has("logging")) read_logging(ctx, top.get("logging"), cfg.logging);
     if (top.has("profile")) read_profile(ctx, top.get("profile"), base_dir, cfg.profile);
+    if (top.has("realtime")) read_realtime(ctx, top.get("realtime"), cfg.realtime);
   } catch (const YAML::Exception& e) {
     // Not expected (every access is checked first), but never let one escape.
     ctx.error(e.mark, "", std::string("YAML error: ") + e.what());

@@ -168,6 +168,28 @@ struct TaskConfig {
   // virtual_drives false), where the key is required.
   GravityModelKind gravity_model = GravityModelKind::kSerialArmPaper;
   bool gravity_model_given = false;
+  // The production loop (issue 20, docs/timing.md). task.max_overruns: an iteration with
+  // more overruns (paced) is not committed to the feedforward store; -1: no limit. When not
+  // given the run resolves it: 0 on real drives (cia402 on an interface that is not a
+  // virtual one, tools/aslpd/production_loop.hpp), -1 elsewhere.
+  std::int64_t max_overruns = -1;
+  bool max_overruns_given = false;
+  // task.stale_policy / task.stale_hold_max_ticks: ExecutiveConfig's; stop everywhere unless
+  // the file says hold.
+  StalePolicy stale_policy = StalePolicy::kStop;
+  std::int64_t stale_hold_max_ticks = 3;
+};
+
+// `realtime:` (issue 20): the loop thread's real-time set-up, applied by `run` (and
+// `reproduce ... --backend cia402` from its options) through hal::RtSetup before the first
+// tick. Each step optional; strict: on real drives a step not applied refuses the run.
+struct RealtimeConfig {
+  bool given = false;            // the section is present
+  int priority = 0;              // SCHED_FIFO 1..99; 0: no SCHED_FIFO
+  int cpu = -1;                  // 0..63: pin the loop thread; -1: no pinning
+  bool lock_memory = false;      // mlockall(MCL_CURRENT | MCL_FUTURE)
+  int dma_latency_us = -1;       // >= 0: hold /dev/cpu_dma_latency there; -1: leave it
+  bool strict = false;           // on real drives: refuse to start when a step is denied
 };
 
 // The robust variant of issue 6 (docs/robust-learning.md); `enabled` false is exactly the
@@ -212,6 +234,7 @@ struct Config {
   TaskConfig task{};
   LoggingConfig logging{};
   ProfileConfig profile{};
+  RealtimeConfig realtime{};
 
   int joint_count() const { return static_cast<int>(joints.size()); }
   // Real drives moving a real arm (cia402 without backend.virtual_drives): where the
