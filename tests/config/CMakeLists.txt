@@ -58,3 +58,12 @@ gtest_discover_tests(test_config_eds PROPERTIES LABELS unit)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
   target_compile_options(test_config_eds PRIVATE -Wno-restrict)
 endif()
+
+# The production loop's keys (issue 20) and tools/aslpd/production_loop.hpp: the real-drive
+# rule on a fake sysfs, the defaults, the real-time set-up's lines and strict refusal.
+if(TARGET aslpd_production_loop)
+  add_executable(test_config_production test_config_production.cpp)
+  target_link_libraries(test_config_production PRIVATE aslpd_production_loop GTest::gtest_main
+    aslpd_warnings)
+  gtest_discover_tests(test_config_production PROPERTIES LABELS unit)
+endif()

@@ -8,6 +8,7 @@
 
 #include "aslpd/config/config.hpp"
 #include "commands.hpp"
+#include "production_loop.hpp"
 
 namespace aslpd::cli {
 
@@ -70,6 +71,7 @@ int validate(const std::string& path, bool quiet) {
     if (brakes > 0)
       std::printf("  brakes     %d drive(s) under the master's control (0x60FE)\n", brakes);
   }
+  production::print_validate_lines(c, stdout);
   if (c.controller.robust.enabled) {
     const config::RobustConfig& r = c.controller.robust;
     std::printf("  robust     gain bound %s, Q-filter %s\n",

@@ -140,6 +140,48 @@ int last_committed_iteration(const std::vector<IterationReport>& reports) {
   return -1;
 }
 
+void print_validate_lines(const config::Config& c, std::FILE* out) {
+  const bool cia = c.backend.kind == config::BackendKind::kCia402;
+  const InterfaceClass iface =
+      cia ? classify_can_interface(c.backend.bus.interface) : InterfaceClass{};
+  const bool real = real_drives(c.backend.kind, iface);
+  const std::int64_t max_overruns = resolve_max_overruns(c.task, real);
+  std::string drives;
+  if (cia) drives = ", " + c.backend.bus.interface + ": " + (real ? "real drives" : "not real drives") + " (" + iface.why + ")";
+  std::fprintf(out, "  loop       %s%s", c.task.pacing == Pacing::kPaced ? "paced" : "free-running",
+               drives.c_str());
+  if (c.task.pacing == Pacing::kPaced) {
+    if (max_overruns < 0) {
+      std::fprintf(out, ", max_overruns no limit");
+    } else {
+      std::fprintf(out, ", max_overruns %lld%s", static_cast<long long>(max_overruns),
+                   c.task.max_overruns_given ? "" : " (the default on real drives)");
+    }
+  }
+  if (c.task.stale_policy == StalePolicy::kHold) {
+    std::fprintf(out, ", stale samples held (at most %lld in a row)\n",
+                 static_cast<long long>(c.task.stale_hold_max_ticks));
+  } else {
+    std::fprintf(out, ", a stale sample stops the run\n");
+  }
+  const config::RealtimeConfig& r = c.realtime;
+  if (!r.given) {
+    std::fprintf(out, "  realtime   not set up (no realtime section)\n");
+    return;
+  }
+  std::string steps;
+  const auto add = [&steps](const std::string& s) { steps += (steps.empty() ? "" : ", ") + s; };
+  if (r.priority > 0) add("SCHED_FIFO " + std::to_string(r.priority));
+  if (r.cpu >= 0) add("CPU " + std::to_string(r.cpu));
+  if (r.lock_memory) add("mlockall");
+  if (r.dma_latency_us >= 0) add("cpu_dma_latency " + std::to_string(r.dma_latency_us) + " us");
+  if (steps.empty()) steps = "no step requested";
+  std::fprintf(out, "  realtime   %s%s\n", steps.c_str(),
+               !r.strict ? ""
+               : real    ? "; strict: a denied step refuses the run"
+                         : "; strict (applies on real drives only: here a denied step is printed)");
+}
+
 std::string uncommitted_message(const IterationReport& r, std::int64_t max_overruns) {
   const int j = r.iteration;
   return "iteration " + std::to_string(j) + ": " + std::to_string(r.overruns) +

@@ -73,6 +73,10 @@ void print_timing_summary(const ExecutiveConfig& ec, const std::vector<Iteration
 // The iteration of the last committed report; -1 when none.
 int last_committed_iteration(const std::vector<IterationReport>& reports);
 
+// `aslpd validate`'s lines for the loop: pacing and its policies (with the real-drive rule
+// resolved against sysfs now) and the realtime section.
+void print_validate_lines(const config::Config& c, std::FILE* out);
+
 // The message of an iteration not committed because of its overruns.
 std::string uncommitted_message(const IterationReport& r, std::int64_t max_overruns);
 
