@@ -13,7 +13,9 @@
 #include "cli_validators.hpp"
 #include "commands.hpp"
 #include "json_lines.hpp"
+#include "aslpd/hal/posix_clock.hpp"
 #include "paper_values.hpp"
+#include "production_loop.hpp"
 #include "serial_study.hpp"
 
 namespace aslpd::cli {
@@ -100,9 +102,40 @@ aslpd::profile::ProfileHeader serial_profile_header(SerialStudy& study, const Se
 // the one before) before the next iteration starts, so a fault, a kill or a power cut
 // leaves the last complete iteration on disk.
 // `variant` names the run in JSON lines ("paper-law" or "robust").
-int run_serial_variant(const SerialStudyConfig& cfg, const std::string& out_dir,
+// The production loop's options (issue 20): --paced, --max-overruns, and the loop thread's
+// real-time set-up (--rt-priority, --rt-cpu, --lock-memory, --dma-latency-us, --strict-rt),
+// as `run` takes them from task.pacing, task.max_overruns and `realtime:`.
+struct LoopOptions {
+  bool paced = false;
+  std::int64_t max_overruns = -2;  // -2: not given (0 on real drives, else no limit)
+  aslpd::config::RealtimeConfig realtime{};
+};
+
+int run_serial_variant(const SerialStudyConfig& cfg_in, const std::string& out_dir,
                        const char* label, JsonLines& json, const char* variant,
-                       const std::string& profile_path = {}) {
+                       const std::string& profile_path = {}, const LoopOptions& loop = {}) {
+  namespace production = aslpd::production;
+  // Real drives: cia402 over a real interface (not the in-memory bus of the tests).
+  const bool on_bus = cfg_in.backend == aslpd::tools::Backend::kCia402 && cfg_in.cia402_bus == nullptr;
+  const production::InterfaceClass iface =
+      on_bus ? production::classify_can_interface(cfg_in.iface) : production::InterfaceClass{};
+  const bool real = production::real_drives(
+      on_bus ? aslpd::config::BackendKind::kCia402 : aslpd::config::BackendKind::kInProcess, iface);
+  SerialStudyConfig cfg = cfg_in;
+  aslpd::hal::PosixClock clock;
+  cfg.pacing = loop.paced ? aslpd::Pacing::kPaced : aslpd::Pacing::kFreeRunning;
+  cfg.clock = &clock;
+  cfg.max_overruns = loop.max_overruns >= -1 ? loop.max_overruns : (real ? 0 : -1);
+  if (const std::string why =
+          production::pacing_refusal(cfg.pacing, real, iface, cfg.iface, "--paced");
+      !why.empty()) {
+    std::fprintf(stderr, "aslpd: error: %s\n", why.c_str());
+    json.cause(why);
+    return 2;
+  }
+  aslpd::ExecutiveConfig timing{};
+  timing.pacing = cfg.pacing;
+  timing.max_overruns = cfg.max_overruns;
   std::error_code ec;
   std::filesystem::create_directories(out_dir, ec);
   if (ec) {
@@ -139,13 +172,29 @@ int run_serial_variant(const SerialStudyConfig& cfg, const std::string& out_dir,
     std::printf("Q-filter: zero-phase Butterworth order %d, cut-off %.1f Hz, between iterations\n",
                 cfg.learning.q_filter.order, cfg.learning.q_filter.cutoff_hz);
   }
-  std::printf("%4s %6s %12s %12s %14s %14s %12s %12s %11s %11s %11s\n", "iter", "beta",
+  // The loop thread's real-time set-up, after every allocation (the study's configure).
+  aslpd::hal::RtSetup rt;
+  if (loop.realtime.given) {
+    if (const std::string refused = production::apply_realtime(
+            rt, production::rt_request(loop.realtime, real), stdout);
+        !refused.empty()) {
+      std::fprintf(stderr, "aslpd: error: %s\n", refused.c_str());
+      json.cause(refused);
+      if (auto* cia = study.cia402_hal(); cia != nullptr) (void)cia->deactivate();
+      return production::kExitRealtimeRefused;
+    }
+  }
+  std::printf("%4s %6s %12s %12s %14s %14s %12s %12s %11s %11s %11s", "iter", "beta",
               "max|e1| rad", "max|e2| rad", "max|e1'| rad/s", "max|e2'| rad/s", "rms e1 rad",
               "rms e2 rad", "max|T2| Nm", "rms dT2 Nm", "event");
+  production::print_timing_header(timing, stdout);
+  std::printf("\n");
   std::vector<IterationReport> reports;
   reports.reserve(static_cast<std::size_t>(cfg.iterations));
   int rc = 0;
-  for (int j = 0; j < cfg.iterations; ++j) {
+  // An uncommitted iteration (overruns > max_overruns) is run again under its number, as in
+  // `run`; cfg.iterations iterations run in all.
+  for (int run = 0, j = 0; run < cfg.iterations; ++run) {
     const auto t0 = std::chrono::steady_clock::now();
     const IterationReport r = study.run_iteration(j);
     const std::chrono::duration<double> wall = std::chrono::steady_clock::now() - t0;
@@ -177,7 +226,7 @@ int run_serial_variant(const SerialStudyConfig& cfg, const std::string& out_dir,
                   r.return_move.start_error_rad, r.return_move.start_velocity_rad_s,
                   r.return_move.saturated_ticks > 0 ? " (torque saturated)" : "");
     }
-    if (!profile_path.empty()) {
+    if (!profile_path.empty() && r.committed) {
       aslpd::profile::ProfileHeader h = serial_profile_header(study, cfg);
       h.iteration = j;
       std::vector<unsigned char> scratch;
@@ -194,12 +243,27 @@ int run_serial_variant(const SerialStudyConfig& cfg, const std::string& out_dir,
     const char* event = r.learning.rolled_back      ? "rollback"
                         : r.learning.learning_stopped ? "stop"
                                                       : "";
-    std::printf("%4d %6.1f %12.5g %12.5g %14.5g %14.5g %12.5g %12.5g %11.4g %11.4g %11s\n", j,
+    std::printf("%4d %6.1f %12.5g %12.5g %14.5g %14.5g %12.5g %12.5g %11.4g %11.4g %11s", j,
                 r.beta, m.max_abs_e_rad[0], m.max_abs_e_rad[1], m.max_abs_edot_rad_s[0],
                 m.max_abs_edot_rad_s[1], m.rms_e_rad(0), m.rms_e_rad(1), m.max_abs_torque_Nm[1],
                 m.rms_dtorque_Nm(1), event);
+    production::print_timing_row(timing, r, stdout);
+    std::printf("\n");
+    if (!r.committed) {
+      std::printf("     %s\n", production::uncommitted_message(r, cfg.max_overruns).c_str());
+    } else {
+      ++j;
+    }
   }
-  print_table1(reports);
+  production::print_timing_summary(timing, reports, stdout);
+  {
+    // Table 1's columns are iterations learned from: the committed ones.
+    std::vector<IterationReport> learned;
+    for (const IterationReport& r : reports) {
+      if (r.committed) learned.push_back(r);
+    }
+    print_table1(learned);
+  }
   study.backend().print_counters(stdout, cfg.rate_hz);
   if (auto* cia = study.cia402_hal(); cia != nullptr && !aslpd::ok(cia->deactivate())) {
     std::fprintf(stderr, "aslpd: warning: orderly shutdown of the drives not confirmed\n");
@@ -225,20 +289,21 @@ int run_serial_variant(const SerialStudyConfig& cfg, const std::string& out_dir,
 // own folder. The exit code is the robust variant's (the paper's law is
 // expected to diverge in the hard scenarios; that is the point of comparing).
 int run_serial(const SerialStudyConfig& cfg, const std::string& out_dir, bool compare,
-               JsonLines& json, const std::string& profile_path) {
+               JsonLines& json, const std::string& profile_path, const LoopOptions& loop) {
   if (!compare) {
     return run_serial_variant(cfg, out_dir, cfg.robust ? "robust" : "paper's law", json,
-                              cfg.robust ? "robust" : "paper-law", profile_path);
+                              cfg.robust ? "robust" : "paper-law", profile_path, loop);
   }
   SerialStudyConfig paper = cfg;
   paper.robust = false;
   SerialStudyConfig robust = cfg;
   robust.robust = true;
   const int rc_paper =
-      run_serial_variant(paper, out_dir + "/paper-law", "paper's law", json, "paper-law");
-  if (rc_paper == 1 || rc_paper == 2) return rc_paper;
+      run_serial_variant(paper, out_dir + "/paper-law", "paper's law", json, "paper-law", {}, loop);
+  if (rc_paper == 1 || rc_paper == 2 || rc_paper == aslpd::production::kExitRealtimeRefused)
+    return rc_paper;
   json.clear_cause();  // the exit code is the robust variant's, and so is the cause
-  return run_serial_variant(robust, out_dir + "/robust", "robust", json, "robust");
+  return run_serial_variant(robust, out_dir + "/robust", "robust", json, "robust", {}, loop);
 }
 
 }  // namespace
@@ -338,25 +403,48 @@ void register_reproduce(CLI::App& app, Action& action) {
   auto compare = std::make_shared<bool>(false);
   serial->add_flag("--compare", *compare,
                    "run the paper's law and the robust variant into OUT/paper-law and OUT/robust");
+  auto loop = std::make_shared<LoopOptions>();
+  serial->add_flag("--paced", loop->paced,
+                   "pace the loop on absolute deadlines (CLOCK_MONOTONIC) at --rate-hz; the only "
+                   "mode on real drives (cia402 on an interface that is not vcan*)");
+  serial->add_option("--max-overruns", loop->max_overruns,
+                     "paced: an iteration with more overruns is not committed (-1: no limit; "
+                     "default 0 on real drives, else -1)")
+      ->check(CLI::Range(std::int64_t{-1}, std::int64_t{1'000'000'000}));
+  serial->add_option("--rt-priority", loop->realtime.priority,
+                     "SCHED_FIFO priority of the loop thread (1..99; 0: none)")
+      ->check(CLI::Range(0, 99));
+  serial->add_option("--rt-cpu", loop->realtime.cpu, "pin the loop thread to this CPU (-1: none)")
+      ->check(CLI::Range(-1, 63));
+  serial->add_flag("--lock-memory", loop->realtime.lock_memory,
+                   "mlockall(MCL_CURRENT | MCL_FUTURE) before the first tick");
+  serial->add_option("--dma-latency-us", loop->realtime.dma_latency_us,
+                     "hold /dev/cpu_dma_latency at this (us; -1: leave it)")
+      ->check(CLI::Range(-1, 1'000'000));
+  serial->add_flag("--strict-rt", loop->realtime.strict,
+                   "on real drives: a real-time step denied refuses the run (exit 6)");
   auto json = std::make_shared<bool>(false);
   serial->add_flag("--json", *json,
                    "JSON lines on stdout: one object per iteration (with its variant) and a "
                    "final summary (docs/config.md); tables off");
   serial->callback([&action, cfg, out_dir, compare, no_filter, cia_res, profile_path, json,
-                    no_gravity] {
+                    no_gravity, loop] {
+    const aslpd::config::RealtimeConfig& r = loop->realtime;
+    loop->realtime.given = r.priority != 0 || r.cpu >= 0 || r.lock_memory ||
+                           r.dma_latency_us >= 0 || r.strict;
     cfg->q_filter = !*no_filter;
     cfg->return_gravity = !*no_gravity;
     if (*cia_res) {
       cfg->actuation_delay_ticks = 1;
       cfg->sensor = aslpd::tools::cia402_equivalent_sensor(cfg->cia402);
     }
-    action = [cfg, out_dir, compare, profile_path, json] {
+    action = [cfg, out_dir, compare, profile_path, json, loop] {
       if (*compare && !profile_path->empty()) {
         std::fprintf(stderr, "aslpd: error: --profile takes one variant, not --compare\n");
         return 2;
       }
       return run_with_json(*json, [&](JsonLines& j) {
-        return run_serial(*cfg, *out_dir, *compare, j, *profile_path);
+        return run_serial(*cfg, *out_dir, *compare, j, *profile_path, *loop);
       });
     };
   });

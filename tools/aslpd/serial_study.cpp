@@ -168,7 +168,9 @@ std::string SerialStudy::configure(const SerialStudyConfig& cfg) {
   }
   ExecutiveConfig ec{};
   ec.rate_hz = cfg.rate_hz;
-  if (const Code c = executive_.configure(controller_, *task_, *active_hal, nullptr, ec); !ok(c)) {
+  ec.pacing = cfg.pacing;
+  ec.max_overruns = cfg.max_overruns;
+  if (const Code c = executive_.configure(controller_, *task_, *active_hal, cfg.clock, ec); !ok(c)) {
     std::string err = backend_.describe_configure_failure(c);
     bus_unavailable_ = backend_.bus_unavailable();
     return err;

@@ -65,6 +65,12 @@ struct SerialStudyConfig {
   std::vector<double> return_kp_Nm_per_rad{400.0, 200.0};
   std::vector<double> return_kd_Nm_s_per_rad{80.0, 40.0};
   std::vector<double> return_max_torque_Nm{500.0, 500.0};
+  // The production loop (issue 20; `reproduce serial --paced --max-overruns`): paced on
+  // `clock` (the caller's, e.g. hal::PosixClock; required when paced), and an iteration with
+  // more overruns than max_overruns is not committed (-1: no limit).
+  Pacing pacing = Pacing::kFreeRunning;
+  hal::Clock* clock = nullptr;
+  std::int64_t max_overruns = -1;
 };
 
 // The return move of the study's settings (configure_return_move, shared with `run CONFIG`).
