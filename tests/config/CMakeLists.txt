@@ -67,3 +67,10 @@ if(TARGET aslpd_production_loop)
     aslpd_warnings)
   gtest_discover_tests(test_config_production PROPERTIES LABELS unit)
 endif()
+# `run` with the production loop's keys: realtime lines, timing columns, JSON fields.
+add_executable(test_run_production test_run_production.cpp)
+target_link_libraries(test_run_production PRIVATE GTest::gtest_main aslpd_warnings)
+target_compile_definitions(test_run_production PRIVATE ASLPD_CLI="$<TARGET_FILE:aslpd>"
+  ASLPD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(test_run_production aslpd)
+gtest_discover_tests(test_run_production PROPERTIES LABELS unit)
