@@ -143,3 +143,14 @@ logging:
 # profile:
 #   path: out/paper-serial-cia402-real-arm/serial.profile
 #   ramp_in_s: 0.5
+
+# Real drive: the loop thread's real-time set-up (docs/timing.md, "The production loop").
+# On a real interface (one with a bus device: /sys/class/net/can0/device) `strict` refuses
+# the run (exit 6) when a step is denied; over vcan a denial is printed and the run goes on.
+# An iteration with an overrun is not learned from there (task.max_overruns, default 0).
+# realtime:
+#   priority: 80
+#   cpu: 1
+#   lock_memory: true
+#   dma_latency_us: 0
+#   strict: true
