@@ -88,6 +88,9 @@ class SignalStopHal final : public hal::Hal {
   Code write_torque(Tick k, const JointVector& t) override { return inner_.write_torque(k, t); }
   Code request_safe_stop(const FaultDetail& why) override { return inner_.request_safe_stop(why); }
   Code deactivate() override { return inner_.deactivate(); }
+  // The backend's hold between iterations and its SYNC grid: the executive's, passed on.
+  Code hold() override { return inner_.hold(); }
+  std::int64_t next_cycle_ns(std::int64_t now_ns) override { return inner_.next_cycle_ns(now_ns); }
 
  private:
   hal::Hal& inner_;
