@@ -126,7 +126,9 @@ TEST(ConfigProduction, UnknownAndMisplacedKeysAreRefused) {
 class FakeSysfs : public ::testing::Test {
  protected:
   void SetUp() override {
-    root_ = fs::path(::testing::TempDir()) / "aslpd_sysfs_net";
+    // One tree per test: ctest runs the tests of this file in parallel processes.
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    root_ = fs::path(::testing::TempDir()) / (std::string("aslpd_sysfs_") + info->name()) / "net";
     fs::remove_all(root_);
     fs::create_directories(root_ / "vcan0");
     std::ofstream(root_ / "vcan0" / "type") << "280\n";
