@@ -439,6 +439,10 @@ void register_reproduce(CLI::App& app, Action& action) {
       cfg->sensor = aslpd::tools::cia402_equivalent_sensor(cfg->cia402);
     }
     action = [cfg, out_dir, compare, profile_path, json, loop] {
+      if (loop->max_overruns >= -1 && !loop->paced) {
+        std::fprintf(stderr, "aslpd: error: --max-overruns applies to --paced only\n");
+        return 2;
+      }
       if (*compare && !profile_path->empty()) {
         std::fprintf(stderr, "aslpd: error: --profile takes one variant, not --compare\n");
         return 2;

@@ -27,8 +27,21 @@ int validate(const std::string& path, bool quiet) {
                  errors == 1 ? "" : "s");
     return 2;
   }
-  if (quiet) return 0;
   const config::Config& c = res.config;
+  // The run's refusal of free-running on real drives, decided against sysfs now (the file
+  // alone cannot say what the interface is).
+  if (c.backend.kind == config::BackendKind::kCia402) {
+    const production::InterfaceClass iface =
+        production::classify_can_interface(c.backend.bus.interface);
+    if (const std::string why = production::pacing_refusal(
+            c.task.pacing, production::real_drives(c.backend.kind, iface), iface,
+            c.backend.bus.interface, "task.pacing: paced");
+        !why.empty()) {
+      std::fprintf(stderr, "%s: error: %s\n", path.c_str(), why.c_str());
+      return 2;
+    }
+  }
+  if (quiet) return 0;
   const double ticks = std::round(config::task_duration_s(res) * c.task.rate_hz);
   std::printf("%s: valid\n", path.c_str());
   std::printf(
