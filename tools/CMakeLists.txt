@@ -25,6 +25,15 @@ foreach(room eds config profile canlog)
   endif()
 endforeach()
 
+# The production loop's set-up (real drives, real-time steps, loop policies), for `run` and
+# `reproduce` and their tests.
+if(TARGET aslpd_config)
+  add_library(aslpd_production_loop STATIC aslpd/production_loop.cpp)
+  target_include_directories(aslpd_production_loop PUBLIC aslpd)
+  target_link_libraries(aslpd_production_loop PUBLIC aslpd_config aslpd_firmware aslpd_hal_posix
+    PRIVATE aslpd_warnings)
+endif()
+
 # One program; every subcommand lives in its own aslpd/cmd_*.cpp.
 file(GLOB aslpd_cmd_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/aslpd/cmd_*.cpp)
 if(ASLPD_SKIP_SOURCES)
@@ -39,6 +48,9 @@ foreach(lib aslpd_config aslpd_profile aslpd_fivebar aslpd_canlog_decode aslpd_b
     target_link_libraries(aslpd PRIVATE ${lib})
   endif()
 endforeach()
+if(TARGET aslpd_production_loop)
+  target_link_libraries(aslpd PRIVATE aslpd_production_loop)
+endif()
 
 if(ASLPD_BUILD_BENCHMARKS)
   add_subdirectory(bench)
