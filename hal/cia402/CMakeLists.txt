@@ -6,7 +6,9 @@
 add_library(aslpd_hal_cia402 STATIC src/canopen.cpp src/cia402_hal.cpp src/fault_text.cpp
   src/link.cpp src/nmt_supervisor.cpp src/sdo_client.cpp src/drive_power.cpp src/safe_stop.cpp
   src/drive_checks.cpp src/drive_setup.cpp src/pdo_plan.cpp src/pdo_setup.cpp src/socket_options.cpp
-  src/fault_report.cpp src/drive_options.cpp src/run_watch.cpp src/brake_pdo.cpp)
+  src/fault_report.cpp src/drive_options.cpp src/run_watch.cpp src/brake_pdo.cpp
+  src/cycle.cpp src/holder.cpp)
 target_include_directories(aslpd_hal_cia402 PUBLIC include)
-target_link_libraries(aslpd_hal_cia402 PUBLIC aslpd_hal_iface aslpd_socketcan
+find_package(Threads REQUIRED)  # the holder thread (master/holder.hpp)
+target_link_libraries(aslpd_hal_cia402 PUBLIC aslpd_hal_iface aslpd_socketcan Threads::Threads
   PRIVATE aslpd_warnings aslpd_realtime)

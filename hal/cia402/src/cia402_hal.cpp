@@ -6,8 +6,10 @@
 // (pdo_setup.cpp); fault text (fault_text.cpp).
 #include "aslpd/cia402/cia402_hal.hpp"
 
+#include <chrono>
 #include <cmath>
 #include <cstring>
+#include <thread>
 
 #include "drive_checks.hpp"
 #include "try_error.hpp"
@@ -30,6 +32,8 @@ std::uint32_t float_bits(double v) {
 Cia402Hal::Cia402Hal(hal::CanBus& bus, const Cia402Config& cfg) noexcept : bus_(bus), cfg_(cfg) {
   power_.set_fault_gate(&Cia402Hal::fault_gate_to, this);
 }
+
+Cia402Hal::~Cia402Hal() { holder_.shut(); }
 
 void Cia402Hal::dispatch_to(void* self, const Frame& f, std::int64_t now_ns) {
   static_cast<Cia402Hal*>(self)->dispatch(f, now_ns);
@@ -125,6 +129,11 @@ Code Cia402Hal::configure(double period_s) {
     fault_.value = load_.load;
     fault_.limit = cfg_.max_bus_load;
     return bad(Error::kConfigBusLoad);
+  }
+  if (cycle_.configure(period_s, cfg_.tpdo_window_s, cfg_.stale_limit_cycles) != Error::kNone) {
+    fault_.value = cfg_.tpdo_window_s;
+    fault_.limit = period_s;
+    return bad(Error::kConfigTimeout);
   }
   period_s_ = period_s;
   configured_ = true;
@@ -242,11 +251,27 @@ Code Cia402Hal::prepare_iteration(const JointVector& q0_rad, const JointVector& 
   if (!active_) return Code::kConfigState;
   const int n = cfg_.drives;
   if (q0_rad.size() != n || qdot0_rad_s.size() != n) return Code::kConfigJointCount;
+  // The bus back from the holder (hold()), then the SYNC the last RPDOs are owed: the
+  // drives see the frames of the old cycle (cycle.cpp).
+  if (const Code c = take_back(); c != Code::kOk) return c;
+  if (holder_.faulted() && !hold_fault_reported_) {
+    hold_fault_reported_ = true;  // said once: the next prepare_iteration re-enables
+    return to_code(fault_.error);
+  }
+  // No owed SYNC after a fault (the stop path decides what goes out).
+  if (fault_.error != Error::kNone) sync_owed_ = false;
   const bool was_prepared = prepared_;
   running_ = false;
   prepared_ = false;
   fault_ = {};
-  // The TPDOs of the last SYNC (write_torque sent it) may still be on their way (over a
+  if (sync_owed_) {
+    // What came in since the last tick first: a drive that rebooted meanwhile gets no SYNC
+    // (today's frames: that SYNC left before anything between the iterations).
+    while (bus_.receive(rx_, bus_.now_ns()) == hal::BusResult::kOk) dispatch(rx_, bus_.now_ns());
+    for (int d = 0; d < n; ++d) sync_owed_ = sync_owed_ && !nmt_.reboot_seen(d);
+  }
+  flush_owed_sync();
+  // The TPDOs of the last SYNC (flush_owed_sync or the holder sent it) may still be on their way (over a
   // real bus they are): wait for them (bounded), or they would pass for SYNC 0's below.
   // Back to back iterations without a reset (the return move) have no SDO traffic here
   // that would otherwise give them time to arrive.
@@ -296,182 +321,53 @@ Code Cia402Hal::prepare_iteration(const JointVector& q0_rad, const JointVector& 
   got_mask_ = 0;
   reset_statusword_watch();  // statusword bit 11/12 policy (run_watch.cpp): per iteration
   running_ = true;
-  // Stamped before the send: a stop (SIGSTOP) taken on the way out of the syscall must
-  // still count as a pause.
-  const std::int64_t t_sync = bus_.now_ns();
-  if (const Error e = send(sync()); e != Error::kNone) return fail(e, -1);
-  last_sync_ns_ = t_sync;
-  ++counters_.syncs_sent;
-  ++sync_total_;
-  sync_sent_ = 0;
+  // No SYNC here: read_state(0) sends SYNC 0 at the start of the iteration's first cycle.
+  sync_sent_ = -1;
+  sync_owed_ = false;
+  rpdo_tick_ = -1;
+  stale_tick_ = -1;
+  refused_ = false;
+  cycle_.start_iteration();
   prepared_ = true;
-  return Code::kOk;
-}
-
-Code Cia402Hal::read_state(Tick k, hal::JointState& out) {
-  if (!prepared_) return Code::kConfigState;
-  if (safe_stop_.stopped()) return Code::kHalSafeStopped;
-  const int n = cfg_.drives;
-  if (k != have_tick_) {
-    if (k != sync_sent_) {
-      // Not the SYNC we are at: hand back what we have, labelled with its true tick.
-      out.sample_tick = have_tick_;
-      return Code::kOk;
-    }
-    const std::uint32_t all = (n >= 32) ? 0xFFFFFFFFu : ((1u << n) - 1u);
-    const std::int64_t until = bus_.now_ns() + ns(cfg_.tpdo_timeout_s);
-    while (got_mask_ != all) {
-      const hal::BusResult r = bus_.receive(rx_, until);
-      if (r == hal::BusResult::kTimeout) {
-        if (stalled(bus_.now_ns(), k)) return to_code(fault_.error);  // we slept, not the drive
-        int missing = 0;
-        while (missing < n && (got_mask_ & (1u << missing)) != 0) ++missing;
-        const Code c = fail(Error::kTpdoTimeout, missing);
-        fault_.tick = k;
-        return c;
-      }
-      if (r != hal::BusResult::kOk) {
-        const Code c = fail(bus_error(r, Error::kReceiveFailed), -1);
-        fault_.tick = k;
-        return c;
-      }
-      const std::int64_t now = bus_.now_ns();
-      dispatch(rx_, now);
-      if (fault_.error != Error::kNone) return to_code(fault_.error);
-    }
-    const std::int64_t now = bus_.now_ns();
-    // Woken after a pause longer than the drives' RPDO deadline: they have stopped by
-    // themselves (or are about to); these samples must not drive a new command.
-    if (stalled(now, k)) return to_code(fault_.error);
-    if (!nmt_.check_heartbeats(now)) {
-      fault_.tick = k;
-      return to_code(fault_.error);
-    }
-    // Statusword bit 12/11 policy (run_watch.cpp): a drive ignoring the torque is a fault.
-    if (!watch_statusword(k)) return to_code(fault_.error);
-    if (fault_.error != Error::kNone) return to_code(fault_.error);
-    // Convert once per new sample (a second read of the same tick returns the same values).
-    for (int d = 0; d < n; ++d) {
-      const DriveConfig& dc = cfg_.drive[d];
-      const double sign = static_cast<double>(dc.scale.sign);
-      const double q = sign * static_cast<double>(tpdo_[d].position) * dc.scale.position_lsb_rad() +
-                       dc.scale.position_offset_rad;
-      double v = sign * static_cast<double>(tpdo_[d].velocity) * dc.scale.velocity_lsb_rad_s();
-      const double step_rad =
-          static_cast<double>(static_cast<std::int64_t>(tpdo_[d].position) - prev_position_[d]) *
-          dc.scale.position_lsb_rad();
-      if (have_prev_[d] && !(std::fabs(step_rad) <= max_step_rad_[d])) {
-        const Code c = fail(Error::kImplausibleFeedback, d);
-        fault_.tick = k;
-        fault_.value = step_rad;
-        fault_.limit = max_step_rad_[d];
-        return c;
-      }
-      if (dc.velocity_from_position && have_prev_[d]) v = sign * step_rad / period_s_;
-      have_prev_[d] = true;
-      prev_position_[d] = tpdo_[d].position;
-      if (!(q >= dc.min_position_rad && q <= dc.max_position_rad)) {
-        const Code c = fail(Error::kPositionLimit, d);
-        fault_.tick = k;
-        fault_.value = q;
-        fault_.limit = q < dc.min_position_rad ? dc.min_position_rad : dc.max_position_rad;
-        return c;
-      }
-      if (!(std::fabs(v) <= dc.max_velocity_rad_s)) {
-        const Code c = fail(Error::kVelocityLimit, d);
-        fault_.tick = k;
-        fault_.value = v;
-        fault_.limit = dc.max_velocity_rad_s;
-        return c;
-      }
-      q_rad_[d] = q;
-      qdot_rad_s_[d] = v;
-    }
-    have_tick_ = k;
-  }
-  out.q_rad.resize(n);
-  out.qdot_rad_s.resize(n);
-  for (int d = 0; d < n; ++d) {
-    out.q_rad(d) = q_rad_[d];
-    out.qdot_rad_s(d) = qdot_rad_s_[d];
-  }
-  out.sample_tick = have_tick_;
-  return Code::kOk;
-}
-
-Code Cia402Hal::write_torque(Tick k, const JointVector& torque_Nm) {
-  if (!prepared_) return Code::kConfigState;
-  if (safe_stop_.stopped()) return Code::kHalSafeStopped;
-  const int n = cfg_.drives;
-  if (torque_Nm.size() != n) return Code::kConfigJointCount;
-  if (k != have_tick_) {
-    const Code c = fail(Error::kOutOfOrder, -1);
-    fault_.tick = k;
-    return c;
-  }
-  // Paused between the read and this write (SIGSTOP, host stall): do not resume blindly.
-  // t_cmd is taken before the sends: the drives' deadlines run from these RPDOs, and a
-  // stop taken inside a send() must still count as a pause at the next check.
-  const std::int64_t t_cmd = bus_.now_ns();
-  if (stalled(t_cmd, k)) return to_code(fault_.error);
-  Frame frames[kMaxDrives];
-  std::int16_t pms[kMaxDrives]{};
-  for (int d = 0; d < n; ++d) {
-    const DriveConfig& dc = cfg_.drive[d];
-    const double t = torque_Nm(d);
-    if (!(std::fabs(t) <= dc.max_torque_Nm)) {
-      const Code c = fail(Error::kTorqueLimit, d);
-      fault_.tick = k;
-      fault_.value = t;
-      fault_.limit = dc.max_torque_Nm;
-      return c;  // nothing of this tick is sent: the drives keep last tick's command
-    }
-    // Round to nearest: truncation would bias every command towards zero by half a step.
-    const long long pm = std::llround(static_cast<double>(dc.scale.sign) * t / dc.scale.torque_lsb_Nm());
-    pms[d] = static_cast<std::int16_t>(pm);
-    frames[d] = encode_rpdo(plan_[d], controlword::kEnableOperation, pms[d]);
-  }
-  for (int d = 0; d < n; ++d) last_pm_[d] = pms[d];
-  for (int d = 0; d < n; ++d) {
-    // Again before every send: a SIGSTOP takes effect on the way out of a syscall, so a
-    // stop inside the previous drive's send() wakes up here, not before the check above
-    // (seen in CI's fault matrix: a torque command to node 2 after the drives had stopped).
-    if (d > 0 && stalled(bus_.now_ns(), k)) return to_code(fault_.error);
-    if (const Error e = send(frames[d]); e != Error::kNone) {
-      const Code c = fail(e, d);
-      fault_.tick = k;
-      return c;
-    }
-  }
-  nmt_.service_heartbeat(bus_.now_ns());
-  got_mask_ = 0;
-  if (stalled(bus_.now_ns(), k)) return to_code(fault_.error);  // no SYNC to act on it either
-  if (const Error e = send(sync()); e != Error::kNone) {
-    const Code c = fail(e, -1);
-    fault_.tick = k;
-    return c;
-  }
-  last_sync_ns_ = t_cmd;
-  ++counters_.syncs_sent;
-  ++sync_total_;
-  sync_sent_ = k + 1;
   return Code::kOk;
 }
 
 Code Cia402Hal::request_safe_stop(const FaultDetail& why) {
   (void)why;
-  if (!active_ || safe_stop_.stopped()) return Code::kOk;
+  if (!active_) return Code::kOk;
+  if (take_back() != Code::kOk) return Code::kHalTimeout;  // the holder still has the bus
+  if (safe_stop_.stopped()) {
+    sync_owed_ = false;
+    return Code::kOk;  // also the holder's own stop
+  }
+  flush_owed_sync();
+  // Stopped on a stale sample (the executive refuses it): the fault says which drive's
+  // TPDO the cycle lacked, if nothing else is recorded.
+  if (fault_.error == Error::kNone && stale_tick_ >= 0 && stale_tick_ == sync_sent_) {
+    int missing = 0;
+    while (missing < cfg_.drives && (got_mask_ & (1u << missing)) != 0) ++missing;
+    fail(Error::kTpdoTimeout, missing < cfg_.drives ? missing : -1);
+    fault_.tick = stale_tick_;
+  }
   running_ = false;
   return safe_stop_.request_safe_stop(sync_total_, sync_sent_, have_tick_ >= 0 ? q_rad_ : nullptr);
 }
 
 Code Cia402Hal::service(double for_s) {
+  if (holder_.holding()) {
+    // The holder serves the bus (heartbeats included): only wait here.
+    std::this_thread::sleep_for(std::chrono::nanoseconds(ns(for_s)));
+    return Code::kOk;  // a holder fault is said by the next prepare_iteration
+  }
+  flush_owed_sync();
   (void)nmt_.idle(for_s);  // the heartbeats checked once active
   return fault_.error == Error::kNone ? Code::kOk : to_code(fault_.error);
 }
 
 Code Cia402Hal::deactivate() {
   if (!active_) return Code::kOk;
+  if (take_back() != Code::kOk) return Code::kHalTimeout;  // the holder still has the bus
+  flush_owed_sync();
   running_ = false;
   prepared_ = false;
   const Cia402Fault keep = fault_;

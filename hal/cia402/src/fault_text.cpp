@@ -62,6 +62,7 @@ const char* to_string(Error e) noexcept {
     case Error::kReactionRefused: return "a fault-reaction object holds a value refused for an arm in gravity";
     case Error::kBrakeNotMappable: return "the drive's RPDO1 cannot carry the brake bit (0x60FE:01)";
     case Error::kTorqueIgnored: return "drive ignores the target torque (statusword bit 12 = 0)";
+    case Error::kHoldMoved: return "held between iterations, the arm moved more than one period's step (rad)";
   }
   return "unknown error";
 }
@@ -143,6 +144,7 @@ const char* format_fault(const Cia402Fault& f, char* buf, std::size_t size) noex
     case Error::kVelocityLimit:
     case Error::kImplausibleFeedback:
     case Error::kLoopStalled:
+    case Error::kHoldMoved:
       std::snprintf(p, left, "%s: %g (limit %g) at tick %lld", to_string(f.error), f.value, f.limit,
                     static_cast<long long>(f.tick));
       break;

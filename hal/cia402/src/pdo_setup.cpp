@@ -152,6 +152,11 @@ void Cia402Hal::on_tpdo(int d, int k, const Frame& f) {
     }
   }
   if (!v.has_feedback) return;
+  if (late_drain_) {
+    // Of a SYNC whose window has passed (cycle.cpp): never feedback for the next one.
+    ++counters_.tpdo_late_dropped;
+    return;
+  }
   const std::uint32_t bit = 1u << d;
   if ((got_mask_ & bit) != 0 || sync_sent_ < 0) {
     ++counters_.stale_or_duplicate;

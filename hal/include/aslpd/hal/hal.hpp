@@ -47,6 +47,19 @@ class Hal {
   // configured quick stop and brake on drives. Idempotent.
   virtual Code request_safe_stop(const FaultDetail& why) = 0;
   virtual Code deactivate() = 0;
+  // Between iterations (after the last write_torque of one, before the next
+  // prepare_iteration): keep the actuators' cycle going off the loop thread. A CiA 402
+  // backend keeps SYNC + holding RPDOs on the period grid (its drives expect SYNC without
+  // gaps); prepare_iteration, request_safe_stop and deactivate take the bus back. Opt-in:
+  // a backend without such a cycle does nothing.
+  virtual Code hold() { return Code::kOk; }
+  // A backend holding a cycle grid (hold()): the first grid slot at or after now_ns, so a
+  // paced executive can put its first deadline on the grid the actuators already follow;
+  // 0: no grid, the executive picks its own. Same clock as the backend's (CLOCK_MONOTONIC).
+  virtual std::int64_t next_cycle_ns(std::int64_t now_ns) {
+    (void)now_ns;
+    return 0;
+  }
 };
 
 }  // namespace aslpd::hal

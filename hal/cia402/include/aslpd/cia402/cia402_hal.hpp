@@ -68,11 +68,14 @@
 #pragma once
 
 #include <cstddef>
+#include <climits>
 #include <cstdint>
 
 #include "aslpd/hal/can_bus.hpp"
 #include "aslpd/cia402/canopen.hpp"
+#include "aslpd/cia402/master/cycle.hpp"
 #include "aslpd/cia402/master/drive_power.hpp"
+#include "aslpd/cia402/master/holder.hpp"
 #include "aslpd/cia402/master/link.hpp"
 #include "aslpd/cia402/master/nmt_supervisor.hpp"
 #include "aslpd/cia402/master/safe_stop.hpp"
@@ -136,6 +139,7 @@ enum class Error : std::uint16_t {
   kLoopStalled = 317,        // our loop paused longer than the drives' RPDO deadline
   kMalformedFrames = 318,    // frames on a drive's own ids with the wrong length
   kTorqueIgnored = 319,      // statusword bit 12 = 0 in operation enabled: the target torque is ignored
+  kHoldMoved = 320,          // held between iterations (hold()), the arm moved more than max_position_step_rad
   // 4xx safe stop
   kSafeStopUnconfirmed = 400,  // a drive did not confirm its safe state in time
 };
@@ -243,9 +247,18 @@ struct Cia402Config {
   // Drive side watchdogs on the wall clock; generous for the software-emulated VM.
   double master_heartbeat_timeout_s = 1.0;  // 0x1016: the drive's consumer of our heartbeat
   double rpdo_timeout_s = 0.5;              // 0x1400:5 event timer (deadline monitor)
-  // We wait this long for a SYNC's TPDOs; must be shorter than rpdo_timeout_s, so the
-  // master notices a silent drive before the other drives' deadline monitors fire.
+  // Bring-up and prepare waits only (the TPDOs of the last SYNC before an iteration is
+  // prepared, bounded by this); must be shorter than rpdo_timeout_s. The run's TPDOs have
+  // their deadline inside the cycle: tpdo_window_s.
   double tpdo_timeout_s = 0.25;
+  // The TPDOs of SYNC k are due within this of SYNC k (0: half the period; after that default
+  // it must be > 0 and < the period, else kConfigTimeout). A cycle whose window passes
+  // without every drive's TPDO is stale: read_state hands back the last complete tick
+  // (sample_tick < k), counted in tpdo_late / stale_cycles (master/cycle.hpp).
+  double tpdo_window_s = 0.0;
+  // That many consecutive stale cycles are a fault (kTpdoTimeout): the HAL then refuses every
+  // command until the next prepare_iteration. >= 1.
+  int stale_limit_cycles = 3;
   double safe_stop_confirm_s = 0.2;
   bool statusword_cyclic = false;           // TPDO2 every SYNC instead of on change
   double bitrate_bps = 1e6;
@@ -296,6 +309,16 @@ struct Cia402Counters {
   std::uint64_t unexpected = 0;          // anything else
   std::uint64_t safe_stops = 0;
   std::uint64_t bringup_emcys = 0;       // EMCYs received during bring-up (each also a note)
+  // The cycle (master/cycle.hpp, cycle.cpp):
+  std::uint64_t stale_cycles = 0;        // cycles whose TPDO window passed incomplete
+  std::uint64_t tpdo_late = 0;           // drives' TPDO1 missing at their window's end
+  std::uint64_t tpdo_late_dropped = 0;   // TPDO1 of an earlier SYNC arriving after its window: dropped
+  // RPDO margin: (t_sync_k + period) - (time after the last RPDO send of tick k), i.e. how
+  // long before SYNC k+1 latches them the RPDOs were out. min over the run, count of < 0.
+  std::int64_t rpdo_margin_min_ns = INT64_MAX;  // INT64_MAX: none measured
+  std::uint64_t rpdo_margin_negative = 0;
+  std::uint64_t rpdo_margins = 0;        // how many were measured
+  std::uint64_t held_cycles = 0;         // cycles sent by the holder (hold(), master/holder.hpp)
 };
 
 // What bring-up found worth saying about a drive that did not stop it: an optional object
@@ -354,6 +377,7 @@ class Cia402Hal final : public hal::Hal {
   // The rooms hold references to this object's members: never copied or moved.
   Cia402Hal(const Cia402Hal&) = delete;
   Cia402Hal& operator=(const Cia402Hal&) = delete;
+  ~Cia402Hal() override;  // ends the holder thread (if hold() ever started it) first
 
   int joints() const override { return cfg_.drives; }
   Code configure(double period_s) override;
@@ -363,6 +387,24 @@ class Cia402Hal final : public hal::Hal {
   Code write_torque(Tick k, const JointVector& torque_Nm) override;
   Code request_safe_stop(const FaultDetail& why) override;
   Code deactivate() override;
+  // Opt-in (callers that never call it see the old frames exactly): after the last
+  // write_torque of an iteration, hands the bus to the holder thread (master/holder.hpp),
+  // which keeps SYNC + RPDOs on the grid t_sync_last + n * period: the holding torque (the
+  // gravity model's at the last sampled position, else the last command), the TPDOs,
+  // heartbeats and EMCYs drained each cycle; a step beyond max_position_step_rad from where
+  // the arm was held (kHoldMoved), stale_limit_cycles stale cycles, an EMCY or a lost
+  // heartbeat: the safe stop (on the holder thread), reported by the next
+  // prepare_iteration. prepare_iteration, request_safe_stop and deactivate take the bus back
+  // (the holder parks at a cycle boundary). While held, nothing but next_cycle_ns() and
+  // held() may be called from another thread (counters() and fault() included: read them
+  // after the bus is back). Off the tick path: the first call creates the thread.
+  Code hold() override;
+  // While held, and after prepare_iteration took the bus back from the holder until the
+  // iteration's SYNC 0: the first slot of the held grid at or after now_ns (the drives last
+  // saw a SYNC on it, so a paced executive's first deadline keeps the grid); 0 otherwise.
+  // O(1), atomics only: callable from any thread.
+  std::int64_t next_cycle_ns(std::int64_t now_ns) override;
+  bool held() const { return holder_.holding(); }
 
   // Produce the master heartbeat and process what arrived, when the loop is idle
   // (between iterations, while the tool prints). Bounded: returns by `for_s`.
@@ -470,6 +512,17 @@ class Cia402Hal final : public hal::Hal {
   Error brake_mapping_error(int d, Error e);
   Error send(const Frame& f) { return link_.send(f); }
   bool stalled(std::int64_t now_ns, Tick k);
+  // cycle.cpp (tick path): SYNC k, the heartbeat after it; the stale result of cycle k;
+  // the TPDOs of the sample converted and checked; the SYNC the last RPDOs are owed.
+  Code start_cycle(Tick k);
+  Code stale_cycle(Tick k, hal::JointState& out);
+  Code convert_sample(Tick k);
+  void flush_owed_sync();
+  // holder.cpp: one held cycle (holder thread), its fault path, taking the bus back.
+  bool held_cycle(std::int64_t t_slot_ns);
+  static bool held_cycle_to(void* self, std::int64_t t_slot_ns);
+  bool hold_fault();
+  Code take_back();
   // Every frame received, whichever room waited for it: TPDOs by plan, heartbeats to the
   // NmtSupervisor, SDO replies to the SdoClient, EMCYs recorded here. O(n) + O(1).
   void dispatch(const Frame& f, std::int64_t now_ns);
@@ -495,6 +548,19 @@ class Cia402Hal final : public hal::Hal {
   std::int64_t have_tick_ = -1;   // tick whose TPDOs are all in
   std::uint32_t got_mask_ = 0;    // drives whose TPDO1 for sync_sent_ arrived
   std::int64_t last_sync_ns_ = 0;  // when the last SYNC went out (stall detection)
+  // The cycle (cycle.cpp, master/cycle.hpp)
+  CycleClock cycle_{};
+  bool sync_owed_ = false;        // RPDOs of rpdo_tick_ sent, their SYNC not yet
+  std::int64_t rpdo_tick_ = -1;   // tick of the last RPDOs sent this iteration
+  std::int64_t stale_tick_ = -1;  // the last stale cycle of this iteration
+  bool refused_ = false;          // stale_limit_cycles reached: nothing until prepare_iteration
+  bool late_drain_ = false;       // dispatching what is queued after a window: TPDO1 dropped
+  // The holder (holder.cpp, master/holder.hpp)
+  bool grid_after_hold_ = false;  // next_cycle_ns answers (see there)
+  bool hold_fault_reported_ = false;
+  Frame hold_frame_[kMaxDrives]{};           // the holding RPDO per drive
+  std::int32_t hold_position_[kMaxDrives]{};  // where the arm was held (counts)
+  bool hold_have_position_[kMaxDrives]{};
 
   // Per drive
   Tpdo1 tpdo_[kMaxDrives]{};
@@ -524,6 +590,8 @@ class Cia402Hal final : public hal::Hal {
   SdoClient sdo_{link_, nmt_};
   DrivePower power_{link_, sdo_, nmt_, info_, last_pm_};
   SafeStop safe_stop_{link_, sdo_, power_, info_, plan_, last_pm_};
+  // Last: destroyed first, so its thread never outlives what a held cycle uses.
+  Holder holder_{};
 };
 
 }  // namespace aslpd::cia402
