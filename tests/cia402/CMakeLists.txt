@@ -6,7 +6,8 @@
 foreach(t test_canopen_frames test_virtual_drives test_virtual_drive_personalities test_virtual_drive_behaviours
     test_virtual_drive_twelve_nodes
     test_cia402_master
-    test_fault_seam test_cia402_preload test_cia402_brake test_cia402_interop test_cia402_safety)
+    test_fault_seam test_cia402_preload test_cia402_brake test_cia402_interop test_cia402_safety
+    test_cia402_cycle test_cia402_holder)
   add_executable(${t} ${t}.cpp)
   target_link_libraries(${t} PRIVATE aslpd_studies aslpd_hal_cia402 aslpd_virtual_drives
     GTest::gtest_main aslpd_warnings)

@@ -195,7 +195,8 @@ void BackendHolder::print_counters(std::FILE* out, double rate_hz) {
     std::fprintf(out,
                  "cia402: bus load %d bits per cycle, %.1f %% of %.0f kbit/s at %.0f Hz (max "
                  "rate %.0f Hz); %llu SYNCs, %llu TPDOs, %llu SDOs (%llu retries), %llu EMCY, "
-                 "%llu ignored (stale %llu, malformed %llu, unexpected %llu)\n",
+                 "%llu ignored (stale %llu, malformed %llu, unexpected %llu); %llu stale cycles, "
+                 "%llu TPDOs late (%llu dropped), RPDO margin min %.1f us (%llu < 0), %llu held\n",
                  l.bits_per_cycle, 100.0 * l.load, cia_hal_->config().bitrate_bps / 1e3, rate_hz,
                  l.max_rate_hz, static_cast<unsigned long long>(c.syncs_sent),
                  static_cast<unsigned long long>(c.tpdos_received),
@@ -205,7 +206,13 @@ void BackendHolder::print_counters(std::FILE* out, double rate_hz) {
                  static_cast<unsigned long long>(c.stale_or_duplicate + c.malformed + c.unexpected),
                  static_cast<unsigned long long>(c.stale_or_duplicate),
                  static_cast<unsigned long long>(c.malformed),
-                 static_cast<unsigned long long>(c.unexpected));
+                 static_cast<unsigned long long>(c.unexpected),
+                 static_cast<unsigned long long>(c.stale_cycles),
+                 static_cast<unsigned long long>(c.tpdo_late),
+                 static_cast<unsigned long long>(c.tpdo_late_dropped),
+                 c.rpdo_margins > 0 ? 1e-3 * static_cast<double>(c.rpdo_margin_min_ns) : 0.0,
+                 static_cast<unsigned long long>(c.rpdo_margin_negative),
+                 static_cast<unsigned long long>(c.held_cycles));
   }
   if (sim_hal_) {
     const auto& c = sim_hal_->counters();

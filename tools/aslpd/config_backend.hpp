@@ -43,6 +43,8 @@ inline tools::BackendSpec backend_spec(const config::Config& c) {
   k.drive_heartbeat_period_s = b.bus.drive_heartbeat_period_s;
   k.rpdo_timeout_s = b.bus.rpdo_timeout_s;
   k.tpdo_timeout_s = b.bus.tpdo_timeout_s;
+  k.tpdo_window_s = b.bus.tpdo_window_s;
+  k.stale_limit_cycles = b.bus.stale_limit_cycles;
   k.safe_stop_confirm_s = b.bus.safe_stop_confirm_s;
   k.statusword_cyclic = b.bus.pdo_layout == config::PdoLayout::kStatuswordCyclic;
   k.bitrate_bps = b.bus.bitrate_bit_s;

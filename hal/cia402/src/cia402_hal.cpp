@@ -340,7 +340,11 @@ Code Cia402Hal::request_safe_stop(const FaultDetail& why) {
     sync_owed_ = false;
     return Code::kOk;  // also the holder's own stop
   }
-  flush_owed_sync();
+  // The SYNC the last RPDOs are owed is not sent: the stop frames replace them and the
+  // stop's own SYNC latches those, a period sooner. (Before issue 20 that SYNC left with
+  // write_torque, so on this path only, a stop between a write and the next read such as
+  // a signal, the drives now see one SYNC fewer; the stop frames come first on the bus.)
+  sync_owed_ = false;
   // Stopped on a stale sample (the executive refuses it): the fault says which drive's
   // TPDO the cycle lacked, if nothing else is recorded.
   if (fault_.error == Error::kNone && stale_tick_ >= 0 && stale_tick_ == sync_sent_) {

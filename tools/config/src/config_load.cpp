@@ -35,7 +35,8 @@ void read_bus(MapReader& parent, BackendKind kind, BusConfig& bus) {
       parent.ctx(), parent.get("bus"), parent.path("bus"),
       {"interface", "bitrate_bit_s", "max_load", "pdo_layout", "reply_timeout_s", "master_node_id",
        "master_heartbeat_period_s", "master_heartbeat_timeout_s", "drive_heartbeat_period_s",
-       "rpdo_timeout_s", "tpdo_timeout_s", "safe_stop_confirm_s"});
+       "rpdo_timeout_s", "tpdo_timeout_s", "safe_stop_confirm_s", "tpdo_window_s",
+       "stale_limit_cycles"});
   if (!m.valid()) return;
   m.req_string("interface", bus.interface);
   m.opt_number("bitrate_bit_s", Range{1000.0, 8e6}, bus.bitrate_bit_s);
@@ -50,7 +51,8 @@ void read_bus(MapReader& parent, BackendKind kind, BusConfig& bus) {
   refuse_unless(
       m, cia,
       {"master_node_id", "master_heartbeat_period_s", "master_heartbeat_timeout_s",
-       "drive_heartbeat_period_s", "rpdo_timeout_s", "tpdo_timeout_s", "safe_stop_confirm_s"},
+       "drive_heartbeat_period_s", "rpdo_timeout_s", "tpdo_timeout_s", "safe_stop_confirm_s",
+       "tpdo_window_s", "stale_limit_cycles"},
       "applies to the cia402 backend only");
   m.opt_number("reply_timeout_s", Range{0.001, 60.0}, bus.reply_timeout_s);
   m.opt_int("master_node_id", 1, 127, bus.master_node_id);
@@ -62,6 +64,9 @@ void read_bus(MapReader& parent, BackendKind kind, BusConfig& bus) {
   m.opt_number("rpdo_timeout_s", watchdog, bus.rpdo_timeout_s);
   m.opt_number("tpdo_timeout_s", watchdog, bus.tpdo_timeout_s);
   m.opt_number("safe_stop_confirm_s", watchdog, bus.safe_stop_confirm_s);
+  // The TPDO deadline inside the cycle (0: half the period; the master refuses >= period).
+  m.opt_number("tpdo_window_s", Range{0.0, 1.0}, bus.tpdo_window_s);
+  m.opt_int("stale_limit_cycles", 1, 1000, bus.stale_limit_cycles);
 }
 
 void read_backend(Context& ctx, const YAML::Node& node, BackendConfig& b) {

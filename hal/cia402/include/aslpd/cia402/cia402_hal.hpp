@@ -30,18 +30,29 @@
 //    asks the gravity model (set_gravity_model) for the holding torque there and writes it
 //    to 0x6071, so the power stage comes on holding the arm instead of letting it drop
 //    (without a model: 0, the old behaviour, fine only for an arm without gravity load).
-//  prepare_iteration(q0, q0'): for the virtual plant: writes the simulation-only object
-//    0x2F00 (initial state; reset) and sends SYNC 0. (A real arm needs a return move: not
-//    implemented, see docs/cia402.md.)
-//  read_state(k): waits (deadline tpdo_timeout_s) for TPDO1 of SYNC k from every drive;
-//    EMCY, a statusword leaving "operation enabled", a boot-up, a lost heartbeat, frames of
-//    a wrong length on a drive's ids, a position step no arm can make in one period, a
-//    pause of our own loop longer than the drives' RPDO deadline (SIGSTOP, a host stall:
-//    the drives have stopped by themselves, so the loop must not resume) -> fault.
+//  prepare_iteration(q0, q0'): takes the bus back from the holder (hold()), sends the SYNC
+//    the last RPDOs are owed, waits (tpdo_timeout_s) for its TPDOs; for the virtual plant
+//    writes the simulation-only object 0x2F00 (initial state; reset). Sends no SYNC 0: the
+//    iteration's first read_state(0) does. (A real arm needs a return move: docs/cia402.md.)
+//  The cycle (issue 20, master/cycle.hpp, cycle.cpp): read_state(k) sends SYNC k at the start
+//    of cycle k (the executive calls it on waking at the absolute deadline; stamped with the
+//    bus clock just before the send), the master heartbeat when due right after it, then
+//    waits until SYNC k + tpdo_window_s for TPDO1 of SYNC k from every drive. The window
+//    passed without them: kOk with sample_tick = the last complete tick (stale; the executive
+//    refuses it), counted (stale_cycles, tpdo_late); stale_limit_cycles in a row: kTpdoTimeout
+//    and every later command refused until prepare_iteration. A TPDO of an earlier SYNC still
+//    queued when the next SYNC is due is dropped and counted (tpdo_late_dropped), never taken
+//    for the new SYNC's. EMCY, a statusword leaving "operation enabled", a boot-up, a lost
+//    heartbeat, frames of a wrong length on a drive's ids, a position step no arm can make in
+//    one period, a pause of our own loop longer than the drives' RPDO deadline (SIGSTOP, a
+//    host stall: the drives have stopped by themselves, so the loop must not resume) -> fault.
 //  write_torque(k, T): scales T to per mille of rated torque (round to nearest), checks it
-//    against the configured limit (refuses, never clips silently), sends RPDO1 per drive,
-//    the master heartbeat when due, then SYNC k+1. A torque written after SYNC k acts from
-//    SYNC k+1: the one-period delay of synchronous PDOs.
+//    against the configured limit (refuses, never clips silently), sends RPDO1 per drive and
+//    nothing else; the drives latch it at SYNC k+1 (the one-period delay of synchronous
+//    PDOs). The RPDO margin (SYNC k + period - after the last send) is kept (min, < 0 count).
+//    Frames as the drives see them are the same as before issue 20 (RPDOs of k, SYNC k+1).
+//  hold() (opt-in, between iterations): the holder thread keeps SYNC + holding RPDOs on the
+//    grid until prepare_iteration / request_safe_stop / deactivate take the bus back.
 //  request_safe_stop(): RPDO1 with each drive's configured reaction (quick stop, whose
 //    behaviour the drive's 0x605A option code sets, or disable voltage: the drive's brake
 //    logic then holds the arm) and a SYNC at once, so it acts at the next SYNC (within one
@@ -58,10 +69,12 @@
 // write_torque) and the dispatch of every received frame to its room.
 // Memory: sizeof(Cia402Hal) ~ 8 KB (7920 bytes on x86-64, the rooms included), all fixed
 // arrays (kMaxDrives drives); no heap ever.
-// Per tick: read_state: n TPDO receives (+ ppoll while waiting), a few compares, one clock
-// read (stall check) and n plausibility checks; write_torque: n + 1 sends (+1 heartbeat every
-// master_heartbeat_period_s), n + 2 clock reads (a stall check before every send after the
-// first: a stop taken inside one send must not let the next one out); O(n) arithmetic. Safe stop (fault path only):
+// Per tick: read_state: one SYNC send (+1 heartbeat every master_heartbeat_period_s), n TPDO
+// receives (+ ppoll while waiting, until the window at most), a few compares, three clock
+// reads (stall check, SYNC stamp, heartbeat) and n plausibility checks; after a stale cycle
+// only, a drain of what is queued. write_torque: n sends, n + 2 clock reads (a stall check
+// before every send after the first: a stop taken inside one send must not let the next one
+// out), the margin (two compares); O(n) arithmetic. Safe stop (fault path only):
 // each refused frame is retried every 200 us for at most safe_stop_confirm_s.
 // No exceptions, locks or string building on the tick path: faults are recorded as a
 // Cia402Fault (numbers) and turned into text by format_fault() after the run.
@@ -227,8 +240,8 @@ struct DriveConfig {
   std::int16_t disable_operation_option = 1;  // 0x605C
   std::int16_t fault_reaction_option = 2;     // 0x605E
   bool coast_allowed = false;                 // accept 0 (coast) for 0x605A / 0x605E
-  // 0x1007 synchronous window (us, 0 = off). Our RPDOs go out late in the cycle (right
-  // before the next SYNC), so a window shorter than the period would make the drive
+  // 0x1007 synchronous window (us, 0 = off). Our RPDOs go out after the compute, anywhere
+  // in the cycle up to the next SYNC (the RPDO margin counts how close), so a window shorter than the period would make the drive
   // discard them: 0 by default; a nonzero one must be >= the period (configure refuses
   // less); a read-only window below the period refuses bring-up.
   std::uint32_t sync_window_us = 0;

@@ -58,7 +58,9 @@ struct BusConfig {
   double master_heartbeat_timeout_s = 1.0;  // the drives' consumer of it (0x1016)
   double drive_heartbeat_period_s = 0.1;    // they produce (0x1017)
   double rpdo_timeout_s = 0.5;              // drives' RPDO event timer (0x1400:5)
-  double tpdo_timeout_s = 0.25;             // we wait this long for a SYNC's TPDOs
+  double tpdo_timeout_s = 0.25;             // bring-up / prepare waits for TPDOs
+  double tpdo_window_s = 0.0;               // a SYNC's TPDOs due within this (0: period / 2)
+  int stale_limit_cycles = 3;               // stale cycles in a row that are a fault
   double safe_stop_confirm_s = 0.2;         // wait for the drives to confirm a safe stop
 };
 
