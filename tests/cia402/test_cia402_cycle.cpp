@@ -244,5 +244,29 @@ TEST(Cia402Cycle, RpdoMarginIsMeasured) {
               static_cast<unsigned long long>(hal.counters().rpdo_margins));
 }
 
+// lockstep_tpdo_wait (a virtual plant on a slow host): no window, the old wait of
+// tpdo_timeout_s and a miss is the fault at once, with the same frame order.
+TEST(Cia402Cycle, LockstepWaitsTheTimeoutAndFaultsAtOnce) {
+  sim::FaultPlan f{};
+  f.kind = sim::InjectedFault::kSilentTpdo;
+  f.node = 2;
+  f.at_step = 20;
+  Rig r(f);
+  r.cfg.lockstep_tpdo_wait = true;
+  Cia402Hal hal(*r.bus, r.cfg);
+  enable(hal);
+  if (HasFatalFailure()) return;
+  hal::JointState s{};
+  for (Tick k = 0; k < 20; ++k) {
+    ASSERT_EQ(hal.read_state(k, s), Code::kOk) << text(hal.fault());
+    ASSERT_EQ(hal.write_torque(k, vec(100.0, 12.0)), Code::kOk) << text(hal.fault());
+  }
+  const std::int64_t t0 = r.bus->now_ns();
+  EXPECT_EQ(hal.read_state(20, s), Code::kHalTimeout);
+  EXPECT_GE(r.bus->now_ns() - t0, 250'000'000);
+  EXPECT_EQ(text(hal.fault()), "drive 2 (node 2, joint 2): TPDO of this SYNC missing at tick 20");
+  EXPECT_EQ(hal.counters().stale_cycles, 0u);
+}
+
 }  // namespace
 }  // namespace aslpd::cia402

@@ -119,11 +119,14 @@ Code Cia402Hal::read_state(Tick k, hal::JointState& out) {
       return Code::kOk;
     }
     const std::uint32_t all = (n >= 32) ? 0xFFFFFFFFu : ((1u << n) - 1u);
-    const std::int64_t until = cycle_.tpdo_deadline_ns();
+    const std::int64_t until = cfg_.lockstep_tpdo_wait
+                                   ? cycle_.t_sync_ns() + ns(cfg_.tpdo_timeout_s)
+                                   : cycle_.tpdo_deadline_ns();
     while (got_mask_ != all) {
       const hal::BusResult r = bus_.receive(rx_, until);
       if (r == hal::BusResult::kTimeout) {
         if (stalled(bus_.now_ns(), k)) return to_code(fault_.error);  // we slept, not the drive
+        if (cfg_.lockstep_tpdo_wait) return lockstep_timeout(k);
         return stale_cycle(k, out);
       }
       if (r != hal::BusResult::kOk) {
@@ -178,6 +181,15 @@ Code Cia402Hal::stale_cycle(Tick k, hal::JointState& out) {
   }
   out.sample_tick = have_tick_;  // as the k != sync_sent_ path labels it
   return Code::kOk;
+}
+
+// lockstep_tpdo_wait: tpdo_timeout_s passed without every TPDO: the fault at once.
+Code Cia402Hal::lockstep_timeout(Tick k) {
+  int missing = 0;
+  while (missing < cfg_.drives && (got_mask_ & (1u << missing)) != 0) ++missing;
+  const Code c = fail(Error::kTpdoTimeout, missing);
+  fault_.tick = k;
+  return c;
 }
 
 // Convert once per new sample (a second read of the same tick returns the same values).

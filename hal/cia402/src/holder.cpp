@@ -125,7 +125,8 @@ bool Cia402Hal::held_cycle(std::int64_t t_slot_ns) {
   ++sync_total_;
   ++sync_sent_;
   nmt_.service_heartbeat(bus_.now_ns());
-  const std::int64_t until = t_slot_ns + cycle_.window_ns();
+  const std::int64_t until =
+      t_slot_ns + (cfg_.lockstep_tpdo_wait ? ns(cfg_.tpdo_timeout_s) : cycle_.window_ns());
   while (got_mask_ != all && fault_.error == Error::kNone) {
     const hal::BusResult r = bus_.receive(rx_, until);
     if (r == hal::BusResult::kTimeout) break;
@@ -139,7 +140,7 @@ bool Cia402Hal::held_cycle(std::int64_t t_slot_ns) {
   if (got_mask_ != all) {
     int missing = 0;
     for (int d = 0; d < n; ++d) missing += (got_mask_ & (1u << d)) == 0 ? 1 : 0;
-    if (cycle_.stale(counters_, missing)) {
+    if (cycle_.stale(counters_, missing) || cfg_.lockstep_tpdo_wait) {
       int first = 0;
       while (first < n && (got_mask_ & (1u << first)) != 0) ++first;
       fail(Error::kTpdoTimeout, first);

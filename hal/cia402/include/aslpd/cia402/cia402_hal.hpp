@@ -272,6 +272,12 @@ struct Cia402Config {
   // That many consecutive stale cycles are a fault (kTpdoTimeout): the HAL then refuses every
   // command until the next prepare_iteration. >= 1.
   int stale_limit_cycles = 3;
+  // true: no window. read_state waits up to tpdo_timeout_s for a SYNC's TPDOs and a miss is
+  // kTpdoTimeout at once (the lockstep before issue 20). Only for a virtual plant on a host
+  // that cannot keep a real-time window (the software-emulated VM of the HIL suite: two
+  // processes on one vCPU), where a run must be deterministic whatever the host speed;
+  // never for real drives. The SYNC / RPDO / heartbeat order is the same either way.
+  bool lockstep_tpdo_wait = false;
   double safe_stop_confirm_s = 0.2;
   bool statusword_cyclic = false;           // TPDO2 every SYNC instead of on change
   double bitrate_bps = 1e6;
@@ -529,6 +535,7 @@ class Cia402Hal final : public hal::Hal {
   // the TPDOs of the sample converted and checked; the SYNC the last RPDOs are owed.
   Code start_cycle(Tick k);
   Code stale_cycle(Tick k, hal::JointState& out);
+  Code lockstep_timeout(Tick k);
   Code convert_sample(Tick k);
   void flush_owed_sync();
   // holder.cpp: one held cycle (holder thread), its fault path, taking the bus back.
