@@ -805,6 +805,20 @@ TEST(ConfigValues, ReadAsWritten) {
   EXPECT_EQ(cc.period_s, 1.0 / 4000.0);
 }
 
+// The master's cycle (issue 20): the TPDO window and the stale limit, read as written.
+TEST(ConfigValues, TpdoWindowAndStaleLimitReadAsWritten) {
+  const LoadResult r = load(build(
+      kCan, {{7, "    max_load: 0.6\n    tpdo_window_s: 0.0004\n    stale_limit_cycles: 5"}}));
+  ASSERT_TRUE(r.ok()) << dump(r);
+  EXPECT_EQ(r.config.backend.bus.tpdo_window_s, 0.0004);
+  EXPECT_EQ(r.config.backend.bus.stale_limit_cycles, 5);
+  const LoadResult d = load(build(kCan, {{7, "    max_load: 0.6"}}));
+  ASSERT_TRUE(d.ok()) << dump(d);
+  EXPECT_EQ(d.config.backend.bus.tpdo_window_s, 0.0);  // half the period (hal/cia402)
+  EXPECT_EQ(d.config.backend.bus.stale_limit_cycles, 3);
+  EXPECT_FALSE(load(build(kCan, {{7, "    max_load: 0.6\n    stale_limit_cycles: 0"}})).ok());
+}
+
 TEST(ConfigValues, DriveAndMasterSettingsReadAsWritten) {
   const LoadResult r = load(build(
       kCan,
