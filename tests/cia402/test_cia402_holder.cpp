@@ -126,6 +126,9 @@ TEST(Cia402Holder, SyncsGoOnAtThePeriodWhileHeldAndStopWhenPrepareTakesTheBusBac
   if (off > kPeriodNs / 2) off -= kPeriodNs;
   EXPECT_LE(std::abs(off), 5'000) << "not on the grid";
   EXPECT_EQ(hal.next_cycle_ns(a + 1), a + kPeriodNs);
+  // The tick path keeps off a held bus.
+  EXPECT_EQ(hal.read_state(20, s), Code::kConfigState);
+  EXPECT_EQ(hal.write_torque(19, g), Code::kConfigState);
   ASSERT_EQ(hal.prepare_iteration(vec(0.0, 1.0), vec(0.0, 0.0)), Code::kOk) << text(hal.fault());
   EXPECT_FALSE(hal.held());
   const std::uint64_t syncs1 = bus.syncs.load();

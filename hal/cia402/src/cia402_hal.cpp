@@ -225,6 +225,7 @@ Error Cia402Hal::bring_up() {
 
 Code Cia402Hal::activate() {
   if (!configured_) return Code::kConfigNotConfigured;
+  if (const Code c = take_back(); c != Code::kOk) return c;
   fault_ = {};
   running_ = false;
   active_ = false;

@@ -6,7 +6,8 @@
 // SYNC k+1; one SYNC 0 per prepared iteration): the SYNC the last RPDOs of an iteration are
 // owed (sync_owed_) goes out with the next call that uses the bus (prepare_iteration,
 // request_safe_stop, service, deactivate: flush_owed_sync) or from the holder (hold()).
-// Tick-path costs added: read_state: one drain of what is queued (receives with a past
+// Tick-path costs added: read_state and write_torque: one atomic load (is the bus the
+// holder's?); read_state: one drain of what is queued (receives with a past
 // deadline) only after a stale cycle, one clock read before the SYNC; write_torque: one clock
 // read and two compares (the margin). No heap, no exceptions, no locks, no text.
 #include <cmath>
@@ -103,6 +104,8 @@ Code Cia402Hal::start_cycle(Tick k) {
 }
 
 Code Cia402Hal::read_state(Tick k, hal::JointState& out) {
+  // The holder has the bus (hold() without prepare_iteration): nothing may touch it.
+  if (holder_.holding()) return Code::kConfigState;
   if (!prepared_) return Code::kConfigState;
   if (safe_stop_.stopped()) return Code::kHalSafeStopped;
   if (refused_) return to_code(fault_.error);
@@ -234,6 +237,7 @@ Code Cia402Hal::convert_sample(Tick k) {
 }
 
 Code Cia402Hal::write_torque(Tick k, const JointVector& torque_Nm) {
+  if (holder_.holding()) return Code::kConfigState;  // as in read_state
   if (!prepared_) return Code::kConfigState;
   if (safe_stop_.stopped()) return Code::kHalSafeStopped;
   if (refused_) return to_code(fault_.error);

@@ -416,12 +416,14 @@ class Cia402Hal final : public hal::Hal {
   // prepare_iteration. prepare_iteration, request_safe_stop and deactivate take the bus back
   // (the holder parks at a cycle boundary). While held, nothing but next_cycle_ns() and
   // held() may be called from another thread (counters() and fault() included: read them
-  // after the bus is back). Off the tick path: the first call creates the thread.
+  // after the bus is back); read_state / write_torque refuse (kConfigState) while held.
+  // Off the tick path: the first call creates the thread.
   Code hold() override;
   // While held, and after prepare_iteration took the bus back from the holder until the
   // iteration's SYNC 0: the first slot of the held grid at or after now_ns (the drives last
   // saw a SYNC on it, so a paced executive's first deadline keeps the grid); 0 otherwise.
-  // O(1), atomics only: callable from any thread.
+  // O(1); while held it reads atomics only (any thread may ask), otherwise ask from the
+  // loop thread.
   std::int64_t next_cycle_ns(std::int64_t now_ns) override;
   bool held() const { return holder_.holding(); }
 
