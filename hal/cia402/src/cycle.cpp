@@ -8,7 +8,7 @@
 // request_safe_stop, service, deactivate: flush_owed_sync) or from the holder (hold()).
 // Tick-path costs added: read_state and write_torque: one atomic load (is the bus the
 // holder's?); read_state: one drain of what is queued (receives with a past
-// deadline) only after a stale cycle, one clock read before the SYNC; write_torque: one clock
+// deadline) only at tick 0 and after a stale cycle, one clock read before the SYNC; write_torque: one clock
 // read and two compares (the margin). No heap, no exceptions, no locks, no text.
 #include <cmath>
 
@@ -75,12 +75,15 @@ Code Cia402Hal::start_cycle(Tick k) {
   // Woken after a pause longer than the drives' RPDO deadline: they have stopped by
   // themselves; no SYNC may latch an old command now.
   if (stalled(bus_.now_ns(), k)) return to_code(fault_.error);
-  if (sync_sent_ >= 0 && got_mask_ != all) {
-    // The last cycle went stale: a TPDO of that SYNC arriving now must not pass for this
-    // SYNC's. Whatever is queued is drained (dropped and counted as late).
+  if (k == 0 || (sync_sent_ >= 0 && got_mask_ != all)) {
+    // The last cycle went stale (or this is SYNC 0, after prepare_iteration's bounded wait
+    // for the last SYNC's TPDOs): a TPDO of an earlier SYNC arriving now must not pass for
+    // this SYNC's. Whatever is queued is drained (TPDO1 dropped and counted as late), and
+    // a fault it brings sends no SYNC.
     late_drain_ = true;
     while (bus_.receive(rx_, bus_.now_ns()) == hal::BusResult::kOk) dispatch(rx_, bus_.now_ns());
     late_drain_ = false;
+    if (fault_.error != Error::kNone) return to_code(fault_.error);
   }
   got_mask_ = 0;
   sync_owed_ = false;

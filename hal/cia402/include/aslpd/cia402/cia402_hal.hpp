@@ -71,8 +71,8 @@
 // arrays (kMaxDrives drives); no heap ever.
 // Per tick: read_state: one SYNC send (+1 heartbeat every master_heartbeat_period_s), n TPDO
 // receives (+ ppoll while waiting, until the window at most), a few compares, three clock
-// reads (stall check, SYNC stamp, heartbeat) and n plausibility checks; after a stale cycle
-// only, a drain of what is queued. write_torque: n sends, n + 2 clock reads (a stall check
+// reads (stall check, SYNC stamp, heartbeat), one atomic load (is the bus the holder's?) and
+// n plausibility checks; at tick 0 and after a stale cycle only, a drain of what is queued. write_torque: n sends, n + 2 clock reads (a stall check
 // before every send after the first: a stop taken inside one send must not let the next one
 // out), the margin (two compares); O(n) arithmetic. Safe stop (fault path only):
 // each refused frame is retried every 200 us for at most safe_stop_confirm_s.
