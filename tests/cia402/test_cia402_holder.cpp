@@ -52,6 +52,13 @@ class GuardedBus final : public hal::CanBus {
     enter();
     const hal::BusResult r = inner_.receive(f, deadline_ns);
     leave();
+    // The simulated clock jumps to a deadline at once: a wait of the holder would take no
+    // wall time, and a loaded host could let it run for simulated minutes (the arm drifting
+    // off its quantised holding torque) before the test thread looks. 20 us of wall time per
+    // wait keeps it near the test's pace; the simulated results are the same.
+    if (r == hal::BusResult::kTimeout && std::this_thread::get_id() != owner_) {
+      std::this_thread::sleep_for(std::chrono::microseconds(20));
+    }
     return r;
   }
   std::int64_t now_ns() override {
@@ -72,6 +79,7 @@ class GuardedBus final : public hal::CanBus {
   void leave() { in_.fetch_sub(1); }
   hal::CanBus& inner_;
   std::atomic<int> in_{0};
+  const std::thread::id owner_ = std::this_thread::get_id();  // the test's thread
 };
 
 JointVector vec(double a, double b) {
