@@ -214,6 +214,37 @@ TEST(Cia402Cycle, LateTpdoIsCountedAndNotUsedForTheNextTick) {
   ASSERT_EQ(hal.write_torque(31, vec(100.0, 12.0)), Code::kOk);
 }
 
+// The TPDO of the SYNC an iteration's last RPDOs were owed, later than prepare_iteration's
+// bounded wait for it: dropped at SYNC 0, never taken for SYNC 0's.
+TEST(Cia402Cycle, TpdoOfTheLastSyncAfterPrepareIsNotSyncZeros) {
+  Rig r;
+  Cia402Hal hal(*r.bus, r.cfg);
+  enable(hal);
+  if (HasFatalFailure()) return;
+  hal::JointState s{};
+  for (Tick k = 0; k < 10; ++k) {
+    ASSERT_EQ(hal.read_state(k, s), Code::kOk) << text(hal.fault());
+    ASSERT_EQ(hal.write_torque(k, vec(100.0, 12.0)), Code::kOk) << text(hal.fault());
+  }
+  bool held = false;
+  hal::CanFrame late{};
+  r.bus->drop_from_drives = [&](const hal::CanFrame& f) {
+    if (f.id != 0x182 || held) return false;
+    late = f;  // node 2's TPDO of SYNC 10, sent by prepare_iteration
+    held = true;
+    return true;
+  };
+  ASSERT_EQ(hal.prepare_iteration(vec(0.0, 1.0), vec(0.0, 0.0)), Code::kOk) << text(hal.fault());
+  ASSERT_TRUE(held);
+  r.bus->drop_from_drives = nullptr;
+  r.bus->pending().push_back(late);
+  ASSERT_EQ(hal.read_state(0, s), Code::kOk) << text(hal.fault());
+  EXPECT_EQ(s.sample_tick, 0);
+  EXPECT_EQ(hal.counters().tpdo_late_dropped, 1u);
+  EXPECT_EQ(hal.counters().stale_or_duplicate, 0u) << "the late TPDO passed for SYNC 0's";
+  EXPECT_NEAR(s.q_rad(1), 1.0, 1e-5);  // the reset's q0, not where iteration 0 left the arm
+}
+
 // The RPDO margin: (t_sync_k + period) - (after the last RPDO of tick k), min and negatives.
 TEST(Cia402Cycle, RpdoMarginIsMeasured) {
   Rig r;
