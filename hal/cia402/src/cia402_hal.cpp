@@ -267,7 +267,7 @@ Code Cia402Hal::prepare_iteration(const JointVector& q0_rad, const JointVector& 
   fault_ = {};
   if (sync_owed_) {
     // What came in since the last tick first: a drive that rebooted meanwhile gets no SYNC
-    // (today's frames: that SYNC left before anything between the iterations).
+    // (before issue 20 that SYNC left with the last write_torque, before any such frame).
     while (bus_.receive(rx_, bus_.now_ns()) == hal::BusResult::kOk) dispatch(rx_, bus_.now_ns());
     for (int d = 0; d < n; ++d) sync_owed_ = sync_owed_ && !nmt_.reboot_seen(d);
   }
@@ -323,6 +323,10 @@ Code Cia402Hal::prepare_iteration(const JointVector& q0_rad, const JointVector& 
   reset_statusword_watch();  // statusword bit 11/12 policy (run_watch.cpp): per iteration
   running_ = true;
   // No SYNC here: read_state(0) sends SYNC 0 at the start of the iteration's first cycle.
+  // Its stall check counts from here, as it did from the SYNC 0 this call used to send
+  // (not from the last SYNC before this call's SDO work, which may take longer than the
+  // drives' RPDO deadline).
+  last_sync_ns_ = bus_.now_ns();
   sync_sent_ = -1;
   sync_owed_ = false;
   rpdo_tick_ = -1;
