@@ -91,8 +91,13 @@ Code Cia402Hal::hold() {
   sync_owed_ = false;
   grid_after_hold_ = true;
   hold_fault_reported_ = false;
-  const std::int64_t origin = cycle_.t_sync_ns() != 0 ? cycle_.t_sync_ns() : bus_.now_ns();
-  holder_.start(&Cia402Hal::held_cycle_to, this, origin, cycle_.period_ns());
+  // The grid of the last SYNC; a slot already past (hold() called late) is skipped, never
+  // caught up by a burst of SYNCs.
+  const std::int64_t now = bus_.now_ns();
+  const std::int64_t p = cycle_.period_ns();
+  std::int64_t origin = cycle_.t_sync_ns() != 0 ? cycle_.t_sync_ns() : now;
+  if (origin + p < now) origin = CycleClock::next_slot_ns(origin, p, now) - p;
+  holder_.start(&Cia402Hal::held_cycle_to, this, origin, p);
   return Code::kOk;
 }
 
@@ -104,6 +109,12 @@ bool Cia402Hal::held_cycle_to(void* self, std::int64_t t_slot_ns) {
 // (TPDOs of the last held SYNC after its window are dropped), SYNC, heartbeat, the TPDOs
 // within the window, the arm checked against where it was held, the holding RPDOs.
 bool Cia402Hal::held_cycle(std::int64_t t_slot_ns) {
+  // A slot more than a period past (the holder thread was not scheduled): skipped, so the
+  // drives never see SYNCs closer together than the period.
+  if (bus_.now_ns() > t_slot_ns + cycle_.period_ns()) {
+    ++counters_.held_slots_missed;
+    return true;
+  }
   const int n = cfg_.drives;
   const std::uint32_t all = (n >= 32) ? 0xFFFFFFFFu : ((1u << n) - 1u);
   late_drain_ = got_mask_ != all;

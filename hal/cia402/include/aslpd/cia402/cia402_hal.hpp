@@ -338,6 +338,7 @@ struct Cia402Counters {
   std::uint64_t rpdo_margin_negative = 0;
   std::uint64_t rpdo_margins = 0;        // how many were measured
   std::uint64_t held_cycles = 0;         // cycles sent by the holder (hold(), master/holder.hpp)
+  std::uint64_t held_slots_missed = 0;   // held slots skipped (the holder ran > a period late)
 };
 
 // What bring-up found worth saying about a drive that did not stop it: an optional object
