@@ -44,6 +44,11 @@ backend:
     rpdo_timeout_s: 2.0
     tpdo_timeout_s: 1.0         # real drive: 0.05; must be < rpdo_timeout_s
     safe_stop_confirm_s: 0.2
+    # The rehearsal runs against SYNC-locked virtual drives (`aslpd plant --protocol cia402`):
+    # lockstep, no TPDO window, no held cycle between iterations. REAL DRIVE: delete this
+    # line; the master then wants each SYNC's TPDOs within tpdo_window_s (default half the
+    # period) and keeps SYNC + holding RPDOs going between iterations.
+    lockstep: true
 
 joints:
   - name: shoulder

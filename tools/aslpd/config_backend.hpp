@@ -45,6 +45,9 @@ inline tools::BackendSpec backend_spec(const config::Config& c) {
   k.tpdo_timeout_s = b.bus.tpdo_timeout_s;
   k.tpdo_window_s = b.bus.tpdo_window_s;
   k.stale_limit_cycles = b.bus.stale_limit_cycles;
+  // SYNC-locked virtual drives are driven in lockstep (no TPDO window, no held cycle): the
+  // run is then the same whatever the host's speed. Real drives never are.
+  k.lockstep_tpdo_wait = b.bus.lockstep_set ? b.bus.lockstep : b.virtual_drives;
   k.safe_stop_confirm_s = b.bus.safe_stop_confirm_s;
   k.statusword_cyclic = b.bus.pdo_layout == config::PdoLayout::kStatuswordCyclic;
   k.bitrate_bps = b.bus.bitrate_bit_s;

@@ -39,6 +39,9 @@ cia402::Cia402Config paper_cia402_config() {
   // The virtual drives (sim/virtual_drives) have the simulation-reset object 0x2F00; a real
   // drive has not, so the HAL's default is off and only this configuration opts in.
   c.simulation_reset = true;
+  // SYNC-locked virtual drives: the lockstep (no TPDO window, no held cycle between
+  // iterations), so that this run equals the in-process twin whatever the host's speed.
+  c.lockstep_tpdo_wait = true;
   for (int i = 0; i < 2; ++i) {
     cia402::DriveConfig& d = c.drive[i];
     d.node_id = static_cast<std::uint8_t>(i + 1);

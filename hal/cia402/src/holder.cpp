@@ -74,6 +74,14 @@ Code Cia402Hal::hold() {
   if (safe_stop_.stopped()) return Code::kHalSafeStopped;
   if (refused_ || fault_.error != Error::kNone) return to_code(fault_.error);
   if (holder_.holding()) return Code::kOk;
+  // A SYNC-locked virtual plant (lockstep): its arm moves one period per SYNC, so SYNCs on a
+  // wall-clock grid between iterations would make the run depend on the host's speed. The
+  // SYNC the last RPDOs are owed goes out now, right after them (the frame sequence of
+  // before issue 20), and nothing more until prepare_iteration.
+  if (cfg_.lockstep_tpdo_wait) {
+    flush_owed_sync();
+    return Code::kOk;
+  }
   const int n = cfg_.drives;
   // The holding torque: the gravity model's at the last sampled position, else the last
   // command (what the drives hold anyway until a new RPDO).

@@ -36,7 +36,7 @@ void read_bus(MapReader& parent, BackendKind kind, BusConfig& bus) {
       {"interface", "bitrate_bit_s", "max_load", "pdo_layout", "reply_timeout_s", "master_node_id",
        "master_heartbeat_period_s", "master_heartbeat_timeout_s", "drive_heartbeat_period_s",
        "rpdo_timeout_s", "tpdo_timeout_s", "safe_stop_confirm_s", "tpdo_window_s",
-       "stale_limit_cycles"});
+       "stale_limit_cycles", "lockstep"});
   if (!m.valid()) return;
   m.req_string("interface", bus.interface);
   m.opt_number("bitrate_bit_s", Range{1000.0, 8e6}, bus.bitrate_bit_s);
@@ -52,7 +52,7 @@ void read_bus(MapReader& parent, BackendKind kind, BusConfig& bus) {
       m, cia,
       {"master_node_id", "master_heartbeat_period_s", "master_heartbeat_timeout_s",
        "drive_heartbeat_period_s", "rpdo_timeout_s", "tpdo_timeout_s", "safe_stop_confirm_s",
-       "tpdo_window_s", "stale_limit_cycles"},
+       "tpdo_window_s", "stale_limit_cycles", "lockstep"},
       "applies to the cia402 backend only");
   m.opt_number("reply_timeout_s", Range{0.001, 60.0}, bus.reply_timeout_s);
   m.opt_int("master_node_id", 1, 127, bus.master_node_id);
@@ -67,6 +67,12 @@ void read_bus(MapReader& parent, BackendKind kind, BusConfig& bus) {
   // The TPDO deadline inside the cycle (0: half the period; the master refuses >= period).
   m.opt_number("tpdo_window_s", Range{0.0, 1.0}, bus.tpdo_window_s);
   m.opt_int("stale_limit_cycles", 1, 1000, bus.stale_limit_cycles);
+  // A SYNC-locked virtual plant (`aslpd plant --protocol cia402`, default --clock sync):
+  // no TPDO window, no held cycle between iterations. Unset: backend.virtual_drives.
+  if (m.has("lockstep")) {
+    bus.lockstep_set = true;
+    m.opt_bool("lockstep", bus.lockstep);
+  }
 }
 
 void read_backend(Context& ctx, const YAML::Node& node, BackendConfig& b) {

@@ -277,6 +277,8 @@ struct Cia402Config {
   // that cannot keep a real-time window (the software-emulated VM of the HIL suite: two
   // processes on one vCPU), where a run must be deterministic whatever the host speed;
   // never for real drives. The SYNC / RPDO / heartbeat order is the same either way.
+  // hold() keeps no cycle in lockstep (it sends the SYNC the last RPDOs are owed, nothing
+  // more): the virtual arm must not move on SYNCs paced by the host's clock.
   bool lockstep_tpdo_wait = false;
   double safe_stop_confirm_s = 0.2;
   bool statusword_cyclic = false;           // TPDO2 every SYNC instead of on change

@@ -61,6 +61,10 @@ struct BusConfig {
   double tpdo_timeout_s = 0.25;             // bring-up / prepare waits for TPDOs
   double tpdo_window_s = 0.0;               // a SYNC's TPDOs due within this (0: period / 2)
   int stale_limit_cycles = 3;               // stale cycles in a row that are a fault
+  // The master's lockstep with a SYNC-locked virtual plant (Cia402Config::lockstep_tpdo_wait):
+  // never for real drives. Unset (lockstep_set false): backend.virtual_drives decides.
+  bool lockstep = false;
+  bool lockstep_set = false;
   double safe_stop_confirm_s = 0.2;         // wait for the drives to confirm a safe stop
 };
 
