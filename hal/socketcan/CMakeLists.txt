@@ -6,7 +6,9 @@ add_library(aslpd_socketcan STATIC
   src/error_frame.cpp
   src/socket.cpp
   src/socket_can_bus.cpp
-  src/socket_ops.cpp)
+  src/socket_ops.cpp
+  src/socket_rx.cpp
+  src/socket_batch.cpp)
 add_library(aslpd::socketcan ALIAS aslpd_socketcan)
 target_include_directories(aslpd_socketcan PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(aslpd_socketcan PUBLIC cxx_std_20)

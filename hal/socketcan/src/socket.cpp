@@ -11,6 +11,8 @@
 #include <linux/if_arp.h>
 #include <sys/ioctl.h>
 
+#include "socket_internal.hpp"
+
 namespace aslpd::socketcan {
 
 const char* to_string(Status s) noexcept {
@@ -38,16 +40,11 @@ const char* to_string(Status s) noexcept {
   return "unknown status";
 }
 
+using detail::kCanFdMtu;
+using detail::kCanMtu;
+using detail::to_timespec;
+
 namespace {
-
-constexpr std::size_t kCanMtu = sizeof(can_frame);      // 16
-constexpr std::size_t kCanFdMtu = sizeof(canfd_frame);  // 72
-static_assert(kCanFdMtu <= 80, "frame_buf_ holds a canfd_frame");
-
-// cmsg arithmetic without the libc macros (they use C casts, which -Wold-style-cast refuses).
-constexpr std::size_t cmsg_align(std::size_t n) noexcept { return (n + sizeof(std::size_t) - 1) & ~(sizeof(std::size_t) - 1); }
-constexpr std::size_t cmsg_space(std::size_t n) noexcept { return cmsg_align(sizeof(cmsghdr)) + cmsg_align(n); }
-static_assert(cmsg_space(sizeof(timespec)) + cmsg_space(sizeof(std::uint32_t)) <= 128, "control_buf_ size");
 
 __attribute__((format(printf, 2, 3))) void set_text(OpenText* t, const char* fmt, ...) noexcept {
   if (t == nullptr) return;
@@ -55,13 +52,6 @@ __attribute__((format(printf, 2, 3))) void set_text(OpenText* t, const char* fmt
   va_start(ap, fmt);
   std::vsnprintf(t->text.data(), t->text.size(), fmt, ap);
   va_end(ap);
-}
-
-timespec to_timespec(std::int64_t ns) noexcept {
-  timespec ts{};
-  ts.tv_sec = static_cast<time_t>(ns / 1'000'000'000);
-  ts.tv_nsec = static_cast<long>(ns % 1'000'000'000);
-  return ts;
 }
 
 void to_kernel(const Filter& f, std::uint32_t& can_id, std::uint32_t& can_mask) noexcept {
@@ -289,7 +279,7 @@ bool Socket::matches_filters(std::uint32_t raw_id) const noexcept {
   return false;
 }
 
-Status Socket::send_once(const hal::CanFrame& f) noexcept {
+Status Socket::encode_tx(const hal::CanFrame& f, std::byte* dst, std::size_t& size) noexcept {
   const bool fd = f.is_fd();
   const bool ext = f.is_extended();
   const bool rtr = (f.flags & hal::can_flag::kRemote) != 0;
@@ -306,16 +296,12 @@ Status Socket::send_once(const hal::CanFrame& f) noexcept {
                                         ((f.flags & hal::can_flag::kEsi) != 0 ? CANFD_ESI : 0));
   }
   std::memcpy(k.data, f.data.data(), f.len);
-  const std::size_t size = fd ? kCanFdMtu : kCanMtu;
-  const ssize_t n = ops_->send(fd_, &k, size, MSG_DONTWAIT);
-  if (n == static_cast<ssize_t>(size)) {
-    ++counters_.tx_frames;
-    return Status::kOk;
-  }
-  if (n >= 0) {
-    ++counters_.tx_errors;
-    return Status::kShortWrite;
-  }
+  size = fd ? kCanFdMtu : kCanMtu;
+  std::memcpy(dst, &k, size);
+  return Status::kOk;
+}
+
+Status Socket::tx_errno(ssize_t n) noexcept {
   if (n == -ENOBUFS) {
     ++counters_.tx_queue_full;
     return Status::kTxQueueFull;
@@ -326,6 +312,22 @@ Status Socket::send_once(const hal::CanFrame& f) noexcept {
   }
   ++counters_.tx_errors;
   return n == -ENETDOWN ? Status::kNetworkDown : Status::kIoError;
+}
+
+Status Socket::send_once(const hal::CanFrame& f) noexcept {
+  alignas(8) std::array<std::byte, kCanFdMtu> buf{};
+  std::size_t size = 0;
+  if (const Status s = encode_tx(f, buf.data(), size); s != Status::kOk) return s;
+  const ssize_t n = ops_->send(fd_, buf.data(), size, MSG_DONTWAIT);
+  if (n == static_cast<ssize_t>(size)) {
+    ++counters_.tx_frames;
+    return Status::kOk;
+  }
+  if (n >= 0) {
+    ++counters_.tx_errors;
+    return Status::kShortWrite;
+  }
+  return tx_errno(n);
 }
 
 Status Socket::try_send(const hal::CanFrame& frame) noexcept {
@@ -367,90 +369,8 @@ void Socket::account_error(const hal::CanFrame& f) noexcept {
   if (e.transceiver) ++counters_.transceiver_errors;
   if (e.controller && (e.controller_bits & (ctrl::kRxPassive | ctrl::kTxPassive)) != 0) ++counters_.error_passive;
   if (e.controller && (e.controller_bits & (ctrl::kRxWarning | ctrl::kTxWarning)) != 0) ++counters_.error_warning;
+  if (e.controller && (e.controller_bits & ctrl::kRxOverflow) != 0) ++counters_.rx_overflow;
   if (e.implies_state) bus_state_ = e.state;
-}
-
-Status Socket::receive_once(hal::CanFrame& out) noexcept {
-  for (;;) {
-    iovec iov{frame_buf_.data(), kCanFdMtu};
-    msghdr msg{};
-    msg.msg_iov = &iov;
-    msg.msg_iovlen = 1;
-    msg.msg_control = control_buf_.data();
-    msg.msg_controllen = control_buf_.size();
-    const ssize_t n = ops_->recvmsg(fd_, &msg, MSG_DONTWAIT);
-    if (n == -EAGAIN || n == -EWOULDBLOCK || n == -EINTR) return Status::kTimeout;
-    if (n < 0) {
-      ++counters_.rx_errors;
-      return n == -ENETDOWN ? Status::kNetworkDown : Status::kIoError;
-    }
-    const auto size = static_cast<std::size_t>(n);
-    if ((size != kCanMtu && size != kCanFdMtu) || (msg.msg_flags & MSG_TRUNC) != 0) {
-      ++counters_.rx_short;
-      return Status::kShortRead;
-    }
-    canfd_frame k{};
-    std::memcpy(&k, frame_buf_.data(), size);
-    const bool fd = size == kCanFdMtu;
-
-    // Control messages: timestamp and the kernel's drop count.
-    std::int64_t stamp = 0;
-    const std::size_t clen = std::min<std::size_t>(msg.msg_controllen, control_buf_.size());
-    std::size_t off = 0;
-    while (off + sizeof(cmsghdr) <= clen) {
-      cmsghdr h{};
-      std::memcpy(&h, control_buf_.data() + off, sizeof h);
-      if (h.cmsg_len < sizeof(cmsghdr) || off + h.cmsg_len > clen) break;
-      const std::byte* payload = control_buf_.data() + off + cmsg_align(sizeof(cmsghdr));
-      const std::size_t plen = h.cmsg_len - cmsg_align(sizeof(cmsghdr));
-      if (h.cmsg_level == SOL_SOCKET && h.cmsg_type == SO_TIMESTAMPNS && plen >= sizeof(timespec)) {
-        timespec ts{};
-        std::memcpy(&ts, payload, sizeof ts);
-        stamp = static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-      } else if (h.cmsg_level == SOL_SOCKET && h.cmsg_type == SO_RXQ_OVFL && plen >= sizeof(std::uint32_t)) {
-        std::uint32_t drops = 0;
-        std::memcpy(&drops, payload, sizeof drops);
-        // Cumulative since the socket was created.
-        counters_.rx_dropped = std::max<std::uint64_t>(counters_.rx_dropped, drops);
-      }
-      off += cmsg_align(h.cmsg_len);
-    }
-
-    if ((k.can_id & CAN_ERR_FLAG) != 0) {
-      out.id = k.can_id & CAN_ERR_MASK;
-      out.flags = hal::can_flag::kError;
-      out.len = std::min<std::uint8_t>(k.len, static_cast<std::uint8_t>(hal::kCanClassicMaxPayload));
-    } else {
-      if (!matches_filters(k.can_id)) {
-        ++counters_.rx_filtered;
-        continue;  // queued before set_filters(): not for us
-      }
-      const bool ext = (k.can_id & CAN_EFF_FLAG) != 0;
-      if (!hal::valid_can_length(k.len, fd)) {
-        ++counters_.rx_short;
-        return Status::kShortRead;
-      }
-      out.id = k.can_id & (ext ? CAN_EFF_MASK : CAN_SFF_MASK);
-      out.len = k.len;
-      std::uint8_t fl = 0;
-      if (ext) fl |= hal::can_flag::kExtended;
-      if ((k.can_id & CAN_RTR_FLAG) != 0 && !fd) fl |= hal::can_flag::kRemote;
-      if (fd) {
-        fl |= hal::can_flag::kFd;
-        if ((k.flags & CANFD_BRS) != 0) fl |= hal::can_flag::kBrs;
-        if ((k.flags & CANFD_ESI) != 0) fl |= hal::can_flag::kEsi;
-      }
-      out.flags = fl;
-    }
-    std::memcpy(out.data.data(), k.data, sizeof k.data);
-    out.rx_time_ns = stamp;
-    if (out.is_error()) {
-      account_error(out);
-    } else {
-      ++counters_.rx_frames;
-    }
-    return Status::kOk;
-  }
 }
 
 Status Socket::try_receive(hal::CanFrame& frame) noexcept {

@@ -30,6 +30,12 @@ ssize_t PosixSocketOps::send(int fd, const void* buf, std::size_t len, int flags
   return negs(::send(fd, buf, len, flags));
 }
 ssize_t PosixSocketOps::recvmsg(int fd, msghdr* msg, int flags) noexcept { return negs(::recvmsg(fd, msg, flags)); }
+int PosixSocketOps::sendmmsg(int fd, mmsghdr* msgs, unsigned int count, int flags) noexcept {
+  return neg(::sendmmsg(fd, msgs, count, flags));
+}
+int PosixSocketOps::recvmmsg(int fd, mmsghdr* msgs, unsigned int count, int flags) noexcept {
+  return neg(::recvmmsg(fd, msgs, count, flags, nullptr));
+}
 std::int64_t PosixSocketOps::monotonic_ns() noexcept {
   timespec ts{};
   ::clock_gettime(CLOCK_MONOTONIC, &ts);

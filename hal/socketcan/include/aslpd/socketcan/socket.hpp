@@ -16,6 +16,14 @@
 //             for TX queue space on a real CAN interface anyway).
 //   receive:  1 recvmsg() when a frame is queued; otherwise +1 clock read +1 ppoll +1 recvmsg
 //             per wake-up until the deadline. Error frames are decoded on the way (no syscall).
+//   send_batch:    1 sendmmsg() per kMaxBatch frames; a partial result (the kernel took
+//             fewer) is retried for the rest at once, EAGAIN waits as send() does (+1 clock
+//             read +1 ppoll per retry until the deadline), ENOBUFS returns kTxQueueFull at
+//             once with the frames before it sent. Stack: ~2.5 KB (kMaxBatch frames, iovecs
+//             and mmsghdrs), no heap.
+//   receive_batch: as receive() until the first frame, then 1 recvmmsg() per kMaxBatch
+//             frames. Stack: ~4.7 KB (kMaxBatch frames + 128-byte control buffers, iovecs,
+//             mmsghdrs), no heap.
 //   open:     socket + ~8 setsockopt + 4 ioctl (index, flags, hw type, MTU) + bind.
 //
 // Receive timestamps: SO_TIMESTAMPNS, i.e. the kernel's CLOCK_REALTIME stamp taken when
@@ -79,6 +87,9 @@ struct Filter {
   }
 };
 inline constexpr std::size_t kMaxFilters = 16;
+// Frames per sendmmsg()/recvmmsg(): a CiA 402 cycle of up to 15 RPDOs + SYNC in one call.
+// Larger batches are cut into calls of this many (the arrays live on the caller's stack).
+inline constexpr int kMaxBatch = 16;
 
 struct Options {
   bool fd = false;                     // CAN_RAW_FD_FRAMES: send and receive FD frames too
@@ -103,6 +114,8 @@ struct Counters {
   std::uint64_t rx_frames = 0;       // data frames delivered to the caller
   std::uint64_t rx_error_frames = 0; // error frames delivered to the caller (also counted by kind below)
   std::uint64_t rx_dropped = 0;      // dropped by the kernel for a full receive buffer (SO_RXQ_OVFL)
+  std::uint64_t rx_overflow = 0;     // controller error frames reporting RX overflow
+                                     // (CAN_ERR_CRTL_RX_OVERFLOW): >= 1 frame lost in hardware each
   std::uint64_t rx_filtered = 0;     // received but not matching the current filters (queued before
                                      // set_filters() replaced them): discarded, never delivered
   std::uint64_t rx_short = 0;        // reads of a wrong size (dropped)
@@ -153,6 +166,11 @@ class Socket {
   Status send(const hal::CanFrame& frame, std::int64_t deadline_ns) noexcept;
   // Sends without waiting at all.
   Status try_send(const hal::CanFrame& frame) noexcept;
+  // Sends frames[0..count) in order with as few sendmmsg() calls as the kernel allows,
+  // each frame with send()'s semantics (waits for socket buffer space until deadline_ns;
+  // kTxQueueFull at once). `sent` = how many went: a prefix; on an error frames[sent] is
+  // the one that failed (invalid frames are refused before any syscall of their chunk).
+  Status send_batch(const hal::CanFrame* frames, int count, std::int64_t deadline_ns, int& sent) noexcept;
 
   // Receives the next data or error frame, waiting until `deadline_ns` (CLOCK_MONOTONIC).
   // Error frames come back with hal::can_flag::kError (decode with decode_error()); they
@@ -161,6 +179,12 @@ class Socket {
   Status receive(hal::CanFrame& frame, std::int64_t deadline_ns) noexcept;
   // Receives only what is already queued (kTimeout when nothing is).
   Status try_receive(hal::CanFrame& frame) noexcept;
+  // Waits until deadline_ns for the first frame (as receive()), then takes what else is
+  // queued, up to `max` frames, with recvmmsg(); error frames included (as receive()).
+  // `got` frames are valid whatever the status: kOk (got >= 1), kTimeout (got == 0), or
+  // the error that stopped the batch (frames before it are kept). Wrong-size reads are
+  // counted (rx_short) and skipped, not returned, so one bad read does not lose the batch.
+  Status receive_batch(hal::CanFrame* frames, int max, std::int64_t deadline_ns, int& got) noexcept;
 
   // Replaces the kernel filters (empty = all data frames). One setsockopt.
   Status set_filters(std::span<const Filter> filters) noexcept;
@@ -171,7 +195,16 @@ class Socket {
 
  private:
   Status send_once(const hal::CanFrame& frame) noexcept;
+  // Kernel bytes of a frame into dst (kCanFdMtu bytes room), or kInvalidFrame (counted).
+  Status encode_tx(const hal::CanFrame& frame, std::byte* dst, std::size_t& size) noexcept;
+  Status tx_errno(ssize_t n) noexcept;  // -errno of send/sendmmsg -> status (counted)
   Status receive_once(hal::CanFrame& frame) noexcept;   // kTimeout == nothing queued
+  // One received message -> frame; delivered = false: filtered out (counted), not an error.
+  Status decode_rx(const std::byte* buf, std::size_t size, int msg_flags, const std::byte* control,
+                   std::size_t control_len, hal::CanFrame& out, bool& delivered) noexcept;
+  Status wait_ready(short events, std::int64_t deadline_ns) noexcept;  // kOk, kTimeout, kIoError
+  Status send_chunk(const hal::CanFrame* frames, int count, std::int64_t deadline_ns, int& sent) noexcept;
+  int receive_chunk(hal::CanFrame* frames, int max, Status& status, bool& full) noexcept;
   bool matches_filters(std::uint32_t raw_id) const noexcept;
   void account_error(const hal::CanFrame& frame) noexcept;
   Status apply_filters(int fd, std::span<const Filter> filters) noexcept;

@@ -6,6 +6,9 @@
 // the result or -errno (like the kernel), never touching errno, so doubles stay simple.
 //
 // Cost: one virtual call on top of the syscall. PosixSocketOps holds no state.
+// sendmmsg/recvmmsg have defaults that loop over send()/recvmsg() with the kernel's
+// partial-result rule (count done if any, else -errno of the first), so a double that
+// scripts single frames scripts batches too, and injects errors mid-batch for free.
 #pragma once
 
 #include <cstddef>
@@ -33,6 +36,28 @@ class SocketOps {
   virtual int ppoll(pollfd* fds, nfds_t nfds, const timespec* timeout) noexcept = 0;
   virtual ssize_t send(int fd, const void* buf, std::size_t len, int flags) noexcept = 0;
   virtual ssize_t recvmsg(int fd, msghdr* msg, int flags) noexcept = 0;
+  // Each message: one iovec (one frame). Messages done, or -errno if none was.
+  // (Defined here, not in a .cpp: the library builds without RTTI, and an out-of-line
+  // virtual would make that .cpp the only home of SocketOps' typeinfo, which the test
+  // doubles, built with RTTI, need.)
+  virtual int sendmmsg(int fd, mmsghdr* msgs, unsigned int count, int flags) noexcept {
+    for (unsigned int i = 0; i < count; ++i) {
+      const iovec& v = msgs[i].msg_hdr.msg_iov[0];
+      const ssize_t r = send(fd, v.iov_base, v.iov_len, flags);
+      if (r < 0) return i > 0 ? static_cast<int>(i) : static_cast<int>(r);
+      msgs[i].msg_len = static_cast<unsigned int>(r);
+    }
+    return static_cast<int>(count);
+  }
+  // Never waits (the socket is non-blocking and callers pass MSG_DONTWAIT): no timeout.
+  virtual int recvmmsg(int fd, mmsghdr* msgs, unsigned int count, int flags) noexcept {
+    for (unsigned int i = 0; i < count; ++i) {
+      const ssize_t r = recvmsg(fd, &msgs[i].msg_hdr, flags);
+      if (r < 0) return i > 0 ? static_cast<int>(i) : static_cast<int>(r);
+      msgs[i].msg_len = static_cast<unsigned int>(r);
+    }
+    return static_cast<int>(count);
+  }
   // CLOCK_MONOTONIC in ns: deadlines are absolute times on this clock.
   virtual std::int64_t monotonic_ns() noexcept = 0;
 };
@@ -49,6 +74,8 @@ class PosixSocketOps final : public SocketOps {
   int ppoll(pollfd* fds, nfds_t nfds, const timespec* timeout) noexcept override;
   ssize_t send(int fd, const void* buf, std::size_t len, int flags) noexcept override;
   ssize_t recvmsg(int fd, msghdr* msg, int flags) noexcept override;
+  int sendmmsg(int fd, mmsghdr* msgs, unsigned int count, int flags) noexcept override;
+  int recvmmsg(int fd, mmsghdr* msgs, unsigned int count, int flags) noexcept override;
   std::int64_t monotonic_ns() noexcept override;
 };
 
