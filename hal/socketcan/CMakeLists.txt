@@ -8,8 +8,11 @@ add_library(aslpd_socketcan STATIC
   src/socket_can_bus.cpp
   src/socket_ops.cpp
   src/socket_rx.cpp
-  src/socket_batch.cpp)
+  src/socket_batch.cpp
+  src/sync_latency.cpp
+  src/sync_wire_tap.cpp)
 add_library(aslpd::socketcan ALIAS aslpd_socketcan)
 target_include_directories(aslpd_socketcan PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(aslpd_socketcan PUBLIC cxx_std_20)
-target_link_libraries(aslpd_socketcan PUBLIC aslpd_hal_iface PRIVATE aslpd_warnings aslpd_realtime)
+find_package(Threads REQUIRED)  # SyncWireTap's reader thread
+target_link_libraries(aslpd_socketcan PUBLIC aslpd_hal_iface Threads::Threads PRIVATE aslpd_warnings aslpd_realtime)
