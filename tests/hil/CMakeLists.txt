@@ -12,6 +12,13 @@ add_test(NAME hil.vcan_roundtrip
 set_tests_properties(hil.vcan_roundtrip PROPERTIES LABELS hil TIMEOUT 1800 RUN_SERIAL TRUE
   ENVIRONMENT "ASLPD_VM_TIMEOUT=1500")
 
+# The batch path and the SYNC wire tap on a real socket (issue 20), through the runner.
+add_executable(test_hil_sync_tap test_hil_sync_tap.cpp)
+target_link_libraries(test_hil_sync_tap PRIVATE aslpd_socketcan aslpd_warnings GTest::gtest_main Threads::Threads)
+add_test(NAME hil.sync_tap COMMAND ${ASLPD_WITH_VCAN} -- $<TARGET_FILE:test_hil_sync_tap>)
+set_tests_properties(hil.sync_tap PROPERTIES LABELS hil TIMEOUT 1800 RUN_SERIAL TRUE
+  ENVIRONMENT "ASLPD_VM_TIMEOUT=1500")
+
 # Controller + virtual plant process over vcan (sim protocol), through the runner.
 add_executable(test_hil_sim_can test_hil_sim_can.cpp)
 target_link_libraries(test_hil_sim_can PRIVATE aslpd_studies aslpd_hal_sim GTest::gtest_main
