@@ -86,8 +86,10 @@ std::string sim_lockstep_floor(const char* iface, int joints, std::span<std::int
   return err;
 }
 
-std::string cia402_floor(const char* iface, int drives, std::span<std::int64_t> cycle_ns) {
+std::string cia402_floor(const char* iface, int drives, std::span<std::int64_t> cycle_ns,
+                         bool batched) {
   if (drives < 1 || drives > cia402::kMaxNodeId - 1) return "drive count out of range";
+  if (batched && drives + 1 > socketcan::kMaxBatch) return "batched floor: more drives than a batch";
   socketcan::SocketCanBus master;
   socketcan::SocketCanBus echo;
   socketcan::OpenText text{};
@@ -98,42 +100,61 @@ std::string cia402_floor(const char* iface, int drives, std::span<std::int64_t> 
   // Both sockets are bound before the first frame: nothing to wait for.
   std::atomic<bool> echo_failed{false};
   std::thread responder([&] {
-    hal::CanFrame in{};
-    hal::CanFrame tpdo{};
-    tpdo.len = 8;
+    hal::CanFrame in[socketcan::kMaxBatch]{};
+    hal::CanFrame tpdo[cia402::kMaxNodeId]{};
+    for (int d = 0; d < drives; ++d) {
+      tpdo[d].len = 8;
+      tpdo[d].id = cia402::cob::kTpdo1 + static_cast<std::uint32_t>(d + 1);
+    }
     std::size_t syncs = 0;
     while (syncs < cycle_ns.size()) {
       const std::int64_t dl = echo.now_ns() + kFrameDeadlineNs;
-      if (echo.receive(in, dl) != hal::BusResult::kOk) {
+      hal::BusResult r{};
+      const int n = batched ? echo.receive_batch(in, socketcan::kMaxBatch, dl, r)
+                            : (r = echo.receive(in[0], dl), r == hal::BusResult::kOk ? 1 : 0);
+      if (n == 0 || (r != hal::BusResult::kOk && r != hal::BusResult::kTimeout)) {
         echo_failed.store(true);
         return;
       }
-      if (in.id != cia402::cob::kSync) continue;  // the RPDOs: read, nothing to do
-      ++syncs;
-      for (int d = 0; d < drives; ++d) {
-        tpdo.id = cia402::cob::kTpdo1 + static_cast<std::uint32_t>(d + 1);
-        if (echo.send(tpdo, dl) != hal::BusResult::kOk) {
+      for (int i = 0; i < n; ++i) {
+        if (in[i].id != cia402::cob::kSync) continue;  // the RPDOs: read, nothing to do
+        ++syncs;
+        bool good = true;
+        if (batched) {
+          good = echo.send_batch(tpdo, drives, dl) == hal::BusResult::kOk;
+        } else {
+          for (int d = 0; d < drives && good; ++d) good = echo.send(tpdo[d], dl) == hal::BusResult::kOk;
+        }
+        if (!good) {
           echo_failed.store(true);
           return;
         }
       }
     }
   });
-  hal::CanFrame rpdo[cia402::kMaxNodeId]{};
+  // RPDOs then SYNC, in one array: the batched master sends it in one call.
+  hal::CanFrame out[cia402::kMaxNodeId + 1]{};
   for (int d = 0; d < drives; ++d)
-    rpdo[d] = cia402::rpdo1(static_cast<std::uint8_t>(d + 1), 0x000F, 0);
-  const hal::CanFrame sync = cia402::sync();
-  hal::CanFrame in{};
+    out[d] = cia402::rpdo1(static_cast<std::uint8_t>(d + 1), 0x000F, 0);
+  out[drives] = cia402::sync();
+  hal::CanFrame in[cia402::kMaxNodeId]{};
   std::string err;
   std::int64_t last = monotonic_ns();
   for (std::size_t i = 0; i < cycle_ns.size(); ++i) {
     const std::int64_t dl = master.now_ns() + kFrameDeadlineNs;
     bool good = true;
-    for (int d = 0; d < drives && good; ++d)
-      good = master.send(rpdo[d], dl) == hal::BusResult::kOk;
-    good = good && master.send(sync, dl) == hal::BusResult::kOk;
-    for (int d = 0; d < drives && good; ++d)
-      good = master.receive(in, dl) == hal::BusResult::kOk;
+    if (batched) {
+      good = master.send_batch(out, drives + 1, dl) == hal::BusResult::kOk;
+      for (int got = 0; got < drives && good;) {
+        hal::BusResult r{};
+        const int n = master.receive_batch(in + got, drives - got, dl, r);
+        good = n > 0;
+        got += n;
+      }
+    } else {
+      for (int d = 0; d <= drives && good; ++d) good = master.send(out[d], dl) == hal::BusResult::kOk;
+      for (int d = 0; d < drives && good; ++d) good = master.receive(in[0], dl) == hal::BusResult::kOk;
+    }
     if (!good) {
       err = "cycle " + std::to_string(i) + " failed";
       break;

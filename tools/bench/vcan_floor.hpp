@@ -12,6 +12,10 @@
 //    SYNC from a thread, as the virtual drives run in aslpd_timing. Sockets:
 //    socketcan::SocketCanBus, master side and all-frames side, as Cia402Hal and
 //    the drives open them.
+//    batched = true: the same frames, but the master sends its RPDOs + SYNC in one
+//    send_batch (one sendmmsg) and takes the TPDOs with receive_batch (recvmmsg),
+//    and the echo answers a SYNC with one send_batch of its TPDOs: the floor of a
+//    batching master (issue 20), next to the per-frame one.
 // Each fills cycle_ns[i] with the time of cycle i (send of its first frame to
 // receipt of its last reply) and returns "" or what failed. Set-up allocates;
 // the timed loop does not (the span is the caller's).
@@ -29,7 +33,8 @@ namespace aslpd::bench {
 std::int64_t monotonic_ns();
 
 std::string sim_lockstep_floor(const char* iface, int joints, std::span<std::int64_t> cycle_ns);
-std::string cia402_floor(const char* iface, int drives, std::span<std::int64_t> cycle_ns);
+std::string cia402_floor(const char* iface, int drives, std::span<std::int64_t> cycle_ns,
+                         bool batched = false);
 
 // `aslpd plant --iface IFACE --quiet EXTRA...` as its own process; -1 on failure.
 pid_t spawn_plant(const std::string& aslpd_cli, const char* iface,

@@ -12,6 +12,7 @@ if(ASLPD_BUILD_BENCHMARKS)
   add_executable(aslpd_timing
     main.cpp
     can_path.cpp
+    sync_wire.cpp
     compute_bench.cpp
     cyclictest_runner.cpp
     machine.cpp

@@ -1,5 +1,6 @@
 #include "can_path.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -15,7 +16,10 @@
 #include "aslpd/sim/sim_protocol.hpp"
 #include "aslpd/sim/virtual_drives.hpp"
 #include "aslpd/socketcan/socket_can_bus.hpp"
+#include "batching_bus.hpp"
+#include "cia402_rig.hpp"
 #include "serial_study.hpp"
+#include "sync_wire.hpp"
 #include "vcan_floor.hpp"
 
 namespace aslpd::timing {
@@ -42,106 +46,11 @@ class Stamper final : public TickObserver {
   std::vector<std::int64_t> stamps_;
 };
 
-// The controller and reference of the loop for `joints` joints: the paper's
-// serial-arm law and q_d = (sin 3t, cos 3t) per pair of joints (one arm per pair).
-struct LoopRig {
-  SinusoidReference reference;
-  std::vector<double> store;
-  AslPdController controller;
-  TickExecutive exec;
-
-  std::string build(int joints, double rate_hz, std::size_t ticks) {
-    const SinusoidReference::Joint pair[2] = {{1.0, 3.0, 0.0, 0.0},
-                                              {1.0, 3.0, std::numbers::pi / 2.0, 0.0}};
-    SinusoidReference::Joint j[kMaxJoints]{};
-    for (int i = 0; i < joints; ++i) j[i] = pair[i % 2];
-    reference.configure(j, joints, static_cast<double>(ticks) / rate_hz);
-    const ControllerConfig two = tools::paper_serial_controller(1.0 / rate_hz, true);
-    ControllerConfig c = two;
-    c.joints = joints;
-    c.kp0.resize(joints);
-    c.kd0.resize(joints);
-    for (int i = 0; i < joints; ++i) {
-      c.kp0(i) = two.kp0(i % 2);
-      c.kd0(i) = two.kd0(i % 2);
-      c.limits[i] = two.limits[i % 2];
-    }
-    store.assign(FeedforwardStore::required_doubles(ticks, joints, 2), 0.0);
-    if (const Code e = controller.configure(c, store, ticks); !ok(e))
-      return std::string("controller: ") + to_string(e);
-    return "";
-  }
-};
-
-// The virtual drives' side: ceil(n/2) serial arms of two nodes each, on one
-// socket opened as the drives open theirs (SocketCanBus, all frames), served
-// from a thread like `aslpd plant --protocol cia402` serves them.
-class DrivesThread {
- public:
-  std::string start(const char* iface, int drives) {
-    socketcan::OpenText text{};
-    if (bus_.open(iface, cia402::socket_options(cia402::SocketSide::kAll), &text) != socketcan::Status::kOk) {
-      return std::string("open ") + iface + ": " + text.c_str();
-    }
-    for (int first = 0; first < drives; first += sim::kMaxVirtualDrives) {
-      sim::VirtualDrivesConfig vc{};
-      vc.count = std::min(sim::kMaxVirtualDrives, drives - first);
-      for (int i = 0; i < vc.count; ++i)
-        vc.drive[i].node_id = static_cast<std::uint8_t>(first + i + 1);
-      sets_.push_back(std::make_unique<sim::VirtualDrives>(vc));
-    }
-    thread_ = std::thread([this] { serve(); });
-    return "";
-  }
-  // Returns "" or why the drives' side failed.
-  std::string stop() {
-    stop_.store(true);
-    if (thread_.joinable()) thread_.join();
-    return failed_.load() ? "the virtual drives' socket failed" : "";
-  }
-  ~DrivesThread() { (void)stop(); }
-
- private:
-  bool send_all(const sim::CanFrame* f, int n) {
-    for (int i = 0; i < n; ++i) {
-      if (bus_.send(f[i], bus_.now_ns() + 100'000'000) != hal::BusResult::kOk) return false;
-    }
-    return true;
-  }
-  void serve() {
-    sim::CanFrame out[sim::VirtualDrives::kMaxOut];
-    for (auto& s : sets_) {
-      if (!send_all(out, s->boot(bus_.now_ns(), out))) failed_.store(true);
-    }
-    hal::CanFrame in{};
-    while (!stop_.load(std::memory_order_relaxed) && !failed_.load()) {
-      const hal::BusResult r = bus_.receive(in, bus_.now_ns() + 2'000'000);
-      const std::int64_t now = bus_.now_ns();
-      for (auto& s : sets_) {
-        if (r == hal::BusResult::kOk && !send_all(out, s->handle(in, now, out)))
-          failed_.store(true);
-        if (!send_all(out, s->poll(now, out))) failed_.store(true);
-      }
-      if (r != hal::BusResult::kOk && r != hal::BusResult::kTimeout) failed_.store(true);
-    }
-  }
-
-  socketcan::SocketCanBus bus_;
-  std::vector<std::unique_ptr<sim::VirtualDrives>> sets_;
-  std::atomic<bool> stop_{false};
-  std::atomic<bool> failed_{false};
-  std::thread thread_;
-};
-
-std::string fault_text(const cia402::Cia402Hal& hal) {
-  char t[256];
-  return cia402::format_fault(hal.fault(), t, sizeof t);
-}
-
 // One run of ours over CiA 402: bring-up (not timed), then cycles + 1 ticks.
-std::string cia402_ours(const CanOptions& o, int drives, double rate_hz, CycleStats& out) {
+std::string cia402_ours(const CanOptions& o, int drives, double rate_hz, bool batched,
+                        CycleStats& out) {
   DrivesThread plant;
-  if (std::string e = plant.start(o.iface.c_str(), drives); !e.empty()) return e;
+  if (std::string e = plant.start(o.iface.c_str(), drives, batched); !e.empty()) return e;
   const cia402::Cia402Config cfg = timing_cia402_config(drives);
   socketcan::SocketCanBus bus;
   socketcan::OpenText text{};
@@ -149,7 +58,9 @@ std::string cia402_ours(const CanOptions& o, int drives, double rate_hz, CycleSt
       socketcan::Status::kOk) {
     return std::string("open ") + o.iface + ": " + text.c_str();
   }
-  auto hal = std::make_unique<cia402::Cia402Hal>(bus, cfg);
+  BatchingBus batching(bus);
+  auto hal = std::make_unique<cia402::Cia402Hal>(
+      batched ? static_cast<hal::CanBus&>(batching) : static_cast<hal::CanBus&>(bus), cfg);
   const auto ticks = static_cast<std::size_t>(o.cycles) + 1;
   LoopRig rig;
   if (std::string e = rig.build(drives, rate_hz, ticks); !e.empty()) return e;
@@ -234,10 +145,11 @@ void run_can_path(const CanOptions& o, CanSection& out) {
                " B FD) in; floor: the same frames, echo process";
     out.cases.push_back(c);
   }
+  for (int batch = 0; batch < 2; ++batch)
   for (const int n : o.drive_counts) {
     const cia402::Cia402Config cfg = timing_cia402_config(n);
     CanCase c{};
-    c.name = "cia402";
+    c.name = batch == 1 ? "cia402-batch" : "cia402";
     c.drives = n;
     c.plant_rate_hz = cia402_plant_rate_hz(cfg, o.rate_hz);
     c.has_bus = true;
@@ -246,7 +158,10 @@ void run_can_path(const CanOptions& o, CanSection& out) {
                std::to_string(n) + " x TPDO1 (8 B) in" +
                (cfg.statusword_cyclic ? " + TPDO2 (2 B)" : "") + "; heartbeats every " +
                std::to_string(std::lround(cfg.master_heartbeat_period_s * 1e3)) +
-               " ms (ours only); floor: the same cyclic frames, echo thread";
+               " ms (ours only); floor: the same cyclic frames, echo thread" +
+               (batch == 1 ? "; batched: RPDOs + SYNC in one sendmmsg, replies by recvmmsg, "
+                             "master (ours: BatchingBus around Cia402Hal), drives and echo alike"
+                           : "; one syscall per frame");
     out.cases.push_back(c);
   }
   if (!o.skip_why.empty()) {
@@ -275,15 +190,17 @@ void run_can_path(const CanOptions& o, CanSection& out) {
       CanRun run{};
       run.repeat = r;
       const auto ours = [&] {
-        const std::string e = c.name == "lockstep"
-                                  ? lockstep_ours(o, run.ours)
-                                  : cia402_ours(o, c.drives, c.plant_rate_hz, run.ours);
+        const std::string e =
+            c.name == "lockstep"
+                ? lockstep_ours(o, run.ours)
+                : cia402_ours(o, c.drives, c.plant_rate_hz, c.name == "cia402-batch", run.ours);
         if (!e.empty() && run.error.empty()) run.error = "ours: " + e;
       };
       const auto floor = [&] {
         const std::string e = c.name == "lockstep"
                                   ? bench::sim_lockstep_floor(o.iface.c_str(), 2, floor_ns)
-                                  : bench::cia402_floor(o.iface.c_str(), c.drives, floor_ns);
+                                  : bench::cia402_floor(o.iface.c_str(), c.drives, floor_ns,
+                                                        c.name == "cia402-batch");
         if (!e.empty() && run.error.empty()) run.error = "floor: " + e;
         if (e.empty()) run.floor = cycle_stats(floor_ns);
       };
@@ -296,6 +213,14 @@ void run_can_path(const CanOptions& o, CanSection& out) {
         ours();
       }
       c.runs.push_back(run);
+    }
+    // Paced: the SYNC on the wire next to the wake latency of the same run.
+    for (const CanCase& c : out.cases) {
+      if (c.name == "lockstep") continue;
+      const double paced_hz = std::min(c.plant_rate_hz, o.sync_wire_rate_hz);
+      std::fprintf(stderr, "can: sync wire, %s %d, paced at %.0f Hz, repeat %d/%d\n",
+                   c.name.c_str(), c.drives, paced_hz, r + 1, o.repeats);
+      out.sync_wire.push_back(run_sync_wire(o, c.drives, paced_hz, c.name == "cia402-batch", r));
     }
   }
 }

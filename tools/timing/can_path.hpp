@@ -27,6 +27,10 @@ struct CanOptions {
   int repeats = 3;
   double rate_hz = 1000.0;  // plant period; cia402 steps down to what the bus carries
   std::vector<int> drive_counts{2, 6};
+  // The paced SYNC-on-the-wire runs (sync_wire.hpp) run at min(plant rate, this): in the
+  // emulated VM a 1 kHz paced loop next to its drives' thread falls behind for good
+  // after one slow cycle (late ticks are not skipped), and then every figure is backlog.
+  double sync_wire_rate_hz = 250.0;
   std::string ran_in;    // "vm" / "native" (tools/vm/with-vcan.sh says), or ""
   std::string skip_why;  // non-empty: computed figures only, this is why
 };

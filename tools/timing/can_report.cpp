@@ -136,9 +136,38 @@ void print_can_table(const CanSection& can) {
       }
     }
   }
+  if (!can.sync_wire.empty()) {
+    std::printf(
+        "\n== SYNC on the wire vs the loop's wake, paced CiA 402 runs (same run, same deadlines; "
+        "us)\n   wake = wake - deadline; wire = SYNC's kernel stamp (SyncWireTap) - deadline\n");
+    std::printf("  %-26s %-8s %-22s %-22s %s\n", "case", "rate Hz", "wake p50/p99/max",
+                "wire p50/p99/max", "syncs/ticks, overruns");
+    for (const SyncWireRun& w : can.sync_wire) {
+      char name[64];
+      std::snprintf(name, sizeof(name), "%s %d drives r%d", w.batched ? "cia402-batch" : "cia402",
+                    w.drives, w.repeat);
+      char wake[64];
+      char wire[64];
+      std::snprintf(wake, sizeof(wake), "%.0f/%.0f/%.0f", static_cast<double>(w.wake.p50_ns) / 1e3,
+                    static_cast<double>(w.wake.p99_ns) / 1e3, static_cast<double>(w.wake.max_ns) / 1e3);
+      std::snprintf(wire, sizeof(wire), "%.0f/%.0f/%.0f", static_cast<double>(w.wire.p50_ns) / 1e3,
+                    static_cast<double>(w.wire.p99_ns) / 1e3, static_cast<double>(w.wire.max_ns) / 1e3);
+      std::printf("  %-26s %-8.0f %-22s %-22s %llu/%llu, %llu%s%s\n", name, w.rate_hz, wake, wire,
+                  static_cast<unsigned long long>(w.syncs), static_cast<unsigned long long>(w.ticks),
+                  static_cast<unsigned long long>(w.overruns), w.error.empty() ? "" : "  FAILED: ",
+                  w.error.c_str());
+      if (w.negative != 0 || w.tap_dropped != 0 || w.rx_dropped != 0) {
+        std::printf("    %llu SYNCs before their deadline, tap dropped %llu, master rx_dropped +%llu\n",
+                    static_cast<unsigned long long>(w.negative),
+                    static_cast<unsigned long long>(w.tap_dropped),
+                    static_cast<unsigned long long>(w.rx_dropped));
+      }
+    }
+  }
   bool header = false;
   for (const CanCase& c : can.cases) {
     if (!c.has_bus) continue;
+    if (c.name == "cia402-batch") continue;  // the same layout as "cia402"
     const BusFigures& b = c.bus;
     if (!header) {
       std::printf(
@@ -188,6 +217,20 @@ std::string can_json(const CanSection& can) {
         << ",\"ours\":" << stats_json(r.ours) << ",\"floor\":" << stats_json(r.floor) << "}";
     }
     o << "]}";
+  }
+  o << "],\n \"sync_wire\":[";
+  const auto triple = [](const LatencyTriple& t) {
+    return "{\"p50_ns\":" + std::to_string(t.p50_ns) + ",\"p99_ns\":" + std::to_string(t.p99_ns) +
+           ",\"max_ns\":" + std::to_string(t.max_ns) + "}";
+  };
+  for (std::size_t i = 0; i < can.sync_wire.size(); ++i) {
+    const SyncWireRun& w = can.sync_wire[i];
+    o << (i ? "," : "") << "\n  {\"drives\":" << w.drives << ",\"rate_hz\":" << json_num(w.rate_hz)
+      << ",\"batched\":" << (w.batched ? "true" : "false") << ",\"repeat\":" << w.repeat
+      << ",\"error\":" << json_str(w.error) << ",\"wake\":" << triple(w.wake)
+      << ",\"wire\":" << triple(w.wire) << ",\"ticks\":" << w.ticks << ",\"syncs\":" << w.syncs
+      << ",\"negative\":" << w.negative << ",\"tap_dropped\":" << w.tap_dropped
+      << ",\"rx_dropped\":" << w.rx_dropped << ",\"overruns\":" << w.overruns << "}";
   }
   o << "]}";
   return o.str();

@@ -6,7 +6,9 @@
 //             /dev/cpu_dma_latency; repeated, runs interleaved
 //   CAN path  sim-protocol lockstep and the CiA 402 cycle (2 and 6 drives)
 //             over vcan, each next to its raw-socket floor, and the CiA 402
-//             bus load at 1 Mbit/s; "not available" without vcan0 (run it in
+//             bus load at 1 Mbit/s; each CiA 402 case also batched (sendmmsg /
+//             recvmmsg), and paced runs with the SYNC's wire time next to the
+//             loop's wake latency; "not available" without vcan0 (run it in
 //             the VM: tools/timing.sh)
 // Output: a table on stdout, <out>/timing.json, a histogram plot per rate.
 #include <CLI/CLI.hpp>
@@ -50,6 +52,7 @@ struct Options {
   std::string aslpd_cli = ASLPD_CLI;
   int can_cycles = 2000;
   int can_repeats = 3;
+  double sync_wire_rate_hz = 250.0;
 };
 
 void add_rt_notes(Report& rep, const Settings& st) {
@@ -104,6 +107,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(100, 1000000));
   app.add_option("--can-repeats", o.can_repeats, "CAN-path runs per case (ours and floor each)")
       ->check(CLI::Range(1, 50));
+  app.add_option("--sync-wire-rate-hz", o.sync_wire_rate_hz,
+                 "rate of the paced SYNC-on-the-wire runs (capped at the plant rate)")
+      ->check(CLI::Range(10.0, 10000.0));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -236,6 +242,7 @@ int main(int argc, char** argv) {
   co.aslpd_cli = o.aslpd_cli;
   co.cycles = o.can_cycles;
   co.repeats = o.can_repeats;
+  co.sync_wire_rate_hz = o.sync_wire_rate_hz;
   co.rate_hz = o.rates_hz.front();
   if (o.no_can || refused) co.skip_why = o.no_can ? "--no-can" : "strict real-time set-up refused";
   run_can_path(co, rep.can);

@@ -135,6 +135,31 @@ struct CanCase {
   std::vector<CanRun> runs;
 };
 
+// p50 / p99 / max of one latency, ns.
+struct LatencyTriple {
+  std::int64_t p50_ns = 0;
+  std::int64_t p99_ns = 0;
+  std::int64_t max_ns = 0;
+};
+
+// One paced CiA 402 run (sync_wire.hpp): the loop's wake latency and the SYNC's wire
+// latency, both against the same deadlines.
+struct SyncWireRun {
+  int drives = 0;
+  double rate_hz = 0.0;
+  bool batched = false;
+  int repeat = 0;
+  std::string error;
+  LatencyTriple wake{};  // wake - deadline (exact order statistics)
+  LatencyTriple wire{};  // SYNC wire time - deadline (1 us histogram; max exact)
+  std::uint64_t ticks = 0;
+  std::uint64_t syncs = 0;        // SYNCs the tap paired with a tick
+  std::uint64_t negative = 0;     // SYNC stamped before its deadline (should be 0)
+  std::uint64_t tap_dropped = 0;  // the tap's ring + socket drops (should be 0)
+  std::uint64_t rx_dropped = 0;   // the master's rx_dropped() rise during the run
+  std::uint64_t overruns = 0;
+};
+
 struct CanSection {
   bool available = false;  // a CAN interface was there to measure on
   std::string why;         // "not available: no vcan0 (...)" when not
@@ -143,6 +168,7 @@ struct CanSection {
   int cycles = 0;
   int repeats = 0;
   std::vector<CanCase> cases;
+  std::vector<SyncWireRun> sync_wire;  // paced runs, SYNC on the wire vs wake latency
 };
 // Over the repeats of one case: ours or floor ("ours" / "floor") of one stat, and
 // the ratio ours / floor taken per repeat.
