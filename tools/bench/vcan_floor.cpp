@@ -32,6 +32,9 @@ constexpr std::int64_t kFrameDeadlineNs = 2'000'000'000;  // generous: the VM st
   hal::CanFrame reply{};
   reply.id = sp::kIdState;
   reply.len = sp::state_len(joints);
+  // Every sim-protocol frame is FD (sim_protocol.cpp); a 24-byte frame without the flag is
+  // refused as invalid before it reaches the kernel, and the echo never came up.
+  reply.flags = hal::can_flag::kFd;
   // Ready: the parent starts timing only once this side is bound.
   if (io.send(reply, io.now_ns() + kFrameDeadlineNs) != hal::BusResult::kOk) _exit(4);
   hal::CanFrame in{};
@@ -63,6 +66,7 @@ std::string sim_lockstep_floor(const char* iface, int joints, std::span<std::int
   hal::CanFrame torque{};
   torque.id = sp::kIdTorque;
   torque.len = sp::torque_len(joints);
+  torque.flags = hal::can_flag::kFd;
   hal::CanFrame in{};
   std::string err;
   if (io.receive(in, io.now_ns() + 10 * kFrameDeadlineNs) != hal::BusResult::kOk) {

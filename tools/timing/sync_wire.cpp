@@ -113,7 +113,7 @@ SyncWireRun run_sync_wire(const CanOptions& o, int drives, double rate_hz, bool 
   run.ticks = wake.n();
   run.syncs = syncs.size();
   run.tap_dropped = tap.ring_dropped() + tap.kernel_dropped();
-  std::vector<std::uint64_t> bins(20'000);  // 1 us up to 20 ms
+  std::vector<std::uint64_t> bins(100'000);  // 1 us up to 100 ms (the VM stalls for tens of ms)
   const socketcan::WireLatency w = socketcan::wire_latency(syncs, t0, period_ns, bins, 1000);
   run.negative = w.negative;
   run.wire = LatencyTriple{w.p50_ns, w.p99_ns, w.max_ns};
