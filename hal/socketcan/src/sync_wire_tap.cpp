@@ -14,12 +14,23 @@ std::int64_t read_ns(clockid_t c) noexcept {
   return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
 }
 
-// realtime - monotonic, now: one realtime read bracketed by two monotonic ones.
+// realtime - monotonic, now: a realtime read bracketed by two monotonic ones, the
+// narrowest bracket of three tries. A thread preempted inside a bracket (a loaded host,
+// an emulated VM) would otherwise carry its stall into the offset: seen in the VM as a
+// SYNC "stamped before its deadline".
 std::int64_t realtime_minus_monotonic_ns() noexcept {
-  const std::int64_t a = read_ns(CLOCK_MONOTONIC);
-  const std::int64_t r = read_ns(CLOCK_REALTIME);
-  const std::int64_t b = read_ns(CLOCK_MONOTONIC);
-  return r - (a + (b - a) / 2);
+  std::int64_t best_width = -1;
+  std::int64_t best = 0;
+  for (int i = 0; i < 3; ++i) {
+    const std::int64_t a = read_ns(CLOCK_MONOTONIC);
+    const std::int64_t r = read_ns(CLOCK_REALTIME);
+    const std::int64_t b = read_ns(CLOCK_MONOTONIC);
+    if (best_width < 0 || b - a < best_width) {
+      best_width = b - a;
+      best = r - (a + (b - a) / 2);
+    }
+  }
+  return best;
 }
 }  // namespace
 

@@ -20,13 +20,14 @@
 // Clocks: SO_TIMESTAMPNS (and SO_TIMESTAMPING's software RX stamp alike) is CLOCK_REALTIME;
 // the loop's deadlines are CLOCK_MONOTONIC. The thread converts each burst with the offset
 // realtime - monotonic read right after it (two monotonic reads bracketing one realtime
-// read; the bracket, < 1 us natively, bounds the error). Per burst, so an NTP step during
-// a run moves only the stamps after it, by the step, not the whole run. CLOCK_TAI or
+// read, the narrowest of three brackets; its half-width, < 1 us natively, bounds the
+// error). Per burst, so an NTP step during a run moves only the stamps after it, by the
+// step, not the whole run. CLOCK_TAI or
 // hardware stamps (SOF_TIMESTAMPING_RAW_HARDWARE) would need their own conversion.
 //
 // Costs: start() opens a socket (Socket::open) and starts one thread (std::thread: heap,
 // at start only). The thread: one ppoll + one recvmmsg per burst of up to kMaxBatch
-// SYNCs, three clock reads per burst, no heap; it wakes at least every 20 ms to see
+// SYNCs, nine vDSO clock reads per burst, no heap; it wakes at least every 20 ms to see
 // stop(). drain(): memory copies, no syscalls, no locks (two atomics). Ring memory: the
 // caller's, sizeof(SyncStamp) = 24 B per SYNC.
 // One producer (the tap's thread), one consumer (whoever calls drain()).
