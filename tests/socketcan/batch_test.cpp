@@ -252,6 +252,18 @@ TEST(ReceiveBatch, BusAbsorbsErrorFramesAndReportsBusOffWithTheBurstsData) {
   EXPECT_EQ(r, hal::BusResult::kTimeout);
 }
 
+TEST(ReceiveBatch, ErrorPassiveEarlyInTheBurstIsReportedEvenIfActiveAgainByItsEnd) {
+  Opened o;
+  o.ops.k.rx.push_back(FakeSocketOps::error(CAN_ERR_CRTL, {0, CAN_ERR_CRTL_RX_PASSIVE, 0, 0, 0, 0, 0, 0}));
+  o.ops.k.rx.push_back(FakeSocketOps::classic(0x181, {1}));
+  o.ops.k.rx.push_back(FakeSocketOps::error(CAN_ERR_CRTL, {0, CAN_ERR_CRTL_ACTIVE, 0, 0, 0, 0, 0, 0}));
+  hal::CanFrame f[8];
+  hal::BusResult r{};
+  EXPECT_EQ(o.bus.receive_batch(f, 8, o.ops.k.now + kMs, r), 1);
+  EXPECT_EQ(r, hal::BusResult::kErrorPassive);  // as three receive() calls would have said
+  EXPECT_EQ(o.sock.bus_state(), BusState::kErrorActive);
+}
+
 TEST(RxDropped, KernelCountAndControllerOverflowFrames) {
   Opened o;
   EXPECT_EQ(o.bus.rx_dropped(), 0u);

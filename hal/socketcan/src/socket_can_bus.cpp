@@ -44,10 +44,15 @@ int SocketCanBus::receive_batch(hal::CanFrame* frames, int max, std::int64_t dea
     const int end = n + got;
     for (int i = n; i < end; ++i) {
       if (frames[i].is_error()) {
-        if (socket_.bus_state() == BusState::kBusOff) {
+        // The state this frame put the controller in, as receive() would have seen it
+        // right after it (not the state at the end of the burst); frames that imply none
+        // leave it as it was, which the socket's state is unless a later frame moved it.
+        const ErrorInfo e = decode_error(frames[i]);
+        const BusState st = e.implies_state ? e.state : socket_.bus_state();
+        if (st == BusState::kBusOff) {
           result = BusResult::kBusOff;
           state_report = true;
-        } else if (socket_.bus_state() == BusState::kErrorPassive && result != BusResult::kBusOff) {
+        } else if (st == BusState::kErrorPassive && result != BusResult::kBusOff) {
           result = BusResult::kErrorPassive;
           state_report = true;
         }
