@@ -91,7 +91,7 @@ std::string sim_lockstep_floor(const char* iface, int joints, std::span<std::int
 }
 
 std::string cia402_floor(const char* iface, int drives, std::span<std::int64_t> cycle_ns,
-                         bool batched) {
+                         bool batched, std::int64_t* echo_cpu_ns) {
   if (drives < 1 || drives > cia402::kMaxNodeId - 1) return "drive count out of range";
   if (batched && drives + 1 > socketcan::kMaxBatch) return "batched floor: more drives than a batch";
   socketcan::SocketCanBus master;
@@ -103,7 +103,20 @@ std::string cia402_floor(const char* iface, int drives, std::span<std::int64_t> 
   }
   // Both sockets are bound before the first frame: nothing to wait for.
   std::atomic<bool> echo_failed{false};
+  std::atomic<std::int64_t> echo_cpu{0};
   std::thread responder([&] {
+    const auto cpu_ns = [] {
+      timespec ts{};
+      clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+      return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+    };
+    const std::int64_t cpu0 = cpu_ns();
+    struct Done {
+      std::atomic<std::int64_t>& out;
+      std::int64_t cpu0;
+      decltype(cpu_ns)& now;
+      ~Done() { out.store(now() - cpu0); }
+    } done{echo_cpu, cpu0, cpu_ns};
     hal::CanFrame in[socketcan::kMaxBatch]{};
     hal::CanFrame tpdo[cia402::kMaxNodeId]{};
     for (int d = 0; d < drives; ++d) {
@@ -168,6 +181,7 @@ std::string cia402_floor(const char* iface, int drives, std::span<std::int64_t> 
     last = now;
   }
   responder.join();  // ends after its last SYNC, or on its receive deadline
+  if (echo_cpu_ns != nullptr) *echo_cpu_ns = echo_cpu.load();
   if (err.empty() && echo_failed.load()) err = "the echo thread failed";
   return err;
 }

@@ -33,8 +33,9 @@ namespace aslpd::bench {
 std::int64_t monotonic_ns();
 
 std::string sim_lockstep_floor(const char* iface, int joints, std::span<std::int64_t> cycle_ns);
+// echo_cpu_ns (if given): the echo thread's CPU time over the run (CLOCK_THREAD_CPUTIME_ID).
 std::string cia402_floor(const char* iface, int drives, std::span<std::int64_t> cycle_ns,
-                         bool batched = false);
+                         bool batched = false, std::int64_t* echo_cpu_ns = nullptr);
 
 // `aslpd plant --iface IFACE --quiet EXTRA...` as its own process; -1 on failure.
 pid_t spawn_plant(const std::string& aslpd_cli, const char* iface,

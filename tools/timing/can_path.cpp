@@ -48,7 +48,7 @@ class Stamper final : public TickObserver {
 
 // One run of ours over CiA 402: bring-up (not timed), then cycles + 1 ticks.
 std::string cia402_ours(const CanOptions& o, int drives, double rate_hz, bool batched,
-                        CycleStats& out) {
+                        CycleStats& out, double& peer_cpu_ns) {
   DrivesThread plant;
   if (std::string e = plant.start(o.iface.c_str(), drives, batched); !e.empty()) return e;
   const cia402::Cia402Config cfg = timing_cia402_config(drives);
@@ -71,9 +71,13 @@ std::string cia402_ours(const CanOptions& o, int drives, double rate_hz, bool ba
   }
   if (const Code c = hal->activate(); !ok(c)) return "bring-up: " + fault_text(*hal);
   Stamper stamps(ticks);
+  plant.mark_start();
   const IterationReport r = rig.exec.run_iteration(0, &stamps);
+  plant.mark_end();
+  std::this_thread::sleep_for(std::chrono::milliseconds(5));  // it reads its clock on its next wake
   (void)hal->deactivate();
   const std::string drives_err = plant.stop();
+  peer_cpu_ns = static_cast<double>(plant.timed_cpu_ns()) / static_cast<double>(o.cycles);
   if (!ok(r.result))
     return std::string("tick ") + std::to_string(r.ticks_run) + ": " + fault_text(*hal);
   if (!drives_err.empty()) return drives_err;
@@ -193,14 +197,18 @@ void run_can_path(const CanOptions& o, CanSection& out) {
         const std::string e =
             c.name == "lockstep"
                 ? lockstep_ours(o, run.ours)
-                : cia402_ours(o, c.drives, c.plant_rate_hz, c.name == "cia402-batch", run.ours);
+                : cia402_ours(o, c.drives, c.plant_rate_hz, c.name == "cia402-batch", run.ours,
+                              run.ours_peer_cpu_ns);
         if (!e.empty() && run.error.empty()) run.error = "ours: " + e;
       };
+      std::int64_t echo_cpu_ns = 0;
       const auto floor = [&] {
         const std::string e = c.name == "lockstep"
                                   ? bench::sim_lockstep_floor(o.iface.c_str(), 2, floor_ns)
                                   : bench::cia402_floor(o.iface.c_str(), c.drives, floor_ns,
-                                                        c.name == "cia402-batch");
+                                                        c.name == "cia402-batch", &echo_cpu_ns);
+        if (c.name != "lockstep")
+          run.floor_peer_cpu_ns = static_cast<double>(echo_cpu_ns) / static_cast<double>(o.cycles);
         if (!e.empty() && run.error.empty()) run.error = "floor: " + e;
         if (e.empty()) run.floor = cycle_stats(floor_ns);
       };

@@ -131,6 +131,25 @@ void print_can_table(const CanSection& can) {
                                        : cell(per_s_spread(c, side == 0), 1.0, 0).c_str());
       }
       std::printf("  %-24s %s\n", "", c.frames.c_str());
+      if (c.name != "lockstep") {
+        // The peer's CPU per cycle, and the mean cycle without it: the master's side.
+        std::vector<double> op, fp, om, fm, rr;
+        for (const CanRun& r : c.runs) {
+          if (!r.error.empty()) continue;
+          op.push_back(r.ours_peer_cpu_ns);
+          fp.push_back(r.floor_peer_cpu_ns);
+          const double a = r.ours.mean_ns - r.ours_peer_cpu_ns;
+          const double b = r.floor.mean_ns - r.floor_peer_cpu_ns;
+          om.push_back(a);
+          fm.push_back(b);
+          if (b > 0.0) rr.push_back(a / b);
+        }
+        std::printf("  %-24s peer thread CPU per cycle (mean, us): drives %s, echo %s\n", "",
+                    cell(spread_of(op), 1e-3, 0).c_str(), cell(spread_of(fp), 1e-3, 0).c_str());
+        std::printf("  %-24s mean cycle minus it (us): ours %s, floor %s, ours/floor %s\n", "",
+                    cell(spread_of(om), 1e-3, 0).c_str(), cell(spread_of(fm), 1e-3, 0).c_str(),
+                    cell(spread_of(rr), 1.0, 2).c_str());
+      }
       for (const CanRun& r : c.runs) {
         if (!r.error.empty()) std::printf("    r%d FAILED: %s\n", r.repeat, r.error.c_str());
       }
@@ -214,7 +233,9 @@ std::string can_json(const CanSection& can) {
     for (std::size_t j = 0; j < c.runs.size(); ++j) {
       const CanRun& r = c.runs[j];
       o << (j ? "," : "") << "\n    {\"repeat\":" << r.repeat << ",\"error\":" << json_str(r.error)
-        << ",\"ours\":" << stats_json(r.ours) << ",\"floor\":" << stats_json(r.floor) << "}";
+        << ",\"ours\":" << stats_json(r.ours) << ",\"floor\":" << stats_json(r.floor)
+        << ",\"ours_peer_cpu_ns\":" << json_num(r.ours_peer_cpu_ns)
+        << ",\"floor_peer_cpu_ns\":" << json_num(r.floor_peer_cpu_ns) << "}";
     }
     o << "]}";
   }

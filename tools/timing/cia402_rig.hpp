@@ -9,6 +9,7 @@
 #include <numbers>
 #include <string>
 #include <thread>
+#include <time.h>
 #include <vector>
 
 #include "aslpd/cia402/cia402_hal.hpp"
@@ -20,6 +21,14 @@
 #include "serial_study.hpp"
 
 namespace aslpd::timing {
+
+// CPU time of the calling thread (CLOCK_THREAD_CPUTIME_ID), ns: what a peer thread cost
+// per cycle, to tell the master's share of a cycle from the drives' (one vCPU: they add).
+inline std::int64_t thread_cpu_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
 
 // The controller and reference of the loop for `joints` joints: the paper's
 // serial-arm law and q_d = (sin 3t, cos 3t) per pair of joints (one arm per pair).
@@ -82,6 +91,11 @@ class DrivesThread {
     return failed_.load() ? "the virtual drives' socket failed" : "";
   }
   ~DrivesThread() { (void)stop(); }
+  // Brackets the timed part: the thread reads its CPU clock at its next wake after each
+  // call (within its 2 ms receive deadline); timed_cpu_ns() is the CPU between the two.
+  void mark_start() { phase_.store(1); }
+  void mark_end() { phase_.store(2); }
+  std::int64_t timed_cpu_ns() const { return cpu_end_ns_.load() - cpu_start_ns_.load(); }
 
  private:
   bool send_all(const sim::CanFrame* f, int n) {
@@ -110,7 +124,13 @@ class DrivesThread {
         if (!send_all(out, s->poll(now, out))) failed_.store(true);
       }
       if (r != hal::BusResult::kOk && r != hal::BusResult::kTimeout) failed_.store(true);
+      const int ph = phase_.load(std::memory_order_relaxed);
+      if (ph != seen_phase_) {
+        (ph == 1 ? cpu_start_ns_ : cpu_end_ns_).store(thread_cpu_ns());
+        seen_phase_ = ph;
+      }
     }
+    if (seen_phase_ == 1) cpu_end_ns_.store(thread_cpu_ns());
   }
 
   socketcan::SocketCanBus bus_;
@@ -118,6 +138,10 @@ class DrivesThread {
   std::vector<std::unique_ptr<sim::VirtualDrives>> sets_;
   std::atomic<bool> stop_{false};
   std::atomic<bool> failed_{false};
+  std::atomic<int> phase_{0};
+  int seen_phase_ = 0;
+  std::atomic<std::int64_t> cpu_start_ns_{0};
+  std::atomic<std::int64_t> cpu_end_ns_{0};
   std::thread thread_;
 };
 

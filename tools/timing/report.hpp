@@ -123,6 +123,10 @@ struct CanRun {
   std::string error;  // non-empty: this repeat failed (says which side)
   CycleStats ours{};
   CycleStats floor{};
+  // cia402: CPU of the peer thread per cycle (ours: the virtual drives; floor: the echo),
+  // so the master's own share of a cycle can be told from the drives' (one vCPU: they add).
+  double ours_peer_cpu_ns = 0.0;
+  double floor_peer_cpu_ns = 0.0;
 };
 
 struct CanCase {
