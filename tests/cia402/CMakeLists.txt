@@ -7,7 +7,7 @@ foreach(t test_canopen_frames test_virtual_drives test_virtual_drive_personaliti
     test_virtual_drive_twelve_nodes test_virtual_drives_wall_clock
     test_cia402_master
     test_fault_seam test_cia402_preload test_cia402_brake test_cia402_interop test_cia402_safety
-    test_cia402_cycle test_cia402_holder)
+    test_cia402_cycle test_cia402_holder test_cia402_rx_batch)
   add_executable(${t} ${t}.cpp)
   target_link_libraries(${t} PRIVATE aslpd_studies aslpd_hal_cia402 aslpd_virtual_drives
     GTest::gtest_main aslpd_warnings)

@@ -45,6 +45,7 @@ bool master_frame(const hal::CanFrame& f) {
 
 TEST(Cia402Cycle, TpdoWindowConfiguration) {
   Rig r;
+  r.cfg.lockstep_tpdo_wait = false;  // the real-time cycle (paper_cia402_config is lockstep)
   Cia402Config c = r.cfg;
   c.tpdo_window_s = 1e-3;  // not below the period
   EXPECT_EQ(Cia402Hal(*r.bus, c).configure(1e-3), Code::kConfigLimitInvalid);
@@ -61,6 +62,7 @@ TEST(Cia402Cycle, TpdoWindowConfiguration) {
 // due), write_torque(k) only the RPDOs; never a heartbeat between the RPDOs and the SYNC.
 TEST(Cia402Cycle, SyncStartsTheCycleAndTheHeartbeatFollowsIt) {
   Rig r;
+  r.cfg.lockstep_tpdo_wait = false;  // the real-time cycle (paper_cia402_config is lockstep)
   r.cfg.master_heartbeat_period_s = 0.005;  // one every 5 cycles
   Cia402Hal hal(*r.bus, r.cfg);
   ASSERT_EQ(hal.configure(1e-3), Code::kOk);
@@ -106,6 +108,7 @@ TEST(Cia402Cycle, MutedTpdoCostsOneWindowAndTheStaleLimitIsAFault) {
   f.node = 2;
   f.at_step = 20;
   Rig r(f);
+  r.cfg.lockstep_tpdo_wait = false;  // the real-time cycle (paper_cia402_config is lockstep)
   Cia402Hal hal(*r.bus, r.cfg);
   enable(hal);
   if (HasFatalFailure()) return;
@@ -137,6 +140,7 @@ TEST(Cia402Cycle, StaleLimitConsecutiveCyclesAreATpdoTimeout) {
   f.node = 2;
   f.at_step = 20;
   Rig r(f);
+  r.cfg.lockstep_tpdo_wait = false;  // the real-time cycle (paper_cia402_config is lockstep)
   Cia402Hal hal(*r.bus, r.cfg);
   enable(hal);
   if (HasFatalFailure()) return;
@@ -171,6 +175,7 @@ TEST(Cia402Cycle, StaleLimitConsecutiveCyclesAreATpdoTimeout) {
 // late and dropped, never taken for SYNC 31's (which then would read as a duplicate).
 TEST(Cia402Cycle, LateTpdoIsCountedAndNotUsedForTheNextTick) {
   Rig r;
+  r.cfg.lockstep_tpdo_wait = false;  // the real-time cycle (paper_cia402_config is lockstep)
   Cia402Hal hal(*r.bus, r.cfg);
   enable(hal);
   if (HasFatalFailure()) return;
@@ -218,6 +223,7 @@ TEST(Cia402Cycle, LateTpdoIsCountedAndNotUsedForTheNextTick) {
 // bounded wait for it: dropped at SYNC 0, never taken for SYNC 0's.
 TEST(Cia402Cycle, TpdoOfTheLastSyncAfterPrepareIsNotSyncZeros) {
   Rig r;
+  r.cfg.lockstep_tpdo_wait = false;  // the real-time cycle (paper_cia402_config is lockstep)
   Cia402Hal hal(*r.bus, r.cfg);
   enable(hal);
   if (HasFatalFailure()) return;
@@ -248,6 +254,7 @@ TEST(Cia402Cycle, TpdoOfTheLastSyncAfterPrepareIsNotSyncZeros) {
 // The RPDO margin: (t_sync_k + period) - (after the last RPDO of tick k), min and negatives.
 TEST(Cia402Cycle, RpdoMarginIsMeasured) {
   Rig r;
+  r.cfg.lockstep_tpdo_wait = false;  // the real-time cycle (paper_cia402_config is lockstep)
   Cia402Hal hal(*r.bus, r.cfg);
   enable(hal);
   if (HasFatalFailure()) return;
@@ -283,6 +290,7 @@ TEST(Cia402Cycle, LockstepWaitsTheTimeoutAndFaultsAtOnce) {
   f.node = 2;
   f.at_step = 20;
   Rig r(f);
+  r.cfg.lockstep_tpdo_wait = false;  // the real-time cycle (paper_cia402_config is lockstep)
   r.cfg.lockstep_tpdo_wait = true;
   Cia402Hal hal(*r.bus, r.cfg);
   enable(hal);

@@ -99,6 +99,7 @@ bool wait_for(const std::function<bool()>& done) {
 
 TEST(Cia402Holder, SyncsGoOnAtThePeriodWhileHeldAndStopWhenPrepareTakesTheBusBack) {
   Rig r;
+  r.cfg.lockstep_tpdo_wait = false;  // the real-time cycle (paper_cia402_config is lockstep)
   // Gravity held to 0.1 N m (one 0x6071 step): the arm drifts a little over the held seconds.
   r.cfg.drive[0].max_position_step_rad = r.cfg.drive[1].max_position_step_rad = 0.5;
   GuardedBus bus(*r.bus);
@@ -195,6 +196,7 @@ TEST(Cia402Holder, SyncsGoOnAtThePeriodWhileHeldAndStopWhenPrepareTakesTheBusBac
 // stops it (safe stop on its own thread) and the next prepare_iteration reports it once.
 TEST(Cia402Holder, ArmMovingWhileHeldIsASafeStop) {
   Rig r;
+  r.cfg.lockstep_tpdo_wait = false;  // the real-time cycle (paper_cia402_config is lockstep)
   GuardedBus bus(*r.bus);
   Cia402Hal hal(bus, r.cfg);
   ASSERT_EQ(hal.configure(1e-3), Code::kOk);
@@ -223,6 +225,7 @@ TEST(Cia402Holder, ArmMovingWhileHeldIsASafeStop) {
 // request_safe_stop and deactivate take the bus back too.
 TEST(Cia402Holder, SafeStopAndDeactivateTakeTheBusBack) {
   Rig r;
+  r.cfg.lockstep_tpdo_wait = false;  // the real-time cycle (paper_cia402_config is lockstep)
   r.cfg.drive[0].max_position_step_rad = r.cfg.drive[1].max_position_step_rad = 0.5;
   GuardedBus bus(*r.bus);
   const tools::SerialArmGravity gravity;

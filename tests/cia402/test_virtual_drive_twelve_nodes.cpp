@@ -115,7 +115,9 @@ TEST(VirtualDriveTwelveNodes, MasterBringsUpTwelveDrivesAndRunsThemInSyncLockste
     ASSERT_EQ(hal.write_torque(k, t), Code::kOk) << k << ": " << testing::text(hal.fault());
   }
   ASSERT_EQ(hal.read_state(kTicks, s), Code::kOk);
-  EXPECT_EQ(vd->counters().syncs - syncs0, static_cast<std::uint64_t>(kTicks));
+  // SYNC 0 goes out in read_state(0), at the start of the first cycle (issue 20), not in
+  // prepare_iteration: SYNCs 0..kTicks since syncs0.
+  EXPECT_EQ(vd->counters().syncs - syncs0, static_cast<std::uint64_t>(kTicks + 1));
   EXPECT_EQ(vd->counters().steps, static_cast<std::uint64_t>(kTicks));
   EXPECT_EQ(vd->counters().rpdo_length_errors, 0u);
   EXPECT_EQ(vd->counters().rpdos, static_cast<std::uint64_t>(kTicks * kNodes));

@@ -217,7 +217,7 @@ TEST(ConfigEdsCli, ValidateRefusesAScaleMismatchWithExit2) {
   const fs::path d = arm_with("scale-mismatch", "mismatch");
   const Cli v = aslpd("validate " + (d / "arm.yaml").string(), d);
   EXPECT_EQ(v.code, 2) << v.err;
-  EXPECT_NE(v.err.find("arm.yaml:73:5: error: joints[0].eds: " + (d / "drive.eds").string() +
+  EXPECT_NE(v.err.find("arm.yaml:78:5: error: joints[0].eds: " + (d / "drive.eds").string() +
                        ":[6076] (line 1065): DefaultValue 10000 mN m, but motor_rated_torque_Nm "
                        "is 200 N m (200000 mN m)"),
             std::string::npos)
@@ -232,7 +232,7 @@ TEST(ConfigEdsCli, ValidatePassesNoSpeedLimitWithAWarning) {
   const fs::path d = arm_with("no-speed-limit", "nsl");
   const Cli v = aslpd("validate -q " + (d / "arm.yaml").string(), d);
   EXPECT_EQ(v.code, 0) << v.err;
-  EXPECT_NE(v.err.find("aslpd: warning: " + (d / "arm.yaml").string() + ":73:5: joints[0].eds: " +
+  EXPECT_NE(v.err.find("aslpd: warning: " + (d / "arm.yaml").string() + ":78:5: joints[0].eds: " +
                        (d / "drive.eds").string() + ": no 0x6080 (max motor speed)"),
             std::string::npos)
       << v.err;

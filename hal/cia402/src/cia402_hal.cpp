@@ -321,6 +321,7 @@ Code Cia402Hal::prepare_iteration(const JointVector& q0_rad, const JointVector& 
   have_tick_ = -1;
   got_mask_ = 0;
   reset_statusword_watch();  // statusword bit 11/12 policy (run_watch.cpp): per iteration
+  rx_dropped_base_ = bus_.rx_dropped();  // a rise from here on is a fault (cycle.cpp)
   running_ = true;
   // No SYNC here: read_state(0) sends SYNC 0 at the start of the iteration's first cycle.
   // Its stall check counts from here, as it did from the SYNC 0 this call used to send

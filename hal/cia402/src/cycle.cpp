@@ -85,6 +85,14 @@ Code Cia402Hal::start_cycle(Tick k) {
     late_drain_ = false;
     if (fault_.error != Error::kNone) return to_code(fault_.error);
   }
+  // Frames lost on reception since prepare_iteration (kernel queue or controller overflow):
+  // a TPDO, EMCY or heartbeat may be gone without trace. One memory read.
+  if (const std::uint64_t dropped = bus_.rx_dropped(); dropped != rx_dropped_base_) {
+    const Code c = fail(Error::kRxDropped, -1);
+    fault_.tick = k;
+    fault_.value = static_cast<double>(dropped - rx_dropped_base_);
+    return c;
+  }
   got_mask_ = 0;
   sync_owed_ = false;
   // Stamped before the send: a stop (SIGSTOP) taken on the way out of the syscall must
@@ -272,15 +280,27 @@ Code Cia402Hal::write_torque(Tick k, const JointVector& torque_Nm) {
     frames[d] = encode_rpdo(plan_[d], controlword::kEnableOperation, pms[d]);
   }
   for (int d = 0; d < n; ++d) last_pm_[d] = pms[d];
-  for (int d = 0; d < n; ++d) {
-    // Again before every send: a SIGSTOP takes effect on the way out of a syscall, so a
-    // stop inside the previous drive's send() wakes up here, not before the check above
-    // (seen in CI's fault matrix: a torque command to node 2 after the drives had stopped).
-    if (d > 0 && stalled(bus_.now_ns(), k)) return to_code(fault_.error);
-    if (const Error e = send(frames[d]); e != Error::kNone) {
-      const Code c = fail(e, d);
+  // All RPDOs in one bus call where that is one OS call (sendmmsg on SocketCAN). It closes the gap the
+  // per-frame sends had: a SIGSTOP taken on the way out of one send() used to wake up
+  // before the next drive's (seen in CI's fault matrix: a torque command to node 2 after
+  // the drives had stopped); a stop inside this call is seen by the check after it.
+  if (bus_.batch_is_one_call() && n <= 16) {
+    int sent = 0;
+    if (const Error e = link_.send_batch(frames, n, sent); e != Error::kNone) {
+      const Code c = fail(e, sent < n ? sent : -1);
       fault_.tick = k;
       return c;
+    }
+  } else {
+    for (int d = 0; d < n; ++d) {
+      // Again before every send: a SIGSTOP takes effect on the way out of a syscall, so a
+      // stop inside the previous drive's send() wakes up here, not before the check above.
+      if (d > 0 && stalled(bus_.now_ns(), k)) return to_code(fault_.error);
+      if (const Error e = send(frames[d]); e != Error::kNone) {
+        const Code c = fail(e, d);
+        fault_.tick = k;
+        return c;
+      }
     }
   }
   const std::int64_t t_done = bus_.now_ns();

@@ -56,6 +56,9 @@ const char* to_string(Error e) noexcept {
     case Error::kImplausibleFeedback: return "implausible feedback: position step beyond one period's motion";
     case Error::kLoopStalled: return "control loop stalled longer than the drives' RPDO deadline (s)";
     case Error::kMalformedFrames: return "frames of a wrong length on the drive's own ids";
+    case Error::kRxDropped:
+      return "frames lost on reception during the run (socket queue overflow SO_RXQ_OVFL or CAN "
+             "controller RX overflow): a TPDO, EMCY or heartbeat may be gone";
     case Error::kSafeStopUnconfirmed: return "safe state not confirmed";
     // Safety policies (fault_report.cpp, drive_options.cpp, run_watch.cpp)
     case Error::kFaultAtBringUp: return "drive in fault at bring-up (not reset without clear_faults)";
@@ -90,6 +93,7 @@ Code to_code(Error e) noexcept {
     case Error::kTorqueLimit: return Code::kHalWriteFailed;
     case Error::kLoopStalled: return Code::kHalTimeout;
     case Error::kReceiveFailed:
+    case Error::kRxDropped:
     case Error::kOutOfOrder: return Code::kHalReadFailed;
     default: return Code::kHalDeviceFault;
   }

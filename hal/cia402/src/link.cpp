@@ -29,6 +29,14 @@ Error Link::send(const Frame& f) {
   return Error::kNone;
 }
 
+Error Link::send_batch(const Frame* frames, int count, int& sent) {
+  sent = 0;
+  const hal::BusResult r = bus_.send_batch(frames, count, bus_.now_ns() + 100'000'000, &sent);
+  counters_.frames_sent += static_cast<std::uint64_t>(sent);
+  if (r != hal::BusResult::kOk) return bus_error(r, Error::kSendFailed);
+  return Error::kNone;
+}
+
 hal::BusResult Link::pump(std::int64_t wake_ns) {
   const hal::BusResult r = bus_.receive(rx_, wake_ns);
   if (r == hal::BusResult::kOk) dispatch_(ctx_, rx_, bus_.now_ns());

@@ -62,6 +62,13 @@ class CanBus {
     return r;
   }
 
+  // true: send_batch of up to 16 frames is one call into the OS that a signal (SIGSTOP)
+  // cannot split (SocketCAN's sendmmsg), so no frame of the batch can leave long after the
+  // first one. The default loops over send(), where a stop taken on the way out of one send
+  // delays the next by the whole pause: the CiA 402 master then sends frame by frame and
+  // checks for a pause between them.
+  [[nodiscard]] virtual bool batch_is_one_call() const { return false; }
+
   // Waits until deadline_ns for the first data frame, then takes whatever else is already
   // queued, up to `max`, without waiting again. Returns the number of data frames written
   // to frames[0..n). `result`: kOk when n > 0 and nothing went wrong; kTimeout when n == 0

@@ -153,6 +153,7 @@ enum class Error : std::uint16_t {
   kMalformedFrames = 318,    // frames on a drive's own ids with the wrong length
   kTorqueIgnored = 319,      // statusword bit 12 = 0 in operation enabled: the target torque is ignored
   kHoldMoved = 320,          // held between iterations (hold()), the arm moved more than max_position_step_rad
+  kRxDropped = 321,          // frames lost on reception (SO_RXQ_OVFL, controller RX overflow) during the run
   // 4xx safe stop
   kSafeStopUnconfirmed = 400,  // a drive did not confirm its safe state in time
 };
@@ -575,6 +576,7 @@ class Cia402Hal final : public hal::Hal {
   std::int64_t last_sync_ns_ = 0;  // when the last SYNC went out (stall detection)
   // The cycle (cycle.cpp, master/cycle.hpp)
   CycleClock cycle_{};
+  std::uint64_t rx_dropped_base_ = 0;  // bus_.rx_dropped() at prepare_iteration (kRxDropped)
   bool sync_owed_ = false;        // RPDOs of rpdo_tick_ sent, their SYNC not yet
   std::int64_t rpdo_tick_ = -1;   // tick of the last RPDOs sent this iteration
   std::int64_t stale_tick_ = -1;  // the last stale cycle of this iteration

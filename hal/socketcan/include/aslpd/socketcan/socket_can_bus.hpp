@@ -37,6 +37,8 @@ class SocketCanBus final : public hal::CanBus {
   // receive after them. Error frames only count when Options::error_mask lets them through
   // (the default and cia402::socket_options do).
   std::uint64_t rx_dropped() const override;
+  // One sendmmsg per socketcan::kMaxBatch frames: the kernel does not stop between them.
+  bool batch_is_one_call() const override { return true; }
   Socket& socket() { return socket_; }
   const Socket& socket() const { return socket_; }
 

@@ -44,6 +44,10 @@ class Link {
 
   // One frame, deadline 100 ms; counted in frames_sent when it went.
   Error send(const Frame& f);
+  // The frames in order, in one bus call (SocketCAN: one sendmmsg for up to 16 frames);
+  // sent: how many went (a prefix), frames[sent] the one that failed. Costs: one bus call
+  // + one clock read.
+  Error send_batch(const Frame* frames, int count, int& sent);
   // Receives one frame until wake_ns and, if one came, dispatches it (stamped after the
   // receive). The result of the receive.
   hal::BusResult pump(std::int64_t wake_ns);
