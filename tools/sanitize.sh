@@ -8,7 +8,7 @@
 #   tools/sanitize.sh [asan|tsan ...]        (default: asan tsan)
 #   SANITIZE_JOBS=2 SANITIZE_LABELS='unit|closedloop' tools/sanitize.sh asan
 #   SANITIZE_ASAN_LABELS='unit|closedloop|hil' tools/sanitize.sh asan   (HIL too: one VM)
-#   SANITIZE_TSAN_DIRS="tests/profile tests/timing tests/config" tools/sanitize.sh tsan
+#   SANITIZE_TSAN_DIRS="tests/profile tests/timing tests/config tests/cia402 tests/socketcan" tools/sanitize.sh tsan
 #   SANITIZE_SKIP_ROOMS="cia402;hal/cia402" tools/sanitize.sh   (leave half-written rooms out)
 #
 # What each covers, and why (docs/reliability.md):
@@ -32,7 +32,8 @@ presets=("$@")
 ((${#presets[@]})) || presets=(asan tsan)
 jobs=${SANITIZE_JOBS:-$(nproc)}
 labels=${SANITIZE_LABELS:-unit|closedloop}
-tsan_dirs=${SANITIZE_TSAN_DIRS:-tests/profile tests/timing tests/config}
+# tests/cia402: the holder thread (hold(), issue 20); tests/socketcan: the SYNC wire tap.
+tsan_dirs=${SANITIZE_TSAN_DIRS:-tests/profile tests/timing tests/config tests/cia402 tests/socketcan}
 
 tools/install-deps.sh >/dev/null
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1}

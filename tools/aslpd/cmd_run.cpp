@@ -331,6 +331,17 @@ int run_body(const Options& opt, JsonLines& json) {
     const std::string why = backend.describe_configure_failure(k);
     return fail(json, backend.bus_unavailable() ? 4 : 2, opt.path + ": " + why);
   }
+  // Under realtime.strict on real drives, a step that will be denied refuses the run before
+  // any drive is enabled: the same request applied once and released at once (a probe), then
+  // applied for real last, below (after the profile writer's thread has started).
+  if (c.realtime.given && c.realtime.strict && real_drives) {
+    hal::RtSetup probe;
+    if (const std::string refused =
+            production::apply_realtime(probe, production::rt_request(c.realtime, real_drives), nullptr);
+        !refused.empty()) {
+      return fail(json, production::kExitRealtimeRefused, opt.path + ": " + refused);
+    }
+  }
   if (const Code k = hal.activate(); !ok(k)) {
     const std::string why = backend.describe_activate_failure(k);
     // As `reproduce serial`: a drive that never booted is not there (4); one that refused
