@@ -12,7 +12,11 @@
 # that hil.sim_can, hil.cia402, hil.cia402_real_arm and hil.fault_matrix run under ASan
 # here; their config, profile, SIGINT and drive-personality paths run under ASan natively
 # (tests/config, tests/cia402). run_config alone was a third of the ASan HIL time (~650 s
-# of CI's 1858 s). The release stage (tools/test.sh) runs both.
+# of CI's 1858 s). Also hil.wall_clock: a timing test (the real master at 1 kHz against
+# drives that keep 100 ms watchdogs on the wall clock), which ASan's 2x slowdown in an
+# emulated VM next to the TSan stage turns into a test of the host; the wall-clock plant's
+# code runs under ASan natively (tests/cia402 test_virtual_drives_wall_clock). The release
+# stage (tools/test.sh) runs all three.
 # Output: the suite's log in build/PRESET.hil.log, one summary line on stdout, and on a
 # failure the failed tests, their assertion lines and the reports.
 set -euo pipefail
@@ -20,7 +24,7 @@ cd "$(dirname "$0")/.."
 p=${1:?usage: tools/sanitize-hil.sh asan|tsan}
 exclude=()
 if [ "$p" = asan ]; then
-  x=${SANITIZE_ASAN_HIL_EXCLUDE-"^hil[.](run_config|personalities)\$"}
+  x=${SANITIZE_ASAN_HIL_EXCLUDE-"^hil[.](run_config|personalities|wall_clock)\$"}
   [ -n "$x" ] && exclude=(-E "$x")
 fi
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1}
