@@ -14,6 +14,15 @@ foreach(t test_canopen_frames test_virtual_drives test_virtual_drive_personaliti
   gtest_discover_tests(${t} PROPERTIES LABELS unit)
 endforeach()
 
+# Issue 20's HIL scenario 5 in memory: the master over an emulated classic CAN bus
+# (sim::BusModel: exact frame times, arbitration, queueing), tests/cia402/emulated_bus.hpp.
+if(TARGET aslpd_bus_emulator)  # the room may be left out (ASLPD_SKIP_ROOMS)
+  add_executable(test_cia402_bus_emulated test_cia402_bus_emulated.cpp)
+  target_link_libraries(test_cia402_bus_emulated PRIVATE aslpd_studies aslpd_hal_cia402
+    aslpd_virtual_drives aslpd_bus_emulator GTest::gtest_main aslpd_warnings)
+  gtest_discover_tests(test_cia402_bus_emulated PROPERTIES LABELS unit)
+endif()
+
 # The personality matrix: the real-arm example against each virtual-drive personality.
 add_executable(test_personality_matrix test_personality_matrix.cpp)
 target_link_libraries(test_personality_matrix PRIVATE aslpd_config aslpd_studies aslpd_hal_cia402

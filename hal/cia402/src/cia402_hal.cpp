@@ -125,7 +125,8 @@ Code Cia402Hal::configure(double period_s) {
   }
   load_ = cia402::bus_load(cfg_.drives, cfg_.statusword_cyclic, period_s, cfg_.bitrate_bps,
                            cfg_.master_heartbeat_period_s);
-  if (load_.load > cfg_.max_bus_load) {
+  // bus_load_unchecked_for_test (tests only): the load is computed and kept, not refused.
+  if (load_.load > cfg_.max_bus_load && !cfg_.bus_load_unchecked_for_test) {
     fault_.value = load_.load;
     fault_.limit = cfg_.max_bus_load;
     return bad(Error::kConfigBusLoad);

@@ -111,7 +111,7 @@ Error Cia402Hal::plan_pdos(int d) {
   // The drives after d still count with the layout configure() assumed.
   const BusLoad load = plan_bus_load(plan_, cfg_.drives, period_s_, cfg_.bitrate_bps,
                                      cfg_.master_heartbeat_period_s);
-  if (load.load > cfg_.max_bus_load) {
+  if (load.load > cfg_.max_bus_load && !cfg_.bus_load_unchecked_for_test) {  // tests only
     fail(Error::kConfigBusLoad, d);
     fault_.value = load.load;
     fault_.limit = cfg_.max_bus_load;

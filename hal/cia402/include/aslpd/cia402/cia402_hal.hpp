@@ -285,6 +285,13 @@ struct Cia402Config {
   bool statusword_cyclic = false;           // TPDO2 every SYNC instead of on change
   double bitrate_bps = 1e6;
   double max_bus_load = 0.6;                // share of the bus the cyclic frames may take
+  // TESTS ONLY, not a feature: true makes configure() (and bring-up's re-check from the
+  // drives' PDO plans) compute and keep the bus load (bus_load()) but not refuse a load
+  // above max_bus_load, so a test can drive an overloaded bus and show that the cost is
+  // counted (tests/cia402/test_cia402_bus_emulated.cpp: stale cycles, late TPDOs). Every
+  // other check stays. No configuration file can set it (there is no YAML key, on purpose);
+  // false (the default) changes nothing.
+  bool bus_load_unchecked_for_test = false;
   // prepare_iteration resets the virtual plant (0x2F00, sim/virtual_drives only): a real
   // drive has no such object, so only the virtual drives' configurations opt in.
   bool simulation_reset = false;
