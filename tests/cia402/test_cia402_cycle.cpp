@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cmath>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -130,8 +131,11 @@ TEST(Cia402Cycle, MutedTpdoCostsOneWindowAndTheStaleLimitIsAFault) {
               1e3 * wall_s);
   EXPECT_EQ(hal.counters().stale_cycles, 1u);
   EXPECT_EQ(hal.counters().tpdo_late, 1u);
-  EXPECT_EQ(hal.write_torque(20, vec(100.0, 12.0)), Code::kHalReadFailed);  // nothing of a stale tick
-  EXPECT_EQ(hal.fault().error, Error::kOutOfOrder);
+  // The stale tick's command is accepted: it is the executive's held previous command under
+  // task.stale_policy: hold (under stop, the default, the executive never sends one); the
+  // limit of stale cycles in a row is the HAL's own (StaleLimit... below).
+  EXPECT_EQ(hal.write_torque(20, vec(100.0, 12.0)), Code::kOk) << text(hal.fault());
+  EXPECT_EQ(hal.fault().error, Error::kNone);
 }
 
 TEST(Cia402Cycle, StaleLimitConsecutiveCyclesAreATpdoTimeout) {
@@ -173,6 +177,58 @@ TEST(Cia402Cycle, StaleLimitConsecutiveCyclesAreATpdoTimeout) {
 
 // Node 2's TPDO of SYNC 30 held back past its window and delivered before SYNC 31: counted
 // late and dropped, never taken for SYNC 31's (which then would read as a duplicate).
+// task.stale_policy: hold on drives: after a stale cycle the executive sends the previous
+// command for it (write_torque on the stale tick), and the next complete sample's plausible
+// step is taken over the periods since the last one. Node 2's TPDO of SYNC 30 is lost; the
+// step limit is set between one and two periods of the arm's motion (measured in a first,
+// undisturbed run of the same deterministic rig).
+TEST(Cia402Cycle, StaleHoldSendsTheCommandAndTheNextStepIsJudgedOverTwoPeriods) {
+  const JointVector cmd = vec(100.0, 12.0);
+  double step1_rad = 0.0, step2_rad = 0.0;  // joint 2: max one-period step, step 29 -> 31
+  {
+    Rig r;
+    r.cfg.lockstep_tpdo_wait = false;
+    Cia402Hal hal(*r.bus, r.cfg);
+    enable(hal);
+    if (HasFatalFailure()) return;
+    hal::JointState s{};
+    double q[33]{};
+    for (Tick k = 0; k < 33; ++k) {
+      ASSERT_EQ(hal.read_state(k, s), Code::kOk) << text(hal.fault());
+      q[k] = s.q_rad(1);
+      ASSERT_EQ(hal.write_torque(k, cmd), Code::kOk) << text(hal.fault());
+      if (k >= 20) step1_rad = std::fmax(step1_rad, std::fabs(q[k] - q[k - 1]));
+    }
+    step2_rad = std::fabs(q[31] - q[29]);
+  }
+  ASSERT_GT(step1_rad, 0.0);
+  ASSERT_GT(step2_rad, 1.5 * step1_rad) << "the arm must move for the limit to matter";
+  Rig r;
+  r.cfg.lockstep_tpdo_wait = false;
+  r.cfg.drive[1].max_position_step_rad = 1.5 * step1_rad;  // one period fits, two do not
+  Cia402Hal hal(*r.bus, r.cfg);
+  enable(hal);
+  if (HasFatalFailure()) return;
+  int tpdo2 = -1;
+  r.bus->drop_from_drives = [&](const hal::CanFrame& f) { return f.id == 0x182 && ++tpdo2 == 30; };
+  hal::JointState s{};
+  for (Tick k = 0; k < 30; ++k) {
+    ASSERT_EQ(hal.read_state(k, s), Code::kOk) << k << ": " << text(hal.fault());
+    ASSERT_EQ(hal.write_torque(k, cmd), Code::kOk) << k << ": " << text(hal.fault());
+  }
+  ASSERT_EQ(hal.read_state(30, s), Code::kOk) << text(hal.fault());
+  ASSERT_EQ(s.sample_tick, 29);  // stale
+  std::size_t rpdos_before = 0;
+  for (const hal::CanFrame& f : r.bus->log) rpdos_before += (f.id == kRpdo1 || f.id == kRpdo2) ? 1 : 0;
+  ASSERT_EQ(hal.write_torque(30, cmd), Code::kOk) << "the stale tick's held command: " << text(hal.fault());
+  std::size_t rpdos_after = 0;
+  for (const hal::CanFrame& f : r.bus->log) rpdos_after += (f.id == kRpdo1 || f.id == kRpdo2) ? 1 : 0;
+  EXPECT_EQ(rpdos_after - rpdos_before, 2u);
+  ASSERT_EQ(hal.read_state(31, s), Code::kOk) << "two periods' step judged as one: " << text(hal.fault());
+  EXPECT_EQ(s.sample_tick, 31);
+  EXPECT_EQ(hal.counters().stale_cycles, 1u);
+}
+
 TEST(Cia402Cycle, LateTpdoIsCountedAndNotUsedForTheNextTick) {
   Rig r;
   r.cfg.lockstep_tpdo_wait = false;  // the real-time cycle (paper_cia402_config is lockstep)

@@ -208,6 +208,10 @@ Code Cia402Hal::lockstep_timeout(Tick k) {
 
 // Convert once per new sample (a second read of the same tick returns the same values).
 Code Cia402Hal::convert_sample(Tick k) {
+  // Periods since the last complete sample: more than one after stale cycles (a held
+  // command, task.stale_policy: hold). The plausible step and a velocity from positions
+  // are taken over them, not over one period.
+  const double periods = (have_tick_ >= 0 && k > have_tick_) ? static_cast<double>(k - have_tick_) : 1.0;
   for (int d = 0; d < cfg_.drives; ++d) {
     const DriveConfig& dc = cfg_.drive[d];
     const double sign = static_cast<double>(dc.scale.sign);
@@ -217,14 +221,14 @@ Code Cia402Hal::convert_sample(Tick k) {
     const double step_rad =
         static_cast<double>(static_cast<std::int64_t>(tpdo_[d].position) - prev_position_[d]) *
         dc.scale.position_lsb_rad();
-    if (have_prev_[d] && !(std::fabs(step_rad) <= max_step_rad_[d])) {
+    if (have_prev_[d] && !(std::fabs(step_rad) <= periods * max_step_rad_[d])) {
       const Code c = fail(Error::kImplausibleFeedback, d);
       fault_.tick = k;
       fault_.value = step_rad;
-      fault_.limit = max_step_rad_[d];
+      fault_.limit = periods * max_step_rad_[d];
       return c;
     }
-    if (dc.velocity_from_position && have_prev_[d]) v = sign * step_rad / period_s_;
+    if (dc.velocity_from_position && have_prev_[d]) v = sign * step_rad / (periods * period_s_);
     have_prev_[d] = true;
     prev_position_[d] = tpdo_[d].position;
     if (!(q >= dc.min_position_rad && q <= dc.max_position_rad)) {
@@ -254,7 +258,9 @@ Code Cia402Hal::write_torque(Tick k, const JointVector& torque_Nm) {
   if (refused_) return to_code(fault_.error);
   const int n = cfg_.drives;
   if (torque_Nm.size() != n) return Code::kConfigJointCount;
-  if (k != have_tick_ || k != sync_sent_) {
+  // Tick k's sample, or cycle k went stale (read_state handed back an older sample): the
+  // executive's stale hold (task.stale_policy: hold) sends the previous command for it.
+  if (k != sync_sent_ || (k != have_tick_ && stale_tick_ != k)) {
     const Code c = fail(Error::kOutOfOrder, -1);
     fault_.tick = k;
     return c;
