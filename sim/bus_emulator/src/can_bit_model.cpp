@@ -42,7 +42,7 @@ std::uint16_t crc15(const std::uint8_t* bits, int n) noexcept {
   std::uint16_t crc = 0;
   for (int i = 0; i < n; ++i) {
     const unsigned next = (bits[i] ^ (crc >> 14)) & 1u;
-    crc = static_cast<std::uint16_t>((crc << 1) & 0x7FFFu);
+    crc = static_cast<std::uint16_t>((static_cast<unsigned>(crc) << 1) & 0x7FFFu);
     if (next != 0) crc = static_cast<std::uint16_t>(crc ^ kCrc15Poly);
   }
   return crc;
