@@ -7,7 +7,7 @@
 // (fuzz_canopen.hpp: SDO replies and aborts, TPDOs, EMCY, heartbeat, boot-up, anything),
 // a replay, a timeout, an I/O error or bus-off. Invariants beyond "no sanitizer report":
 // the master only ever sends plausible classic frames; read_state() that returns kOk gives
-// the tick asked for and finite values for every joint.
+// the tick asked for with finite values for every joint, or an older tick (a stale cycle).
 #include <cmath>
 #include <deque>
 
@@ -147,10 +147,14 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       case 3: {
         aslpd::hal::JointState s{};
         if (aslpd::ok(hal.read_state(k, s))) {
-          ASLPD_FUZZ_CHECK(s.sample_tick == k);
-          ASLPD_FUZZ_CHECK(s.q_rad.size() == 2 && s.qdot_rad_s.size() == 2);
-          for (int i = 0; i < 2; ++i) {
-            ASLPD_FUZZ_CHECK(std::isfinite(s.q_rad(i)) && std::isfinite(s.qdot_rad_s(i)));
+          // The tick asked for, or (a stale cycle, issue 20) an older one the caller must
+          // refuse or hold on; never a later one.
+          ASLPD_FUZZ_CHECK(s.sample_tick <= k);
+          if (s.sample_tick == k) {
+            ASLPD_FUZZ_CHECK(s.q_rad.size() == 2 && s.qdot_rad_s.size() == 2);
+            for (int i = 0; i < 2; ++i) {
+              ASLPD_FUZZ_CHECK(std::isfinite(s.q_rad(i)) && std::isfinite(s.qdot_rad_s(i)));
+            }
           }
         }
         break;
