@@ -35,6 +35,27 @@ inline CliResult run_cli(const std::string& args) {
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(err_file)};
 }
 
+// A scratch directory of its own per test (TempDir/<prefix><test name>), emptied.
+inline std::string scratch_dir(const std::string& prefix) {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  const std::string d = ::testing::TempDir() + prefix + info->name();
+  std::system(("rm -rf '" + d + "' && mkdir -p '" + d + "'").c_str());
+  return d;
+}
+
+// Exit code, stdout and stderr of `aslpd ARGS`, through files in dir.
+struct CliRun {
+  int code;
+  std::string out;
+  std::string err;
+};
+inline CliRun run_cli_in(const std::string& args, const std::string& dir) {
+  const std::string cmd =
+      std::string(ASLPD_CLI) + " " + args + " >" + dir + "/stdout 2>" + dir + "/stderr";
+  const int st = std::system(cmd.c_str());
+  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, slurp(dir + "/stdout"), slurp(dir + "/stderr")};
+}
+
 inline int lines(const std::string& s) {
   int n = 0;
   for (char c : s) n += c == '\n';

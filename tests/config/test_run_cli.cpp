@@ -20,26 +20,12 @@ using aslpd::testing_support::Json;
 using aslpd::testing_support::json_lines;
 using aslpd::testing_support::slurp;
 
-struct Result {
-  int code;
-  std::string out;
-  std::string err;
-};
+using Result = aslpd::testing_support::CliRun;
 
-fs::path scratch() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  fs::path d = fs::path(::testing::TempDir()) / (std::string("aslpd_run_cli_") + info->name());
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path scratch() { return aslpd::testing_support::scratch_dir("aslpd_run_cli_"); }
 
 Result cli(const std::string& args, const fs::path& dir) {
-  const std::string cmd = std::string(ASLPD_CLI) + " " + args + " >" + (dir / "stdout").string() +
-                          " 2>" + (dir / "stderr").string();
-  const int st = std::system(cmd.c_str());
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, slurp((dir / "stdout").string()),
-          slurp((dir / "stderr").string())};
+  return aslpd::testing_support::run_cli_in(args, dir.string());
 }
 
 const std::string kExample = std::string(ASLPD_SOURCE_DIR) + "/examples/paper-serial.yaml";
